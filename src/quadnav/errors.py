@@ -1,0 +1,33 @@
+"""The exceptions quadnav raises for problems a user can act on.
+
+Every message names the bad value and what was expected; the CLI prints it as one
+line and exits with code 2.
+"""
+
+__all__ = [
+    "InfeasibleWorldError",
+    "InvalidPointError",
+    "NoPathError",
+    "QuadnavError",
+    "WorldFormatError",
+]
+
+
+class QuadnavError(Exception):
+    """Base class of every error quadnav raises on bad input or impossible requests."""
+
+
+class WorldFormatError(QuadnavError, ValueError):
+    """A world document is malformed: missing keys, wrong shapes, NaN, blocks outside bounds."""
+
+
+class InfeasibleWorldError(QuadnavError, ValueError):
+    """The random world generator cannot satisfy its arguments within its budget of tries."""
+
+
+class InvalidPointError(QuadnavError, ValueError):
+    """A start or goal lies outside the grid or inside an (inflated) obstacle."""
+
+
+class NoPathError(QuadnavError):
+    """No collision-free path connects the start to the goal."""

@@ -1,0 +1,126 @@
+"""Figures: 3D pictures of worlds, inflated voxels and paths, saved as PNG.
+
+Matplotlib is imported lazily with the non-interactive Agg backend, so importing
+quadnav never opens a window and works on machines without a display.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from quadnav.io import atomic_path
+from quadnav.worlds import World
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from quadnav.grid import VoxelGrid
+
+__all__ = ["draw_world", "new_figure", "plot_world", "save_figure"]
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def new_figure(
+    nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] = (8, 6), **kwargs: Any
+) -> tuple[Figure, Any]:
+    """A figure and axes from the Agg backend (``plt.subplots`` arguments)."""
+    return _pyplot().subplots(nrows, ncols, figsize=figsize, **kwargs)  # type: ignore[no-any-return]
+
+
+def _box_faces(extents: Sequence[float]) -> list[list[tuple[float, float, float]]]:
+    x0, x1, y0, y1, z0, z1 = extents
+    c = [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0),
+         (x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)]
+    faces = [(0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (2, 3, 7, 6), (1, 2, 6, 5), (0, 3, 7, 4)]
+    return [[c[i] for i in f] for f in faces]
+
+
+def draw_world(
+    ax: Axes,
+    world: World,
+    *,
+    grid: VoxelGrid | None = None,
+    show_inflated: bool = False,
+    block_alpha: float = 0.35,
+) -> None:
+    """Draw a world's blocks, start and goal on a 3D axes, with equal axis scales.
+
+    With ``show_inflated`` (and a ``grid``), the occupied voxels that are not inside
+    a block — the safety margin — are drawn as small grey points.
+    """
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    for block in world.blocks:
+        poly = Poly3DCollection(
+            _box_faces(block.extents), facecolors=[(*block.color, block_alpha)],
+            edgecolors=[(0.2, 0.2, 0.2, 0.6)], linewidths=0.5,
+        )
+        ax.add_collection3d(poly)  # type: ignore[attr-defined]
+    if show_inflated and grid is not None:
+        centres = grid.index_to_point(np.argwhere(grid.occupied))
+        inside = np.zeros(len(centres), dtype=bool)
+        for block in world.blocks:
+            inside |= np.all((centres >= block.lower) & (centres <= block.upper), axis=1)
+        margin = centres[~inside]
+        ax.scatter(*margin.T, s=4, c="0.55", alpha=0.35, depthshade=False,  # type: ignore[misc]
+                   label=f"inflated voxels (margin {grid.margin} m)")
+    ax.scatter(*world.start, s=70, c="tab:green", marker="o", label="start",  # type: ignore[misc]
+               depthshade=False, edgecolors="k")
+    ax.scatter(*world.goal, s=110, c="gold", marker="*", label="goal",  # type: ignore[misc]
+               depthshade=False, edgecolors="k")
+    lo, hi = world.lower, world.upper
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])  # type: ignore[attr-defined]
+    ax.set_box_aspect(tuple(hi - lo))  # type: ignore[arg-type]
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")  # type: ignore[attr-defined]
+
+
+def plot_world(
+    world: World,
+    *,
+    grid: VoxelGrid | None = None,
+    paths: dict[str, np.ndarray] | None = None,
+    show_inflated: bool = False,
+    title: str | None = None,
+) -> Figure:
+    """A 3D figure of a world with optional inflated voxels and labelled metric paths.
+
+    ``paths`` maps a legend label to an ``(n, 3)`` array of metric points (m).
+    """
+    fig = _pyplot().figure(figsize=(8, 6))
+    ax = fig.add_subplot(projection="3d")
+    draw_world(ax, world, grid=grid, show_inflated=show_inflated)
+    colors = ["tab:blue", "tab:orange", "tab:purple", "tab:cyan", "tab:brown"]
+    for i, (label, path) in enumerate((paths or {}).items()):
+        p = np.asarray(path, dtype=float)
+        ax.plot(*p.T, "-o", color=colors[i % len(colors)], lw=2, ms=3, label=label)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title if title is not None else f"world {world.name!r}")
+    ax.view_init(elev=35, azim=-60)  # type: ignore[attr-defined]
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> None:
+    """Save a figure atomically (format from the suffix) and close it."""
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=dpi)
+    finally:
+        _pyplot().close(fig)

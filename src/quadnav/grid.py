@@ -27,6 +27,7 @@ __all__ = [
     "NULL_ACTION",
     "PAPER_MARGIN_M",
     "PAPER_RESOLUTION_M",
+    "IndexLike",
     "VoxelGrid",
     "action_set",
 ]
@@ -43,6 +44,9 @@ ACTION_COSTS: np.ndarray = np.linalg.norm(ACTIONS, axis=1)
 ACTION_COSTS.setflags(write=False)
 
 NULL_ACTION = 13
+
+IndexLike = Sequence[int] | np.ndarray
+"""A voxel index ``(i, j, k)`` as a sequence or an int array."""
 
 
 def action_set(include_null: bool = True) -> np.ndarray:
@@ -87,7 +91,9 @@ class VoxelGrid:
             raise InvalidPointError(f"margin must be a non-negative number of m, got {margin}")
         lower, upper = world.lower, world.upper
         # A small tolerance keeps 5.0 / 0.25 from becoming 21 through rounding.
-        shape = tuple(int(math.ceil((u - lo) / resolution - 1e-9)) for lo, u in zip(lower, upper))
+        shape = tuple(
+            math.ceil((u - lo) / resolution - 1e-9) for lo, u in zip(lower, upper, strict=True)
+        )
         occupied = np.zeros(shape, dtype=bool)
         voxel_lo = [lower[k] + resolution * np.arange(shape[k]) for k in range(3)]
         margin_sq = margin * margin
@@ -115,13 +121,13 @@ class VoxelGrid:
         """Total number of voxels."""
         return int(self.occupied.size)
 
-    def in_bounds(self, index: Sequence[int] | np.ndarray) -> np.ndarray | bool:
+    def in_bounds(self, index: IndexLike) -> np.ndarray | bool:
         """Whether voxel index (or each row of an ``(n, 3)`` array) lies in the grid."""
         idx = np.asarray(index)
         ok = np.all((idx >= 0) & (idx < np.array(self.shape)), axis=-1)
         return bool(ok) if ok.ndim == 0 else ok
 
-    def is_free(self, index: Sequence[int] | np.ndarray) -> bool:
+    def is_free(self, index: IndexLike) -> bool:
         """Whether a voxel lies in the grid and is not occupied."""
         idx = tuple(int(i) for i in index)
         return bool(self.in_bounds(idx)) and not bool(self.occupied[idx])
@@ -131,7 +137,7 @@ class VoxelGrid:
         p = np.asarray(point, dtype=float)
         return np.floor((p - self.origin) / self.resolution + 1e-9).astype(np.int64)
 
-    def index_to_point(self, index: Sequence[int] | np.ndarray) -> np.ndarray:
+    def index_to_point(self, index: IndexLike) -> np.ndarray:
         """Metric centre of a voxel (or of each row of an ``(n, 3)`` array)."""
         return self.origin + (np.asarray(index, dtype=float) + 0.5) * self.resolution
 
@@ -139,7 +145,7 @@ class VoxelGrid:
         """Whether a metric point lies outside the grid or in an occupied voxel."""
         return not self.is_free(self.point_to_index(point))
 
-    def check_free(self, index: Sequence[int] | np.ndarray, what: str) -> tuple[int, int, int]:
+    def check_free(self, index: IndexLike, what: str) -> tuple[int, int, int]:
         """Return ``index`` as a tuple, raising :class:`InvalidPointError` if it is
         outside the grid or occupied. ``what`` names it in the message ("start")."""
         idx = np.asarray(index)
@@ -147,7 +153,9 @@ class VoxelGrid:
             raise InvalidPointError(f"{what} must be 3 integer voxel indices, got {index!r}")
         t = (int(idx[0]), int(idx[1]), int(idx[2]))
         if not self.in_bounds(t):
-            raise InvalidPointError(f"{what} voxel {list(t)} lies outside the grid {list(self.shape)}")
+            raise InvalidPointError(
+                f"{what} voxel {list(t)} lies outside the grid {list(self.shape)}"
+            )
         if self.occupied[t]:
             raise InvalidPointError(
                 f"{what} voxel {list(t)} (centre {self.index_to_point(t).round(3).tolist()} m) "

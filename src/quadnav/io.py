@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 __all__ = ["atomic_path", "atomic_write_text", "read_json", "write_json"]
 
@@ -43,14 +43,9 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
         tmp.write_text(text)
 
 
-def _write_with(path: str | os.PathLike[str], writer: Callable[[IO[str]], None]) -> None:
-    with atomic_path(path) as tmp, open(tmp, "w") as handle:
-        writer(handle)
-
-
 def write_json(path: str | os.PathLike[str], data: Any) -> None:
     """Write ``data`` as indented JSON to ``path`` atomically."""
-    _write_with(path, lambda handle: (json.dump(data, handle, indent=2), handle.write("\n")))
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
 def read_json(path: str | os.PathLike[str]) -> Any:

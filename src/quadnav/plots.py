@@ -16,8 +16,8 @@ from quadnav.io import atomic_path
 from quadnav.worlds import World
 
 if TYPE_CHECKING:
-    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d.axes3d import Axes3D
 
     from quadnav.grid import VoxelGrid
 
@@ -37,7 +37,7 @@ def new_figure(
     nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] = (8, 6), **kwargs: Any
 ) -> tuple[Figure, Any]:
     """A figure and axes from the Agg backend (``plt.subplots`` arguments)."""
-    return _pyplot().subplots(nrows, ncols, figsize=figsize, **kwargs)  # type: ignore[no-any-return]
+    return _pyplot().subplots(nrows, ncols, figsize=figsize, **kwargs)
 
 
 def _box_faces(extents: Sequence[float]) -> list[list[tuple[float, float, float]]]:
@@ -49,7 +49,7 @@ def _box_faces(extents: Sequence[float]) -> list[list[tuple[float, float, float]
 
 
 def draw_world(
-    ax: Axes,
+    ax: Axes3D,
     world: World,
     *,
     grid: VoxelGrid | None = None,
@@ -68,27 +68,27 @@ def draw_world(
             _box_faces(block.extents), facecolors=[(*block.color, block_alpha)],
             edgecolors=[(0.2, 0.2, 0.2, 0.6)], linewidths=0.5,
         )
-        ax.add_collection3d(poly)  # type: ignore[attr-defined]
+        ax.add_collection3d(poly)
     if show_inflated and grid is not None:
         centres = grid.index_to_point(np.argwhere(grid.occupied))
         inside = np.zeros(len(centres), dtype=bool)
         for block in world.blocks:
             inside |= np.all((centres >= block.lower) & (centres <= block.upper), axis=1)
         margin = centres[~inside]
-        ax.scatter(*margin.T, s=4, c="0.55", alpha=0.35, depthshade=False,  # type: ignore[misc]
+        ax.scatter(*margin.T, s=4, c="0.55", alpha=0.35, depthshade=False,
                    label=f"inflated voxels (margin {grid.margin} m)")
-    ax.scatter(*world.start, s=70, c="tab:green", marker="o", label="start",  # type: ignore[misc]
+    ax.scatter(*world.start, s=70, c="tab:green", marker="o", label="start",
                depthshade=False, edgecolors="k")
-    ax.scatter(*world.goal, s=110, c="gold", marker="*", label="goal",  # type: ignore[misc]
+    ax.scatter(*world.goal, s=110, c="gold", marker="*", label="goal",
                depthshade=False, edgecolors="k")
     lo, hi = world.lower, world.upper
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
-    ax.set_zlim(lo[2], hi[2])  # type: ignore[attr-defined]
-    ax.set_box_aspect(tuple(hi - lo))  # type: ignore[arg-type]
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(hi - lo))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")  # type: ignore[attr-defined]
+    ax.set_zlabel("z (m)")
 
 
 def plot_world(
@@ -112,7 +112,7 @@ def plot_world(
         ax.plot(*p.T, "-o", color=colors[i % len(colors)], lw=2, ms=3, label=label)
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(title if title is not None else f"world {world.name!r}")
-    ax.view_init(elev=35, azim=-60)  # type: ignore[attr-defined]
+    ax.view_init(elev=35, azim=-60)
     fig.tight_layout()
     return fig
 

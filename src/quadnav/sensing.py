@@ -17,11 +17,9 @@ comparisons per direction, no loop over voxels), so a reading is a table lookup.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
-from quadnav.grid import VoxelGrid
+from quadnav.grid import IndexLike, VoxelGrid
 
 __all__ = ["PAPER_RAY_RANGE", "RAY_DIRECTIONS", "RaySensor", "ray_table"]
 
@@ -79,12 +77,12 @@ class RaySensor:
         self.max_range = int(max_range)
         self.table = ray_table(grid.occupied, self.max_range)
 
-    def read(self, index: Sequence[int] | np.ndarray) -> np.ndarray:
+    def read(self, index: IndexLike) -> np.ndarray:
         """The 14 readings (uint8) at one voxel, or at each row of an ``(n, 3)`` array."""
         idx = np.asarray(index, dtype=np.int64)
         return self.table[idx[..., 0], idx[..., 1], idx[..., 2]]
 
-    def seen_voxels(self, index: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    def seen_voxels(self, index: IndexLike) -> tuple[np.ndarray, np.ndarray]:
         """Voxels the rays cross from ``index``: ``(free, occupied)`` index arrays.
 
         ``free`` holds every in-grid voxel strictly before each ray's first hit (all
@@ -94,7 +92,7 @@ class RaySensor:
         origin = np.asarray(index, dtype=np.int64)
         readings = self.read(origin).astype(np.int64)
         free, hits = [], []
-        for direction, reading in zip(RAY_DIRECTIONS, readings):
+        for direction, reading in zip(RAY_DIRECTIONS, readings, strict=True):
             n_free = self.max_range if reading == 0 else reading - 1
             steps = np.arange(1, n_free + 1)[:, None]
             free.append(origin + steps * direction)

@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from quadnav.errors import NoPathError
-from quadnav.grid import ACTIONS, NULL_ACTION, VoxelGrid
+from quadnav.grid import ACTIONS, NULL_ACTION, IndexLike, VoxelGrid
 from quadnav.planners.result import PlanResult
 
 __all__ = ["NEIGHBOR_OFFSETS", "astar", "dijkstra", "path_cost", "search_occupancy"]
@@ -155,8 +155,8 @@ def _search_kernel(
 
 def search_occupancy(
     occupied: np.ndarray,
-    start: Sequence[int],
-    goal: Sequence[int],
+    start: IndexLike,
+    goal: IndexLike,
     heuristic_weight: float = 1.0,
 ) -> tuple[np.ndarray, float, int]:
     """Low-level search on a bool occupancy array without input checks.
@@ -183,8 +183,8 @@ def path_cost(voxel_path: np.ndarray) -> float:
 
 def _plan(
     grid: VoxelGrid,
-    start: Sequence[int],
-    goal: Sequence[int],
+    start: IndexLike,
+    goal: IndexLike,
     heuristic_weight: float,
     name: str,
     start_point: Sequence[float] | None,
@@ -211,8 +211,8 @@ def _plan(
 
 def astar(
     grid: VoxelGrid,
-    start: Sequence[int],
-    goal: Sequence[int],
+    start: IndexLike,
+    goal: IndexLike,
     *,
     start_point: Sequence[float] | None = None,
     goal_point: Sequence[float] | None = None,
@@ -241,8 +241,8 @@ def astar(
 
 def dijkstra(
     grid: VoxelGrid,
-    start: Sequence[int],
-    goal: Sequence[int],
+    start: IndexLike,
+    goal: IndexLike,
     *,
     start_point: Sequence[float] | None = None,
     goal_point: Sequence[float] | None = None,

@@ -1,0 +1,5 @@
+import sys
+
+from quadnav.cli import main
+
+sys.exit(main())

@@ -1,0 +1,111 @@
+"""Command-line options generated from a settings dataclass.
+
+Every field of a settings ``@dataclass`` becomes ``--field-name`` with the field's
+default and the first line of its docstring-style comment as help, so that the
+CLI and the Python API cannot drift apart.
+
+The field's help text comes from ``metadata={"help": ...}`` on the field.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import types
+import typing
+from typing import Any, TypeVar, Union, get_args, get_origin
+
+from quadnav.errors import QuadnavError
+
+__all__ = ["add_dataclass_arguments", "dataclass_from_args", "finite_float", "positive_int"]
+
+T = TypeVar("T")
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def _bool(text: str) -> bool:
+    lowered = text.lower()
+    if lowered in ("1", "true", "yes", "on"):
+        return True
+    if lowered in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+
+
+def _unwrap_optional(tp: Any) -> tuple[Any, bool]:
+    if get_origin(tp) in (Union, types.UnionType):
+        args = [a for a in get_args(tp) if a is not type(None)]
+        if len(args) == 1:
+            return args[0], True
+    return tp, False
+
+
+def add_dataclass_arguments(
+    parser: argparse.ArgumentParser, cls: type, *, exclude: tuple[str, ...] = ()
+) -> None:
+    """Add ``--name`` options for each field of dataclass ``cls`` (defaults: None = keep).
+
+    Options default to ``None`` so that :func:`dataclass_from_args` can tell which
+    ones the user set and apply them over a preset.
+    """
+    hints = typing.get_type_hints(cls)
+    group = parser.add_argument_group(f"{cls.__name__} fields")
+    for field in dataclasses.fields(cls):
+        if field.name in exclude or not field.init:
+            continue
+        tp, _ = _unwrap_optional(hints[field.name])
+        default = field.default if field.default is not dataclasses.MISSING else None
+        help_text = field.metadata.get("help", "")
+        kwargs: dict[str, Any] = {"default": None, "dest": f"opt_{field.name}"}
+        literal = get_origin(tp) is typing.Literal
+        if literal:
+            kwargs["choices"] = list(get_args(tp))
+            kwargs["type"] = type(get_args(tp)[0])
+        elif tp is bool:
+            kwargs["type"] = _bool
+            kwargs["metavar"] = "BOOL"
+        elif tp is float:
+            kwargs["type"] = finite_float
+        elif tp is int:
+            kwargs["type"] = int
+        elif tp is str:
+            kwargs["type"] = str
+        else:
+            continue  # composite fields are not exposed on the command line
+        kwargs["help"] = f"{help_text} (default: {default})".strip()
+        group.add_argument(f"--{field.name.replace('_', '-')}", **kwargs)
+
+
+def dataclass_from_args(base: T, args: argparse.Namespace) -> T:
+    """``base`` (a dataclass instance, e.g. a preset) with the options the user set."""
+    changes = {
+        f.name: getattr(args, f"opt_{f.name}")
+        for f in dataclasses.fields(base)  # type: ignore[arg-type]
+        if getattr(args, f"opt_{f.name}", None) is not None
+    }
+    try:
+        return dataclasses.replace(base, **changes)  # type: ignore[type-var]
+    except (TypeError, ValueError) as exc:
+        raise QuadnavError(str(exc)) from None

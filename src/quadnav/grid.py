@@ -166,13 +166,11 @@ class VoxelGrid:
     def check_free_point(self, point: Sequence[float], what: str) -> tuple[int, int, int]:
         """Voxel of a metric point, raising :class:`InvalidPointError` as :meth:`check_free`."""
         idx = self.point_to_index(point)
+        shown = np.round(np.asarray(point, dtype=float), 3).tolist()
         if not self.in_bounds(idx):
-            raise InvalidPointError(
-                f"{what} {list(np.round(point, 3))} m lies outside the grid"
-            )
+            raise InvalidPointError(f"{what} {shown} m lies outside the grid")
         if self.occupied[tuple(idx)]:
             raise InvalidPointError(
-                f"{what} {list(np.round(np.asarray(point, float), 3))} m lies inside an obstacle "
-                f"inflated by {self.margin} m"
+                f"{what} {shown} m lies inside an obstacle inflated by {self.margin} m"
             )
         return (int(idx[0]), int(idx[1]), int(idx[2]))

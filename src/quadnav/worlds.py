@@ -280,6 +280,12 @@ def random_block(
         )
     rng = np.random.default_rng(seed)
     separation = 2 * math.sqrt(2 * block_width**2) + 2 * robot_radius + 2 * margin
+    most = _max_separated_points(size[0] - block_width, size[1] - block_width, separation)
+    if num_blocks > most:
+        raise InfeasibleWorldError(
+            f"{num_blocks} blocks cannot be placed: centres {separation:.3g} m apart fit at most "
+            f"{most} blocks in bounds {list(bounds)}"
+        )
 
     for _ in range(max_tries):
         centres = _place_centres(rng, lo, hi, block_width, num_blocks, separation, max_tries)
@@ -306,6 +312,12 @@ def random_block(
         f"{separation:.3g} m apart) with a connected start and goal in bounds {list(bounds)} "
         f"within {max_tries} tries"
     )
+
+
+def _max_separated_points(width: float, depth: float, separation: float) -> int:
+    """Groemer's bound on how many points ``separation`` apart fit in a rectangle."""
+    area_term = 2 * width * depth / (math.sqrt(3) * separation**2)
+    return int(area_term + (width + depth) / separation + 1)
 
 
 def _place_centres(

@@ -1,0 +1,58 @@
+"""Independent reference implementations used by the tests (slow, obvious, loop-based)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import networkx as nx
+import numpy as np
+
+from quadnav.worlds import World
+
+OFFSETS = [o for o in itertools.product((-1, 0, 1), repeat=3) if o != (0, 0, 0)]
+
+
+def grid_graph(occupied: np.ndarray) -> nx.Graph:
+    """The 26-connected graph of the free voxels, edge weight = step length."""
+    graph = nx.Graph()
+    shape = occupied.shape
+    for index in zip(*np.nonzero(~occupied), strict=True):
+        graph.add_node(tuple(int(i) for i in index))
+    for node in list(graph.nodes):
+        for off in OFFSETS:
+            nb = (node[0] + off[0], node[1] + off[1], node[2] + off[2])
+            if all(0 <= nb[k] < shape[k] for k in range(3)) and not occupied[nb]:
+                graph.add_edge(node, nb, weight=math.sqrt(sum(o * o for o in off)))
+    return graph
+
+
+def naive_occupancy(world: World, resolution: float, margin: float) -> np.ndarray:
+    """The box-distance rule, one voxel at a time."""
+    size = world.upper - world.lower
+    shape = tuple(math.ceil(s / resolution - 1e-9) for s in size)
+    occupied = np.zeros(shape, dtype=bool)
+    for index in itertools.product(*(range(n) for n in shape)):
+        vlo = world.lower + np.array(index) * resolution
+        vhi = vlo + resolution
+        for block in world.blocks:
+            gap = np.maximum(0.0, np.maximum(block.lower - vhi, vlo - block.upper))
+            if math.sqrt(float(gap @ gap)) <= margin + 1e-9:
+                occupied[index] = True
+                break
+    return occupied
+
+
+def naive_rays(occupied: np.ndarray, index: tuple[int, int, int], directions: np.ndarray,
+               max_range: int) -> list[int]:
+    """March each ray one voxel at a time."""
+    readings = []
+    for direction in directions:
+        reading = 0
+        for step in range(1, max_range + 1):
+            p = np.array(index) + step * direction
+            if np.any(p < 0) or np.any(p >= occupied.shape) or occupied[tuple(p)]:
+                reading = step
+                break
+        readings.append(reading)
+    return readings

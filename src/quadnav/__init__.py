@@ -8,6 +8,7 @@ The pipeline, one module per stage: :mod:`quadnav.worlds` → :mod:`quadnav.grid
 
 from importlib.metadata import PackageNotFoundError, version
 
+import quadnav.envs  # noqa: F401  (registers the Gymnasium ids; the env classes load lazily)
 from quadnav.errors import (
     InfeasibleWorldError,
     InvalidPointError,

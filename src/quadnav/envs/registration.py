@@ -1,0 +1,50 @@
+"""The registered Gymnasium ids of quadnav (versioned, namespace ``quadnav``).
+
+Registration only records entry-point strings, so it imports neither the env
+classes nor matplotlib; :func:`register_envs` is idempotent.
+
+>>> import gymnasium
+>>> register_envs()
+>>> "quadnav/PaperMap-v0" in gymnasium.registry
+True
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["ENV_IDS", "register_envs"]
+
+_ENTRY_POINT = "quadnav.envs.navigation_env:QuadnavEnv"
+_VECTOR_ENTRY_POINT = "quadnav.envs.batched:QuadnavVectorEnv"
+
+ENV_IDS: dict[str, dict[str, Any]] = {
+    "quadnav/PaperMap-v0": {"world": "paper", "observation": "paper", "collision": "end"},
+    "quadnav/PaperMapPersistent-v0": {
+        "world": "paper", "observation": "paper", "collision": "stay",
+    },
+    "quadnav/RandomBlocks-v0": {"world": "random", "size": "paper", "observation": "egocentric"},
+    "quadnav/RandomBlocksMedium-v0": {
+        "world": "random", "size": "medium", "observation": "egocentric",
+    },
+    "quadnav/RandomBlocksLarge-v0": {
+        "world": "random", "size": "large", "observation": "egocentric",
+    },
+}
+"""Each registered id and the :class:`~quadnav.envs.QuadnavEnv` arguments it fixes."""
+
+
+def register_envs() -> None:
+    """Register every id of :data:`ENV_IDS` with Gymnasium (again is a no-op)."""
+    import gymnasium
+
+    for env_id, kwargs in ENV_IDS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point=_ENTRY_POINT,
+            # The batched env needs one fixed world shared by all its copies.
+            vector_entry_point=None if kwargs["world"] == "random" else _VECTOR_ENTRY_POINT,
+            kwargs=dict(kwargs),
+        )

@@ -23,12 +23,14 @@ ENV_IDS: dict[str, dict[str, Any]] = {
     "quadnav/PaperMapPersistent-v0": {
         "world": "paper", "observation": "paper", "collision": "stay",
     },
-    "quadnav/RandomBlocks-v0": {"world": "random", "size": "paper", "observation": "egocentric"},
+    "quadnav/RandomBlocks-v0": {
+        "world": "random", "size": "paper", "observation": "egocentric", "collision": "end",
+    },
     "quadnav/RandomBlocksMedium-v0": {
-        "world": "random", "size": "medium", "observation": "egocentric",
+        "world": "random", "size": "medium", "observation": "egocentric", "collision": "end",
     },
     "quadnav/RandomBlocksLarge-v0": {
-        "world": "random", "size": "large", "observation": "egocentric",
+        "world": "random", "size": "large", "observation": "egocentric", "collision": "end",
     },
 }
 """Each registered id and the :class:`~quadnav.envs.QuadnavEnv` arguments it fixes."""

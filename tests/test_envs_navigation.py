@@ -1,0 +1,248 @@
+"""QuadnavEnv against NavigationTask (the oracle of moves, collisions and rewards)."""
+
+from __future__ import annotations
+
+import itertools
+
+import gymnasium
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadnav.envs import EnvArgumentError, QuadnavEnv
+from quadnav.grid import ACTIONS, NULL_ACTION, action_set
+from quadnav.navigation import NavigationTask
+from quadnav.planners import astar
+from quadnav.sensing import RAY_DIRECTIONS
+from quadnav.worlds import Block, World, paper_world
+
+ACTION_OF_OFFSET = {tuple(int(c) for c in offset): a for a, offset in enumerate(ACTIONS)}
+
+
+def free_voxels(task: NavigationTask) -> np.ndarray:
+    return np.argwhere(~task.grid.occupied)
+
+
+def test_paper_observation_is_navigation_task_observe_at_every_voxel() -> None:
+    env = QuadnavEnv()
+    env.reset(seed=0)
+    table, task = env._table, env.task
+    assert table is not None
+    table.fill_all()
+    for index in free_voxels(task):
+        np.testing.assert_array_equal(table.obs[table.flat(index)], task.observe(index))
+        assert env.observation_space.contains(table.obs[table.flat(index)])
+
+
+def test_egocentric_observation_by_hand() -> None:
+    env = QuadnavEnv(observation="egocentric")
+    obs, _ = env.reset(seed=0)
+    # Start (2, 2, 2) on the 20×16×8 grid, goal (16, 8, 6), range 20.
+    rays = [18, 3, 1, 3, 6, 3, 1, 1, 3, 3, 1, 1, 3, 3]
+    expected = [2 / 19, 2 / 15, 2 / 7, *[r / 21 for r in rays], 14 / 19, 6 / 15, 4 / 7]
+    np.testing.assert_allclose(obs, np.array(expected, dtype=np.float32), rtol=1e-6)
+    assert env.observation_space.contains(obs)
+
+
+def test_every_transition_matches_navigation_task_step() -> None:
+    env = QuadnavEnv(collision="stay")
+    task = env.task
+    for index in free_voxels(task)[::7]:
+        for action in range(27):
+            env.reset(seed=0)
+            env._flat = env._tables().flat(index)
+            env._tables().fill(env._flat)
+            obs, reward, terminated, _, info = env.step(action)
+            outcome = task.step(index, action)
+            assert tuple(obs[:3].astype(int)) == outcome.next_index
+            assert info["collided"] == outcome.collided
+            assert terminated == outcome.reached_goal
+            if outcome.collided:
+                assert reward == -100.0
+            elif outcome.reached_goal:
+                assert reward == 100.0
+            else:
+                assert reward == pytest.approx(outcome.reward, abs=1e-12)
+
+
+def test_following_the_astar_path_reaches_the_goal_with_the_goal_reward() -> None:
+    env = QuadnavEnv()
+    env.reset(seed=0)
+    task = env.task
+    path = astar(task.grid, task.start, task.goal).voxel_path
+    total, expected = 0.0, 100.0
+    for here, there in itertools.pairwise(path):
+        offset = tuple(int(c) for c in np.asarray(there) - np.asarray(here))
+        obs, reward, terminated, truncated, info = env.step(ACTION_OF_OFFSET[offset])
+        total += float(reward)
+        if tuple(there) != task.goal:
+            expected += task.step(here, ACTION_OF_OFFSET[offset]).reward
+        assert not truncated and info["collided"] is False
+    assert terminated and info["is_success"] and float(reward) == 100.0
+    assert total == pytest.approx(expected, abs=1e-9)
+    assert tuple(obs[:3].astype(int)) == task.goal
+    np.testing.assert_array_equal(env.path, np.asarray(path))
+
+
+def test_collision_ends_the_standard_episode() -> None:
+    env = QuadnavEnv()
+    obs0, _ = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(26)  # (+1, +1, +1) into the first pillar
+    assert (reward, terminated, truncated, info["collided"]) == (-100.0, True, False, True)
+    np.testing.assert_array_equal(obs, obs0)
+
+
+def test_persistent_collision_stays_and_masks_the_action_until_the_robot_moves() -> None:
+    env = QuadnavEnv(collision="stay")
+    obs0, info0 = env.reset(seed=0)
+    # (+1, +1, 0) is a face diagonal: no ray sees it, so only the collision reveals it.
+    face = ACTION_OF_OFFSET[(1, 1, 0)]
+    assert info0["action_mask"][face] == 1
+    obs, reward, terminated, _, info = env.step(face)
+    assert (reward, terminated, info["collided"]) == (-100.0, False, True)
+    np.testing.assert_array_equal(obs, obs0)
+    assert info["action_mask"][face] == 0
+    expected = info0["action_mask"].copy()
+    expected[face] = 0
+    np.testing.assert_array_equal(info["action_mask"], expected)
+    _, _, _, _, info = env.step(NULL_ACTION)  # not a move: the mask is kept
+    assert info["action_mask"][face] == 0
+    _, _, _, _, info = env.step(ACTION_OF_OFFSET[(0, -1, 0)])
+    assert env.voxel == (2, 1, 2)
+    assert env.task.step((2, 1, 2), face).collided is False
+    assert info["action_mask"][face] == 1
+
+
+def test_sensed_mask_is_exactly_the_rays_that_read_one_and_is_sound() -> None:
+    env = QuadnavEnv()
+    env.reset(seed=0)
+    table, task = env._tables(), env.task
+    table.fill_all()
+    for index in free_voxels(task):
+        mask = table.sensed_mask[table.flat(index)]
+        readings = task.sensor.read(index)
+        for a, offset in enumerate(ACTIONS):
+            rays = np.flatnonzero(np.all(RAY_DIRECTIONS == offset, axis=1))
+            known_blocked = rays.size == 1 and readings[rays[0]] == 1
+            assert mask[a] == (0 if known_blocked else 1)
+            if mask[a] == 0:
+                assert task.step(index, a).collided
+
+
+def test_truncation_at_max_steps() -> None:
+    env = QuadnavEnv(max_steps=5)
+    env.reset(seed=0)
+    flags = [env.step(NULL_ACTION)[2:4] for _ in range(5)]
+    assert flags == [(False, False)] * 4 + [(False, True)]
+
+
+def test_default_step_limit_is_the_papers_500() -> None:
+    env = QuadnavEnv(collision="stay")
+    env.reset(seed=0)
+    truncated, steps = False, 0
+    while not truncated:
+        truncated = env.step(NULL_ACTION)[3]
+        steps += 1
+    assert steps == 500
+
+
+def test_without_the_null_action_the_space_has_26_moves_in_order() -> None:
+    env = QuadnavEnv(include_null_action=False)
+    assert env.action_space == gymnasium.spaces.Discrete(26)
+    env.reset(seed=0)
+    moves = action_set(include_null=False)
+    assert len(moves) == 26 and NULL_ACTION not in moves
+    obs, *_ = env.step(21)  # the 22nd move, (+1, 0, 0) once 13 is removed
+    assert tuple(ACTIONS[moves[21]]) == (1, 0, 0)
+    assert obs[:3].tolist() == [3.0, 2.0, 2.0]
+    with pytest.raises(EnvArgumentError, match=r"0\.\.25"):
+        env.step(26)
+
+
+def test_returned_observations_do_not_alias_the_env_state() -> None:
+    env = QuadnavEnv()
+    obs, info = env.reset(seed=0)
+    obs[:] = -1
+    info["action_mask"][:] = 7
+    obs2, info2 = env.reset(seed=0)
+    assert obs2[0] == 2.0 and set(info2["action_mask"].tolist()) <= {0, 1}
+
+
+def test_bad_arguments_name_the_value() -> None:
+    with pytest.raises(EnvArgumentError, match="observation"):
+        QuadnavEnv(observation="pixels")
+    with pytest.raises(EnvArgumentError, match="collision"):
+        QuadnavEnv(collision="bounce")
+    with pytest.raises(EnvArgumentError, match="size"):
+        QuadnavEnv("random", size="huge")
+    with pytest.raises(EnvArgumentError, match="max_steps"):
+        QuadnavEnv(max_steps=0)
+    with pytest.raises(EnvArgumentError, match="render_mode"):
+        QuadnavEnv(render_mode="human")
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        QuadnavEnv("random").step(0)
+    with pytest.raises(EnvArgumentError, match="options"):
+        QuadnavEnv().reset(options={"start": (0, 0, 0)})
+
+
+def test_world_from_a_file_and_from_a_world_object(tmp_path) -> None:
+    world = World(bounds=(0, 2, 0, 1, 0, 1), blocks=(Block((0.75, 1.25, 0, 0.5, 0, 1)),),
+                  start=(0.1, 0.9, 0.5), goal=(1.9, 0.1, 0.5))
+    path = tmp_path / "tiny.json"
+    world.to_file(path)
+    for arg in (world, path, str(path)):
+        env = QuadnavEnv(arg)
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space.shape == (20,)
+        assert env.observation_space.high[:3].tolist() == [7.0, 3.0, 3.0]
+        assert env.task.grid.shape == (8, 4, 4) and obs[:3].tolist() == [0.0, 3.0, 2.0]
+
+
+def rollout(env: gymnasium.Env, seed: int, steps: int) -> list[tuple]:
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    record: list[tuple] = [(obs.tobytes(),)]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        record.append((obs.tobytes(), float(reward), terminated, truncated,
+                       info["action_mask"].tobytes()))
+        if terminated or truncated:
+            obs, _ = env.reset()
+            record.append((obs.tobytes(),))
+    return record
+
+
+@pytest.mark.parametrize("env_id", ["quadnav/RandomBlocks-v0", "quadnav/PaperMapPersistent-v0"])
+def test_two_envs_with_one_seed_give_identical_rollouts(env_id: str) -> None:
+    first = rollout(gymnasium.make(env_id), seed=11, steps=300)
+    second = rollout(gymnasium.make(env_id), seed=11, steps=300)
+    assert first == second
+
+
+def test_random_worlds_come_from_the_reset_seed() -> None:
+    env = QuadnavEnv("random")
+    env.reset(seed=5)
+    world_5 = env.task.world
+    env.reset()
+    assert env.task.world != world_5  # a fresh world every episode
+    env.reset(seed=5)
+    assert env.task.world == world_5
+    env.reset(seed=6)
+    assert env.task.world != world_5
+    assert paper_world().bounds == world_5.bounds
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), kind=st.sampled_from(["paper", "egocentric"]))
+def test_random_world_observations_stay_in_the_space(seed: int, kind: str) -> None:
+    env = QuadnavEnv("random", observation=kind, collision="stay", max_steps=60)
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    truncated = terminated = False
+    while not (truncated or terminated):
+        assert env.observation_space.contains(obs)
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert -100.0 <= float(reward) <= 100.0
+        assert info["action_mask"].dtype == np.int8
+    assert env.observation_space.contains(obs)

@@ -1,6 +1,18 @@
-"""Planners on the voxel grid: A* and Dijkstra with full knowledge of the map."""
+"""Planners on the voxel grid: A* and Dijkstra with full knowledge of the map, and D* Lite
+with the learner's limited perception."""
 
 from quadnav.planners.astar import astar, dijkstra, path_cost, search_occupancy
+from quadnav.planners.dstar_lite import DStarLite, DStarLiteResult, SensorModel, dstar_lite
 from quadnav.planners.result import PlanResult
 
-__all__ = ["PlanResult", "astar", "dijkstra", "path_cost", "search_occupancy"]
+__all__ = [
+    "DStarLite",
+    "DStarLiteResult",
+    "PlanResult",
+    "SensorModel",
+    "astar",
+    "dijkstra",
+    "dstar_lite",
+    "path_cost",
+    "search_occupancy",
+]

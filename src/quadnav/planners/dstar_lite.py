@@ -1,0 +1,344 @@
+"""D* Lite: navigation in unknown terrain with the learner's limited perception.
+
+D* Lite (S. Koenig and M. Likhachev, "D* Lite", AAAI 2002; the optimised
+version of their Fig. 4) under the freespace assumption: the robot starts
+knowing only its sensor's first reading, treats every unknown voxel as free,
+moves one voxel at a time to ``argmin_{s'} c(s_start, s') + g(s')``, learns
+occupancy only from what its sensor returns and, whenever the known map
+changes, repairs ``g`` and ``rhs`` around the newly occupied voxels and runs
+``ComputeShortestPath`` again instead of planning from scratch.
+
+The 26-connected grid, step costs 1, √2, √3 voxels and the Euclidean heuristic
+are those of :func:`~quadnav.planners.astar`. The procedures themselves are
+numba kernels in :mod:`quadnav.planners._dstar_core`; :class:`DStarLite`
+holds their state and :func:`dstar_lite` is the paper's ``Main()``.
+
+Sensors (:class:`SensorModel`):
+
+- ``rays14``: the learner's 14 rays (:meth:`~quadnav.sensing.RaySensor.seen_voxels`)
+  reveal the first occupied voxel along each ray; a move into an unknown
+  occupied voxel (a face diagonal no ray covers) collides, leaves the robot
+  where it is and reveals that voxel.
+- ``sphere``: every voxel within ``R`` voxels (Euclidean) of the robot.
+- ``full``: the whole map from the start (D* Lite is then one backward A*).
+
+>>> from quadnav.grid import VoxelGrid
+>>> from quadnav.worlds import paper_world
+>>> grid = VoxelGrid.from_world(paper_world())
+>>> result = dstar_lite(grid, (2, 2, 2), (16, 8, 6), sensor="rays14")
+>>> result.reached_goal, round(result.cost, 2), round(result.cost_ratio, 3), result.replans
+(True, 20.29, 1.072, 19)
+>>> round(dstar_lite(grid, (2, 2, 2), (16, 8, 6), sensor="full").cost_ratio, 9)
+1.0
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from quadnav.errors import NoPathError, QuadnavError
+from quadnav.grid import IndexLike, VoxelGrid
+from quadnav.planners import _dstar_core as core
+from quadnav.planners.astar import NEIGHBOR_OFFSETS, path_cost, search_occupancy
+from quadnav.planners.dstar_result import DStarLiteResult
+from quadnav.sensing import PAPER_RAY_RANGE, RaySensor
+
+__all__ = ["SENSORS", "DStarLite", "DStarLiteResult", "SensorModel", "dstar_lite"]
+
+SENSORS: tuple[str, ...] = ("rays14", "sphere", "full")
+"""Sensor models by name."""
+
+_OFFSETS = np.ascontiguousarray(NEIGHBOR_OFFSETS, dtype=np.int64)
+_COSTS = np.linalg.norm(_OFFSETS, axis=1)
+
+Voxel = tuple[int, int, int]
+ReplanCallback = Callable[[np.ndarray, Voxel, float], None]
+"""``on_replan(known_occupied, s_start, rhs_start)``, called after every search."""
+
+
+class SensorModel:
+    """What the robot perceives of the true occupancy from a voxel.
+
+    Parameters
+    ----------
+    grid
+        The true occupancy.
+    kind
+        ``"rays14"``, ``"sphere"`` or ``"full"`` (see the module docstring).
+    max_range
+        Ray length or sphere radius ``R`` in voxels (paper: 20); ignored by ``full``.
+    """
+
+    def __init__(self, grid: VoxelGrid, kind: str = "rays14",
+                 max_range: int = PAPER_RAY_RANGE) -> None:
+        if kind not in SENSORS:
+            raise QuadnavError(f"unknown sensor {kind!r}; expected one of {list(SENSORS)}")
+        if not 1 <= int(max_range) <= 255 or int(max_range) != max_range:
+            raise QuadnavError(f"sensor range must be an integer in 1..255 voxels, "
+                               f"got {max_range!r}")
+        self.grid = grid
+        self.kind = kind
+        self.max_range = int(max_range)
+        if kind == "rays14":
+            self._rays = RaySensor(grid, self.max_range)
+        elif kind == "sphere":
+            r = self.max_range
+            axis = np.arange(-r, r + 1)
+            cube = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+            self._ball = cube[(cube**2).sum(axis=1) <= r * r]
+        else:
+            self._all = np.argwhere(grid.occupied).astype(np.int64)
+
+    def occupied_seen(self, index: IndexLike) -> np.ndarray:
+        """``(k, 3)`` int64 indices of the occupied in-grid voxels sensed from ``index``."""
+        if self.kind == "rays14":
+            return self._rays.seen_voxels(index)[1]
+        if self.kind == "full":
+            return self._all
+        cells = np.asarray(index, dtype=np.int64) + self._ball
+        cells = cells[np.all((cells >= 0) & (cells < np.array(self.grid.shape)), axis=1)]
+        return cells[self.grid.occupied[cells[:, 0], cells[:, 1], cells[:, 2]]]
+
+
+class DStarLite:
+    """The state of D* Lite on one grid: ``g``, ``rhs``, ``km``, ``U`` and the known map.
+
+    Vertices ``s_start``, ``s_goal`` and ``s_last`` are flat C-order voxel
+    indices, as in the kernels; :attr:`position` gives ``s_start`` as a voxel.
+    Construction runs ``Initialize()``.
+
+    Parameters
+    ----------
+    shape
+        Voxels per axis of the grid.
+    start, goal
+        Voxel indices of the robot and the goal.
+    """
+
+    def __init__(self, shape: Sequence[int], start: IndexLike, goal: IndexLike) -> None:
+        self.shape = (int(shape[0]), int(shape[1]), int(shape[2]))
+        n = self.shape[0] * self.shape[1] * self.shape[2]
+        self._shape = np.array(self.shape, dtype=np.int64)
+        self.known_occupied = np.zeros(n, dtype=np.bool_)
+        """Flat known occupancy (the robot's map); reshape with :attr:`shape`."""
+        self.g = np.empty(n)
+        self.rhs = np.empty(n)
+        self.km = 0.0
+        self.s_start = self._flat(start)
+        self.s_goal = self._flat(goal)
+        self.s_last = self.s_start
+        self._in_u = np.zeros(n, dtype=np.bool_)
+        self._kk1 = np.empty(n)
+        self._kk2 = np.empty(n)
+        capacity = core.heap_capacity(n)
+        self._hk1 = np.empty(capacity)
+        self._hk2 = np.empty(capacity)
+        self._hn = np.empty(capacity, dtype=np.int64)
+        self._hsize = np.zeros(1, dtype=np.int64)
+        core.initialize(self.g, self.rhs, self._in_u, self._kk1, self._kk2, self._hk1,
+                        self._hk2, self._hn, self._hsize, self.s_start, self.s_goal,
+                        self._shape)
+
+    def _flat(self, index: IndexLike) -> int:
+        x, y, z = (int(v) for v in index)
+        if not (0 <= x < self.shape[0] and 0 <= y < self.shape[1] and 0 <= z < self.shape[2]):
+            raise QuadnavError(f"voxel {[x, y, z]} lies outside the grid {list(self.shape)}")
+        return (x * self.shape[1] + y) * self.shape[2] + z
+
+    def voxel(self, s: int) -> Voxel:
+        """The voxel index of flat vertex ``s``."""
+        yz = self.shape[1] * self.shape[2]
+        return (s // yz, (s // self.shape[2]) % self.shape[1], s % self.shape[2])
+
+    @property
+    def position(self) -> Voxel:
+        """``s_start`` as a voxel index."""
+        return self.voxel(self.s_start)
+
+    @property
+    def rhs_start(self) -> float:
+        """``rhs(s_start)``: the robot's cost to the goal on the known map, voxels.
+
+        After ComputeShortestPath of the optimised version ``g(s_start)`` may still
+        be ∞ (the loop stops once ``s_start`` is not underconsistent), so the paper
+        tests ``rhs(s_start) = ∞`` for "no known path"; so does this class.
+        """
+        return float(self.rhs[self.s_start])
+
+    def learn_occupied(self, voxels: np.ndarray) -> int:
+        """Add ``(k, 3)`` in-grid occupied voxels to the known map and repair around them.
+
+        When any is new: ``km += h(s_last, s_start)``, ``s_last = s_start``, and every
+        changed edge updates its vertices (the paper's Main()). Returns the number
+        of voxels that were not known before. Call :meth:`compute_shortest_path` next.
+        """
+        cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
+        learned, self.km = core.update_changed_vertices(
+            cells, self.known_occupied, self.g, self.rhs, self._in_u, self._kk1, self._kk2,
+            self._hk1, self._hk2, self._hn, self._hsize, self.s_start, self.s_last,
+            self.s_goal, self.km, self._shape, _OFFSETS, _COSTS,
+        )
+        if learned:
+            self.s_last = self.s_start
+        return int(learned)
+
+    def compute_shortest_path(self) -> int:
+        """ComputeShortestPath(); returns the number of vertices expanded."""
+        return int(core.compute_shortest_path(
+            self.known_occupied, self.g, self.rhs, self._in_u, self._kk1, self._kk2,
+            self._hk1, self._hk2, self._hn, self._hsize, self.s_start, self.s_goal,
+            self.km, self._shape, _OFFSETS, _COSTS,
+        ))
+
+    def next_voxel(self) -> Voxel | None:
+        """``argmin_{s'} c(s_start, s') + g(s')`` (first in offset order on ties), or
+        None when ``rhs(s_start) = ∞``: no path on the known map."""
+        if not math.isfinite(self.rhs_start):
+            return None
+        s = core.argmin_successor(self.s_start, self.known_occupied, self.g, self._shape,
+                                  _OFFSETS, _COSTS)
+        return None if s < 0 else self.voxel(int(s))
+
+    def move_to(self, voxel: IndexLike) -> None:
+        """Move the robot: ``s_start`` becomes ``voxel``."""
+        self.s_start = self._flat(voxel)
+
+
+def dstar_lite(
+    grid: VoxelGrid,
+    start: IndexLike,
+    goal: IndexLike,
+    *,
+    sensor: str = "rays14",
+    sensor_range: int = PAPER_RAY_RANGE,
+    start_point: Sequence[float] | None = None,
+    goal_point: Sequence[float] | None = None,
+    max_steps: int | None = None,
+    on_replan: ReplanCallback | None = None,
+) -> DStarLiteResult:
+    """Navigate from ``start`` to ``goal`` by D* Lite, sensing ``grid`` as it goes.
+
+    Parameters
+    ----------
+    grid
+        The true occupancy, read only through the sensor (and by the final A*
+        that measures the optimal cost).
+    start, goal
+        Voxel indices ``(i, j, k)``.
+    sensor, sensor_range
+        Sensor model (``"rays14"``, ``"sphere"``, ``"full"``) and its range ``R``
+        in voxels (paper: 20).
+    start_point, goal_point
+        Optional metric points for the two ends of the metric path (m).
+    max_steps
+        Give up after this many move attempts (moves and collisions); the result
+        then has ``reached_goal=False``. None: no limit (D* Lite terminates on a
+        finite grid).
+    on_replan
+        Called as ``on_replan(known_occupied, s_start, rhs_start)`` after the first
+        search and after every replan; not timed. ``known_occupied`` is the
+        robot's ``(nx, ny, nz)`` map, a view that changes as the robot learns.
+
+    Raises
+    ------
+    InvalidPointError
+        If start or goal lies outside the grid or in an occupied voxel.
+    NoPathError
+        When the robot learns that the goal is unreachable: ``rhs(s_start) = ∞``.
+    QuadnavError
+        On an unknown sensor or a range outside 1..255.
+    """
+    s = grid.check_free(start, "start")
+    t = grid.check_free(goal, "goal")
+    if max_steps is not None and max_steps < 0:
+        raise QuadnavError(f"max_steps must be >= 0, got {max_steps!r}")
+    model = SensorModel(grid, sensor, sensor_range)
+    began = time.perf_counter()
+    planner = DStarLite(grid.shape, s, t)
+    planning_s = time.perf_counter() - began
+    known_view = planner.known_occupied.reshape(grid.shape)  # a view: it follows the map
+    expanded = 0
+
+    def replan(seen: np.ndarray) -> float:
+        # Map change -> edge repair + ComputeShortestPath; returns the time spent, s.
+        nonlocal expanded
+        tic = time.perf_counter()
+        planner.learn_occupied(seen)
+        expanded += planner.compute_shortest_path()
+        elapsed = time.perf_counter() - tic
+        if on_replan is not None:
+            on_replan(known_view, planner.position, planner.rhs_start)
+        return elapsed
+
+    planning_s += replan(model.occupied_seen(s))  # the first reading and the first search
+    path = [s]
+    replans = collisions = attempts = 0
+    while planner.s_start != planner.s_goal:
+        if max_steps is not None and attempts >= max_steps:
+            break
+        tic = time.perf_counter()
+        target = planner.next_voxel()
+        planning_s += time.perf_counter() - tic
+        if target is None:
+            raise NoPathError(
+                f"D* Lite: the goal voxel {list(t)} is unreachable from voxel "
+                f"{list(path[-1])}: rhs(s_start) = inf after {len(path) - 1} moves, "
+                f"{collisions} collisions and {int(known_view.sum())} occupied voxels sensed"
+            )
+        attempts += 1
+        if grid.occupied[target]:
+            # Only an unknown voxel can be chosen, so this is a collision: the robot
+            # stays and learns the voxel it bumped into.
+            collisions += 1
+            seen = np.array([target], dtype=np.int64)
+        else:
+            planner.move_to(target)
+            path.append(target)
+            seen = model.occupied_seen(target)
+            seen = seen[~known_view[seen[:, 0], seen[:, 1], seen[:, 2]]]
+        if len(seen):
+            planning_s += replan(seen)
+            replans += 1
+
+    voxel_path = np.array(path, dtype=np.int64)
+    metric = grid.index_to_point(voxel_path)
+    if start_point is not None:
+        metric[0] = start_point
+    reached = planner.s_start == planner.s_goal
+    if goal_point is not None and reached:
+        metric[-1] = goal_point
+    optimal_path, optimal_cost, _ = search_occupancy(grid.occupied, s, t)
+    optimal_metric = grid.index_to_point(optimal_path)
+    if len(optimal_metric):
+        if start_point is not None:
+            optimal_metric[0] = start_point
+        if goal_point is not None:
+            optimal_metric[-1] = goal_point
+    cost = path_cost(voxel_path)
+    if not math.isfinite(optimal_cost):
+        ratio = math.nan  # only when max_steps stopped the robot before it learned that
+    elif optimal_cost == 0.0:
+        ratio = 1.0
+    else:
+        ratio = cost / optimal_cost
+    return DStarLiteResult(
+        voxel_path=voxel_path,
+        metric_path=metric,
+        cost=cost,
+        cost_m=float(np.linalg.norm(np.diff(metric, axis=0), axis=1).sum()),
+        optimal_cost=float(optimal_cost),
+        cost_ratio=float(ratio),
+        optimal_voxel_path=optimal_path,
+        optimal_metric_path=optimal_metric,
+        replans=replans,
+        collisions=collisions,
+        nodes_expanded=expanded,
+        time_s=planning_s,
+        reached_goal=reached,
+        sensor=sensor,
+        sensor_range=model.max_range,
+    )

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from oracles import grid_graph
-from quadnav.errors import InvalidPointError, NoPathError
+from quadnav.errors import InvalidPointError, NoPathError, QuadnavError
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar, dijkstra, path_cost, search_occupancy
 from quadnav.worlds import World
@@ -86,12 +86,25 @@ def test_cost_equals_networkx_and_dijkstra(occupied, data):
         return
     a = astar(_grid(occupied), start, goal)
     d = dijkstra(_grid(occupied), start, goal)
+    o = astar(_grid(occupied), start, goal, heuristic="octile")
     assert a.cost == pytest.approx(expected, abs=1e-9)
     assert d.cost == pytest.approx(expected, abs=1e-9)
+    assert o.cost == pytest.approx(expected, abs=1e-9)
+    assert o.nodes_expanded <= d.nodes_expanded
     assert path_cost(a.voxel_path) == pytest.approx(a.cost)
     steps = np.abs(np.diff(a.voxel_path, axis=0))
     assert steps.max(initial=1) == 1 and (steps.sum(axis=1) > 0).all()
     assert not occupied[tuple(a.voxel_path.T)].any()
+
+
+def test_octile_heuristic_is_exact_on_an_empty_grid():
+    grid = _grid(np.zeros((9, 7, 5)))
+    result = astar(grid, (0, 0, 0), (8, 6, 4), heuristic="octile")
+    assert result.cost == pytest.approx(4 * math.sqrt(3) + 2 * math.sqrt(2) + 2)
+    # With an exact heuristic and ties to the deeper node, only the path is expanded.
+    assert result.nodes_expanded == len(result.voxel_path)
+    with pytest.raises(QuadnavError, match="unknown heuristic 'manhattan'"):
+        astar(grid, (0, 0, 0), (1, 1, 1), heuristic="manhattan")
 
 
 def test_start_equals_goal():

@@ -98,14 +98,23 @@ class VoxelGrid:
         voxel_lo = [lower[k] + resolution * np.arange(shape[k]) for k in range(3)]
         margin_sq = margin * margin
         for block in world.blocks:
+            # Only the voxels of the block's box grown by the margin (and one voxel for
+            # rounding) can be within the margin: work on that window alone.
+            first = np.maximum(
+                np.floor((block.lower - margin - lower) / resolution).astype(int) - 1, 0)
+            last = np.minimum(
+                np.ceil((block.upper + margin - lower) / resolution).astype(int) + 1, shape)
             gaps = [
-                np.maximum(0.0, np.maximum(block.lower[k] - (voxel_lo[k] + resolution),
-                                           voxel_lo[k] - block.upper[k])) ** 2
+                np.maximum(0.0, np.maximum(
+                    block.lower[k] - (voxel_lo[k][first[k]:last[k]] + resolution),
+                    voxel_lo[k][first[k]:last[k]] - block.upper[k])) ** 2
                 for k in range(3)
             ]
             dist_sq = gaps[0][:, None, None] + gaps[1][None, :, None] + gaps[2][None, None, :]
             # The tolerance keeps touching voxels occupied despite rounding of the gaps.
-            occupied |= dist_sq <= margin_sq + 1e-12
+            occupied[first[0]:last[0], first[1]:last[1], first[2]:last[2]] |= (
+                dist_sq <= margin_sq + 1e-12
+            )
         return cls(occupied=occupied, origin=lower.copy(), resolution=float(resolution),
                    margin=float(margin))
 

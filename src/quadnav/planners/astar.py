@@ -5,7 +5,7 @@ is consistent for step costs 1, √2 and √3, so the first expansion of the goa
 optimal. Dijkstra is the same search with a zero heuristic. The search runs in a
 numba-compiled kernel over flat voxel indices with a binary heap and lazy
 deletion; ties in ``f`` go to the larger ``g`` (deeper node), which expands fewer
-voxels on open maps.
+voxels on open maps. The 3D octile distance is offered as a tighter heuristic.
 
 >>> from quadnav.grid import VoxelGrid
 >>> from quadnav.worlds import paper_world
@@ -23,11 +23,11 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from quadnav.errors import NoPathError
+from quadnav.errors import NoPathError, QuadnavError
 from quadnav.grid import ACTIONS, NULL_ACTION, IndexLike, VoxelGrid
 from quadnav.planners.result import PlanResult
 
-__all__ = ["NEIGHBOR_OFFSETS", "astar", "dijkstra", "path_cost", "search_occupancy"]
+__all__ = ["HEURISTICS", "NEIGHBOR_OFFSETS", "astar", "dijkstra", "path_cost", "search_occupancy"]
 
 NEIGHBOR_OFFSETS: np.ndarray = np.ascontiguousarray(np.delete(ACTIONS, NULL_ACTION, axis=0))
 """The 26 moves of the grid graph (every action except the null move)."""
@@ -35,16 +35,65 @@ NEIGHBOR_OFFSETS.setflags(write=False)
 _NEIGHBOR_COSTS = np.linalg.norm(NEIGHBOR_OFFSETS, axis=1)
 
 
-@numba.njit(cache=True, inline="always")
-def _heap_less(fk: np.ndarray, gk: np.ndarray, a: int, b: int) -> bool:
-    return fk[a] < fk[b] or (fk[a] == fk[b] and gk[a] > gk[b])
+# Ties in f go to the larger g: the heap key is f − TIE_BREAK·g, a shift far below
+# the smallest difference between two distinct path costs on the grid.
+TIE_BREAK = 1e-9
+
+
+@numba.njit(cache=True)
+def _heap_push(keys: np.ndarray, nodes: np.ndarray, size: int, key: float, node: int) -> None:
+    i = size
+    while i > 0:  # sift the hole up
+        up = (i - 1) >> 1
+        if keys[up] <= key:
+            break
+        keys[i] = keys[up]
+        nodes[i] = nodes[up]
+        i = up
+    keys[i] = key
+    nodes[i] = node
+
+
+@numba.njit(cache=True)
+def _heap_pop_last_into_root(keys: np.ndarray, nodes: np.ndarray, size: int) -> None:
+    """Remove the root of a heap of ``size + 1`` entries, leaving ``size``."""
+    key, node = keys[size], nodes[size]
+    i = 0
+    while True:  # sift the hole down
+        child = 2 * i + 1
+        if child >= size:
+            break
+        if child + 1 < size and keys[child + 1] < keys[child]:
+            child += 1
+        if keys[child] >= key:
+            break
+        keys[i] = keys[child]
+        nodes[i] = nodes[child]
+        i = child
+    keys[i] = key
+    nodes[i] = node
+
+
+OPEN, BLOCKED, CLOSED = 0, 1, 2
+SQRT2_MINUS_1 = math.sqrt(2.0) - 1.0
+SQRT3_MINUS_SQRT2 = math.sqrt(3.0) - math.sqrt(2.0)
+HEURISTICS = {"euclidean": 0, "octile": 1}
+"""Heuristics by name: the paper's Euclidean distance, or the 3D octile distance (the exact
+shortest-path length on an empty 26-connected grid; tighter, still consistent)."""
 
 
 @numba.njit(cache=True, inline="always")
-def _heap_swap(fk: np.ndarray, gk: np.ndarray, nodes: np.ndarray, a: int, b: int) -> None:
-    fk[a], fk[b] = fk[b], fk[a]
-    gk[a], gk[b] = gk[b], gk[a]
-    nodes[a], nodes[b] = nodes[b], nodes[a]
+def _heuristic(dx: int, dy: int, dz: int, kind: int) -> float:
+    if kind == 0:
+        return math.sqrt(dx * dx + dy * dy + dz * dz)
+    a, b, c = abs(dx), abs(dy), abs(dz)
+    if a < b:
+        a, b = b, a
+    if b < c:
+        b, c = c, b
+    if a < b:
+        a, b = b, a
+    return a + SQRT2_MINUS_1 * b + SQRT3_MINUS_SQRT2 * c
 
 
 @numba.njit(cache=True)
@@ -53,104 +102,94 @@ def _search_kernel(
     start: int,
     goal: int,
     heuristic_weight: float,
+    heuristic_kind: int,
     offsets: np.ndarray,
     costs: np.ndarray,
 ) -> tuple[np.ndarray, float, int]:
     nx, ny, nz = occupied.shape
-    n = nx * ny * nz
-    occ = occupied.ravel()
+    # Search on a copy padded with one layer of occupied voxels: neighbours then need
+    # no bounds checks, and a move is one addition of a flat offset. One byte per voxel
+    # says BLOCKED or CLOSED, so the inner loop tests a neighbour with a single load.
+    px, py, pz = nx + 2, ny + 2, nz + 2
+    state = np.full(px * py * pz, BLOCKED, dtype=np.uint8)
+    for i in range(nx):
+        for j in range(ny):
+            base = ((i + 1) * py + j + 1) * pz + 1
+            for k in range(nz):
+                state[base + k] = BLOCKED if occupied[i, j, k] else OPEN
+    n_off = offsets.shape[0]
+    flat_offsets = np.empty(n_off, dtype=np.int32)
+    for k in range(n_off):
+        flat_offsets[k] = (offsets[k, 0] * py + offsets[k, 1]) * pz + offsets[k, 2]
+
+    def pad(node: int) -> int:
+        return ((node // (ny * nz) + 1) * py + (node // nz) % ny + 1) * pz + node % nz + 1
+
+    s, t = pad(start), pad(goal)
+    n = px * py * pz
     g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
-    closed = np.zeros(n, dtype=np.bool_)
-    gx, gy, gz = goal // (ny * nz), (goal // nz) % ny, goal % nz
+    parent = np.empty(n, dtype=np.int32)  # read only where g is finite
+    gx, gy, gz = t // (py * pz), (t // pz) % py, t % pz
 
     capacity = 1024
-    fk = np.empty(capacity)
-    gk = np.empty(capacity)
-    nodes = np.empty(capacity, dtype=np.int64)
-    size = 0
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, dtype=np.int32)
 
-    g[start] = 0.0
-    sx, sy, sz = start // (ny * nz), (start // nz) % ny, start % nz
-    fk[0] = heuristic_weight * math.sqrt((sx - gx) ** 2 + (sy - gy) ** 2 + (sz - gz) ** 2)
-    gk[0] = 0.0
-    nodes[0] = start
+    g[s] = 0.0
+    sx, sy, sz = s // (py * pz), (s // pz) % py, s % pz
+    keys[0] = heuristic_weight * _heuristic(sx - gx, sy - gy, sz - gz, heuristic_kind)
+    nodes[0] = s
     size = 1
     expanded = 0
-    n_off = offsets.shape[0]
 
     while size > 0:
-        # Pop the minimum.
         node = nodes[0]
-        g_node = gk[0]
         size -= 1
-        if size > 0:
-            fk[0], gk[0], nodes[0] = fk[size], gk[size], nodes[size]
-            i = 0
-            while True:
-                left = 2 * i + 1
-                if left >= size:
-                    break
-                best = left
-                if left + 1 < size and _heap_less(fk, gk, left + 1, left):
-                    best = left + 1
-                if _heap_less(fk, gk, best, i):
-                    _heap_swap(fk, gk, nodes, best, i)
-                    i = best
-                else:
-                    break
-        if closed[node] or g_node > g[node]:
+        _heap_pop_last_into_root(keys, nodes, size)
+        if state[node] == CLOSED:
             continue  # a stale entry (lazy deletion)
-        closed[node] = True
+        state[node] = CLOSED
         expanded += 1
-        if node == goal:
+        if node == t:
             break
-        x, y, z = node // (ny * nz), (node // nz) % ny, node % nz
+        g_node = g[node]
+        x, y, z = node // (py * pz), (node // pz) % py, node % pz
         for k in range(n_off):
-            ax, ay, az = x + offsets[k, 0], y + offsets[k, 1], z + offsets[k, 2]
-            if ax < 0 or ay < 0 or az < 0 or ax >= nx or ay >= ny or az >= nz:
-                continue
-            nb = (ax * ny + ay) * nz + az
-            if occ[nb] or closed[nb]:
+            nb = node + flat_offsets[k]
+            if state[nb] != OPEN:
                 continue
             g_new = g_node + costs[k]
             if g_new < g[nb]:
                 g[nb] = g_new
                 parent[nb] = node
-                h = heuristic_weight * math.sqrt((ax - gx) ** 2 + (ay - gy) ** 2 + (az - gz) ** 2)
+                h = heuristic_weight * _heuristic(
+                    x + offsets[k, 0] - gx, y + offsets[k, 1] - gy, z + offsets[k, 2] - gz,
+                    heuristic_kind,
+                )
                 if size == capacity:
                     capacity *= 2
-                    fk2 = np.empty(capacity)
-                    gk2 = np.empty(capacity)
-                    nodes2 = np.empty(capacity, dtype=np.int64)
-                    fk2[:size] = fk[:size]
-                    gk2[:size] = gk[:size]
+                    keys2 = np.empty(capacity)
+                    nodes2 = np.empty(capacity, dtype=np.int32)
+                    keys2[:size] = keys[:size]
                     nodes2[:size] = nodes[:size]
-                    fk, gk, nodes = fk2, gk2, nodes2
-                i = size
-                fk[i], gk[i], nodes[i] = g_new + h, g_new, nb
+                    keys, nodes = keys2, nodes2
+                _heap_push(keys, nodes, size, g_new + h - TIE_BREAK * g_new, nb)
                 size += 1
-                while i > 0:
-                    up = (i - 1) // 2
-                    if _heap_less(fk, gk, i, up):
-                        _heap_swap(fk, gk, nodes, i, up)
-                        i = up
-                    else:
-                        break
 
-    if not closed[goal]:
+    if state[t] != CLOSED:
         return np.empty(0, dtype=np.int64), np.inf, expanded
     length = 1
-    node = goal
-    while node != start:
+    node = t
+    while node != s:
         node = parent[node]
         length += 1
     path = np.empty(length, dtype=np.int64)
-    node = goal
+    node = t
     for i in range(length - 1, -1, -1):
-        path[i] = node
+        x, y, z = node // (py * pz) - 1, (node // pz) % py - 1, node % pz - 1
+        path[i] = (x * ny + y) * nz + z
         node = parent[node]
-    return path, g[goal], expanded
+    return path, g[t], expanded
 
 
 def search_occupancy(
@@ -158,18 +197,24 @@ def search_occupancy(
     start: IndexLike,
     goal: IndexLike,
     heuristic_weight: float = 1.0,
+    heuristic: str = "euclidean",
 ) -> tuple[np.ndarray, float, int]:
     """Low-level search on a bool occupancy array without input checks.
+
+    ``heuristic_weight`` 0 gives Dijkstra, 1 A* with ``heuristic`` (a key of
+    :data:`HEURISTICS`).
 
     Returns ``(voxel_path, cost, nodes_expanded)``; an empty ``(0, 3)`` path and
     ``inf`` cost when the goal cannot be reached.
     """
     shape = occupied.shape
+    if int(np.prod(np.array(shape) + 2)) >= 2**31:
+        raise QuadnavError(f"grid {list(shape)} is too large for the planner (2^31 voxels max)")
     s = int(np.ravel_multi_index(tuple(int(v) for v in start), shape))
     t = int(np.ravel_multi_index(tuple(int(v) for v in goal), shape))
     flat, cost, expanded = _search_kernel(
         np.ascontiguousarray(occupied, dtype=np.bool_), s, t, float(heuristic_weight),
-        NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS,
+        HEURISTICS[heuristic], NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS,
     )
     path = np.stack(np.unravel_index(flat, shape), axis=1).astype(np.int64)
     return path, float(cost), int(expanded)
@@ -186,14 +231,17 @@ def _plan(
     start: IndexLike,
     goal: IndexLike,
     heuristic_weight: float,
+    heuristic: str,
     name: str,
     start_point: Sequence[float] | None,
     goal_point: Sequence[float] | None,
 ) -> PlanResult:
+    if heuristic not in HEURISTICS:
+        raise QuadnavError(f"unknown heuristic {heuristic!r}; expected one of {list(HEURISTICS)}")
     s = grid.check_free(start, "start")
     t = grid.check_free(goal, "goal")
     began = time.perf_counter()
-    path, cost, expanded = search_occupancy(grid.occupied, s, t, heuristic_weight)
+    path, cost, expanded = search_occupancy(grid.occupied, s, t, heuristic_weight, heuristic)
     elapsed = time.perf_counter() - began
     if len(path) == 0:
         raise NoPathError(
@@ -216,6 +264,7 @@ def astar(
     *,
     start_point: Sequence[float] | None = None,
     goal_point: Sequence[float] | None = None,
+    heuristic: str = "euclidean",
 ) -> PlanResult:
     """Shortest 26-connected path between two free voxels by A* (Euclidean heuristic).
 
@@ -228,6 +277,9 @@ def astar(
     start_point, goal_point
         Optional metric points that replace the first and last voxel centres of
         the metric path (the world's exact start and goal).
+    heuristic
+        ``"euclidean"`` (the paper's L2 norm, default) or ``"octile"`` (the exact distance
+        on an empty 26-connected grid: same optimal cost, fewer expansions).
 
     Raises
     ------
@@ -236,7 +288,7 @@ def astar(
     NoPathError
         If the goal cannot be reached.
     """
-    return _plan(grid, start, goal, 1.0, "astar", start_point, goal_point)
+    return _plan(grid, start, goal, 1.0, heuristic, "astar", start_point, goal_point)
 
 
 def dijkstra(
@@ -251,4 +303,4 @@ def dijkstra(
 
     Same parameters, result and errors as :func:`astar`.
     """
-    return _plan(grid, start, goal, 0.0, "dijkstra", start_point, goal_point)
+    return _plan(grid, start, goal, 0.0, "euclidean", "dijkstra", start_point, goal_point)

@@ -16,6 +16,7 @@ voxels on open maps. The 3D octile distance is offered as a tighter heuristic.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -220,6 +221,13 @@ def search_occupancy(
     return path, float(cost), int(expanded)
 
 
+@functools.cache
+def _load_kernel() -> None:
+    """Run the kernel once on a 1-voxel grid so that loading (or compiling) it is not
+    counted in the first search's ``time_s``."""
+    search_occupancy(np.zeros((1, 1, 1), dtype=bool), (0, 0, 0), (0, 0, 0))
+
+
 def path_cost(voxel_path: np.ndarray) -> float:
     """Length in voxels of a voxel path (sum of its step lengths)."""
     steps = np.diff(np.asarray(voxel_path, dtype=float), axis=0)
@@ -240,6 +248,7 @@ def _plan(
         raise QuadnavError(f"unknown heuristic {heuristic!r}; expected one of {list(HEURISTICS)}")
     s = grid.check_free(start, "start")
     t = grid.check_free(goal, "goal")
+    _load_kernel()
     began = time.perf_counter()
     path, cost, expanded = search_occupancy(grid.occupied, s, t, heuristic_weight, heuristic)
     elapsed = time.perf_counter() - began

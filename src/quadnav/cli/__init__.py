@@ -22,6 +22,8 @@ __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 COMMAND_MODULES: tuple[str, ...] = (
     "world",
     "plan",
+    "train",
+    "reproduce",
 )
 """Modules of :mod:`quadnav.cli` that register a command, in ``--help`` order."""
 

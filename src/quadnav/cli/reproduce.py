@@ -1,0 +1,52 @@
+"""``quadnav reproduce``: both approaches over several seeds, figures and a summary table."""
+
+from __future__ import annotations
+
+import argparse
+
+from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args, positive_int
+from quadnav.cli.world import load_world
+from quadnav.experiments.reproduce import reproduce
+
+__all__ = ["DEFAULT_SEEDS", "register"]
+
+DEFAULT_SEEDS = 3
+"""Seeds of a default reproduction: six 100-episode runs, a few minutes on 2 cores."""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from quadnav.agents import LearnerSettings
+
+    parser = subparsers.add_parser(
+        "reproduce", help="reproduce the paper: both approaches over several seeds",
+        description="Train the standard and the persistent approach for seeds 0..K-1 on the "
+                    "paper map, then write side-by-side figures (loss, success per 5 "
+                    "episodes, best paths vs A*) and a summary table (summary.csv, "
+                    "summary.md, also printed). Learner settings default to the paper preset.",
+    )
+    parser.add_argument("--seeds", type=positive_int, default=DEFAULT_SEEDS,
+                        help=f"number of seeds K, seeds 0..K-1 (default: {DEFAULT_SEEDS})")
+    parser.add_argument("--world", default="fixed",
+                        help="world JSON file or 'fixed' for the paper map (default: fixed)")
+    parser.add_argument("--output-dir", default="runs/reproduce",
+                        help="folder of the runs, figures and tables (default: runs/reproduce)")
+    parser.add_argument("--jobs", type=positive_int, default=1,
+                        help="runs trained at once in a process pool; results do not "
+                             "depend on it (default: 1)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    add_dataclass_arguments(parser, LearnerSettings, exclude=("approach",))
+    parser.set_defaults(handler=_reproduce)
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from quadnav.agents import LearnerSettings
+    from quadnav.experiments.reproduce import summary_markdown
+
+    world = load_world(args.world)
+    settings = dataclass_from_args(LearnerSettings.paper(), args)
+    result = reproduce(args.seeds, settings, args.output_dir, world=world, jobs=args.jobs,
+                       progress=not args.no_progress)
+    print(summary_markdown(result.summaries, result.optimal.cost), end="")
+    print(f"wrote {result.output_dir}/ (loss.png, success.png, best_paths.png, overview.png, "
+          "summary.csv, summary.md, runs.csv and one folder per run)")
+    return 0

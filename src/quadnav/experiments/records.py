@@ -1,0 +1,162 @@
+"""The files of a run folder: episodes and epochs as CSV, the best path as JSON.
+
+``episodes.csv`` holds one row per episode with the columns of
+:data:`EPISODE_COLUMNS`; floats are written with Python's shortest round-trip
+``repr``, so two runs with one seed give byte-identical files except for the
+``seconds`` column, which is wall time. ``epochs.csv`` holds the loss of every
+fit epoch, numbered across episodes (cumulative epoch, 1-based), with the
+episode whose fit it belongs to. ``best_path.json`` has the layout of
+``quadnav plan``'s output (``path`` in m with the exact start and goal at the
+ends, ``voxel_path``, ``cost_voxels``, ``world``) so that ``quadnav fly --path``
+reads either.
+
+>>> text = epochs_csv_text([0.5, 0.25, 0.125], [(0, 2), (1, 1)])
+>>> print(text, end="")
+epoch,episode,loss
+1,0,0.5
+2,0,0.25
+3,1,0.125
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from quadnav import __version__
+from quadnav.errors import QuadnavError
+from quadnav.grid import VoxelGrid
+from quadnav.io import atomic_write_text
+from quadnav.planners import path_cost
+from quadnav.worlds import World
+
+if TYPE_CHECKING:
+    from quadnav.agents import EpisodeRecord
+
+__all__ = [
+    "EPISODE_COLUMNS",
+    "best_path_document",
+    "episodes_csv_text",
+    "epochs_csv_text",
+    "read_episodes_csv",
+    "write_episodes_csv",
+    "write_epochs_csv",
+]
+
+EPISODE_COLUMNS: tuple[str, ...] = (
+    "episode", "epsilon", "steps", "collisions", "reached_goal", "path_length",
+    "training_set_size", "epochs", "final_loss", "seconds",
+)
+"""Columns of ``episodes.csv``; ``path_length`` in voxels, ``seconds`` wall time."""
+
+WALL_TIME_COLUMNS: tuple[str, ...] = ("seconds",)
+"""Columns that measure wall time and so differ between two runs with one seed."""
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, bool | np.bool_):
+        return "1" if value else "0"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    return repr(float(value))
+
+
+def episodes_csv_text(records: Sequence[EpisodeRecord]) -> str:
+    """The ``episodes.csv`` document of a list of episode records."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(EPISODE_COLUMNS)
+    for record in records:
+        writer.writerow([_cell(getattr(record, column)) for column in EPISODE_COLUMNS])
+    return buffer.getvalue()
+
+
+def write_episodes_csv(path: str | os.PathLike[str], records: Sequence[EpisodeRecord]) -> None:
+    """Write ``episodes.csv`` atomically."""
+    atomic_write_text(path, episodes_csv_text(records))
+
+
+def read_episodes_csv(path: str | os.PathLike[str]) -> list[dict[str, float]]:
+    """Read an ``episodes.csv`` back as one ``{column: number}`` dict per episode.
+
+    Raises
+    ------
+    QuadnavError
+        If the file is missing or its header is not :data:`EPISODE_COLUMNS`.
+    """
+    if not os.path.isfile(path):
+        raise QuadnavError(f"episodes file not found: {os.fspath(path)!r}")
+    with open(path, newline="") as handle:
+        reader = csv.DictReader(handle)
+        if tuple(reader.fieldnames or ()) != EPISODE_COLUMNS:
+            raise QuadnavError(
+                f"{os.fspath(path)!r} has columns {reader.fieldnames}, "
+                f"expected {list(EPISODE_COLUMNS)}"
+            )
+        return [{key: float(value) for key, value in row.items()} for row in reader]
+
+
+def epochs_csv_text(epoch_losses: Sequence[float], fits: Sequence[tuple[int, int]]) -> str:
+    """The ``epochs.csv`` document: cumulative epoch (1-based), episode, loss.
+
+    ``fits`` lists ``(episode, epochs)`` in order: the losses are attributed to
+    the episodes whose fit produced them. Losses beyond the sum of the counts
+    (none, normally) are attributed to the last episode.
+    """
+    owners = [episode for episode, count in fits for _ in range(count)]
+    last = fits[-1][0] if fits else 0
+    lines = ["epoch,episode,loss"]
+    for epoch, loss in enumerate(epoch_losses):
+        owner = owners[epoch] if epoch < len(owners) else last
+        lines.append(f"{epoch + 1},{owner},{float(loss)!r}")
+    return "\n".join(lines) + "\n"
+
+
+def write_epochs_csv(
+    path: str | os.PathLike[str], epoch_losses: Sequence[float], records: Sequence[EpisodeRecord]
+) -> None:
+    """Write ``epochs.csv`` atomically; the episode of each epoch comes from ``records``."""
+    fits = [(int(record.episode), int(record.epochs)) for record in records]
+    atomic_write_text(path, epochs_csv_text(epoch_losses, fits))
+
+
+def best_path_document(
+    world: World, grid: VoxelGrid, voxel_path: np.ndarray, *, planner: str, **extra: Any
+) -> dict[str, Any]:
+    """A path as ``quadnav plan`` writes it: metric and voxel path, cost, world.
+
+    The metric path is the voxel centres with the world's exact start first and,
+    when the path ends in the goal voxel, the exact goal last.
+
+    >>> from quadnav.worlds import paper_world
+    >>> world = paper_world()
+    >>> grid = VoxelGrid.from_world(world)
+    >>> doc = best_path_document(world, grid, np.array([[2, 2, 2], [3, 2, 2]]), planner="demo")
+    >>> doc["path"], doc["cost_voxels"]
+    ([[-1.5, -1.5, 0.5], [-1.125, -1.375, 0.625]], 1.0)
+    """
+    voxels = np.asarray(voxel_path, dtype=np.int64).reshape(-1, 3)
+    metric = grid.index_to_point(voxels).astype(float)
+    if len(voxels):
+        metric[0] = world.start
+        goal_voxel = grid.point_to_index(world.goal)
+        if np.array_equal(voxels[-1], goal_voxel):
+            metric[-1] = world.goal
+    cost_m = float(np.linalg.norm(np.diff(metric, axis=0), axis=1).sum()) if len(metric) else 0.0
+    return {
+        "quadnav_version": __version__,
+        "planner": planner,
+        "world": world.to_dict(),
+        "resolution_m": grid.resolution,
+        "margin_m": grid.margin,
+        "cost_voxels": path_cost(voxels) if len(voxels) else 0.0,
+        "cost_m": cost_m,
+        "voxel_path": voxels.tolist(),
+        "path": metric.tolist(),
+        **extra,
+    }

@@ -1,0 +1,332 @@
+"""One training run of the paper's learner, written to a run folder.
+
+A run folder is named by what ran and its seed (``standard-paper-seed0``) and
+holds:
+
+``settings.json``
+    every learner setting, the seed, the world, the quadnav / torch / numpy /
+    Python versions and the A* optimal cost on the same grid.
+``episodes.csv``, ``epochs.csv``
+    one row per episode and per fit epoch (:mod:`quadnav.experiments.records`).
+``best_path.json``
+    the shortest successful episode's path in ``quadnav plan``'s format (only
+    when an episode reached the goal).
+``checkpoint.pt``
+    the network's ``state_dict`` and settings (load with ``weights_only=True``).
+``loss.png``, ``success.png``, ``best_path.png``
+    the paper's three figures.
+
+The run is built in ``<name>.partial`` beside its final place and renamed when
+complete, so a folder with the run's name is always whole. ``episodes.csv`` and
+``epochs.csv`` are rewritten (atomically) after every episode, so an interrupted
+run keeps its data in the ``.partial`` folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import platform
+import re
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from quadnav import __version__
+from quadnav.errors import QuadnavError
+from quadnav.experiments import figures
+from quadnav.experiments.metrics import first_success, success_rate_last
+from quadnav.experiments.records import (
+    WALL_TIME_COLUMNS,
+    best_path_document,
+    write_episodes_csv,
+    write_epochs_csv,
+)
+from quadnav.io import write_json
+from quadnav.navigation import NavigationTask
+from quadnav.planners import astar, path_cost
+from quadnav.worlds import World
+
+if TYPE_CHECKING:
+    from quadnav.agents import EpisodeRecord, LearnerSettings, QLearner
+
+__all__ = [
+    "PreparedRun", "RunResult", "execute_run", "make_task", "prepare_run", "run_name", "train_run",
+]
+
+
+def run_name(approach: str, world_name: str, seed: int) -> str:
+    """Folder name of a run: ``<approach>-<world>-seed<seed>``, safe as a file name.
+
+    >>> run_name("standard", "paper", 0)
+    'standard-paper-seed0'
+    >>> run_name("persistent", "my map", 3)
+    'persistent-my_map-seed3'
+    """
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", world_name).strip("._") or "world"
+    return f"{approach}-{safe}-seed{seed}"
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult:
+    """What one training run produced (its files are in ``folder``).
+
+    Attributes
+    ----------
+    folder
+        The run folder.
+    approach, seed
+        What ran.
+    records
+        One :class:`~quadnav.agents.EpisodeRecord` per episode, in order.
+    epoch_losses
+        Loss of every fit epoch, cumulative across episodes.
+    best_path
+        ``(n, 3)`` voxel path of the shortest successful episode, or ``None``.
+    optimal_cost
+        A* optimal cost between the same start and goal voxels, voxels.
+    wall_time_s
+        Wall time of the training loop, s (files and figures excluded).
+    """
+
+    folder: Path
+    approach: str
+    seed: int
+    records: tuple[EpisodeRecord, ...]
+    epoch_losses: np.ndarray
+    best_path: np.ndarray | None
+    optimal_cost: float
+    wall_time_s: float
+
+    @property
+    def reached(self) -> list[bool]:
+        """Whether each episode reached the goal."""
+        return [bool(r.reached_goal) for r in self.records]
+
+    @property
+    def first_success(self) -> int | None:
+        """Episode number (as in ``episodes.csv``) of the first success, or ``None``."""
+        position = first_success(self.reached)
+        return None if position is None else int(self.records[position].episode)
+
+    def success_last(self, count: int = 20) -> float:
+        """Fraction of the last ``count`` episodes that reached the goal."""
+        return success_rate_last(self.reached, count)
+
+    @property
+    def best_cost(self) -> float:
+        """Length of the best path in voxels (NaN without a success)."""
+        return float("nan") if self.best_path is None else path_cost(self.best_path)
+
+    @property
+    def cost_ratio(self) -> float:
+        """Best path cost ÷ A* optimal cost (≥ 1; NaN without a success)."""
+        return self.best_cost / self.optimal_cost
+
+
+def make_task(world: World, settings: LearnerSettings) -> NavigationTask:
+    """The navigation task of ``world`` at the settings' resolution, margin, ray range, ρ."""
+    return NavigationTask.from_world(
+        world, settings.resolution, settings.margin, settings.ray_range, settings.rho
+    )
+
+
+def _versions() -> dict[str, str]:
+    import torch
+
+    return {"quadnav": __version__, "torch": str(torch.__version__),
+            "numpy": np.__version__, "python": platform.python_version()}
+
+
+def _settings_document(world: World, settings: LearnerSettings, seed: int,
+                       optimal_cost: float) -> dict[str, Any]:
+    return {
+        "approach": settings.approach,
+        "seed": seed,
+        "episodes": settings.episodes,
+        "settings": dataclasses.asdict(settings),
+        "world_name": world.name,
+        "world": world.to_dict(),
+        "astar_optimal_cost_voxels": optimal_cost,
+        "versions": _versions(),
+        "wall_time_columns": list(WALL_TIME_COLUMNS),
+    }
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedRun:
+    """A validated run, ready to train: nothing has been written yet."""
+
+    world: World
+    settings: LearnerSettings
+    seed: int
+    task: NavigationTask
+    learner: QLearner
+    optimal_cost: float
+    folder: Path
+
+
+def prepare_run(world: World, settings: LearnerSettings, seed: int,
+                output_dir: str | Path) -> PreparedRun:
+    """Check everything a run needs and build its learner, before any file is written.
+
+    Raises
+    ------
+    QuadnavError
+        On a bad setting (e.g. fewer than one episode), a start or goal in an
+        obstacle, no path between them, or a run folder name taken by a folder
+        that is not a quadnav run.
+    """
+    from quadnav.agents import QLearner
+
+    if settings.episodes < 1:
+        raise QuadnavError(f"episodes must be an integer >= 1, got {settings.episodes}")
+    if seed < 0:
+        raise QuadnavError(f"seed must be an integer >= 0, got {seed}")
+    task = make_task(world, settings)
+    optimal = astar(task.grid, task.start, task.goal).cost
+    folder = Path(output_dir) / run_name(settings.approach, world.name, seed)
+    if folder.exists() and not (folder / "settings.json").is_file():
+        raise QuadnavError(f"{str(folder)!r} exists and is not a quadnav run folder; "
+                           "move it or choose another --output-dir")
+    try:
+        learner = QLearner(task, settings, seed=seed)
+    except ValueError as exc:
+        raise QuadnavError(str(exc)) from None
+    return PreparedRun(world, settings, seed, task, learner, optimal, folder)
+
+
+def _write_figures(folder: Path, run: PreparedRun, result_records: list[EpisodeRecord],
+                   losses: np.ndarray, best: np.ndarray | None) -> None:
+    from quadnav.plots import save_figure
+
+    label = run.settings.approach
+    name = folder.name.removesuffix(".partial")
+    save_figure(figures.loss_figure({label: [losses]}, title=f"Training loss — {name}"),
+                folder / "loss.png")
+    save_figure(figures.success_figure({label: [[r.reached_goal for r in result_records]]},
+                                       title=f"Goal reached per 5 episodes — {name}"),
+                folder / "success.png")
+    grid = run.task.grid
+    if best is not None:
+        paths = {f"{label} (best, {path_cost(best):.2f} voxels)": best}
+        title = (f"Best path — {name}: {path_cost(best):.2f} voxels, "
+                 f"A* optimal {run.optimal_cost:.2f}")
+    else:
+        last = result_records[-1].voxel_path if result_records else np.empty((0, 3))
+        paths = {f"{label} (last episode, goal not reached)": last}
+        title = f"No episode reached the goal — {name}"
+    metric = {k: np.asarray(best_path_document(run.world, grid, v, planner=label)["path"])
+              for k, v in paths.items()}
+    save_figure(figures.path_figure(run.world, metric, title), folder / "best_path.png")
+
+
+def train_run(
+    world: World,
+    settings: LearnerSettings,
+    seed: int,
+    output_dir: str | Path,
+    *,
+    progress: bool = False,
+    on_episode: Callable[[EpisodeRecord], None] | None = None,
+) -> RunResult:
+    """Train one learner on ``world`` and write its run folder under ``output_dir``.
+
+    Parameters
+    ----------
+    world
+        The world to learn in.
+    settings
+        Learner settings (``settings.episodes`` episodes are run).
+    seed
+        Seed of the learner: the same seed gives the same ``episodes.csv``
+        (apart from the wall-time ``seconds`` column).
+    output_dir
+        Parent folder of the run folder.
+    progress
+        Show a tqdm bar on stderr with the episode, ε and running success rate.
+    on_episode
+        Called with each episode record as it completes.
+    """
+    return execute_run(prepare_run(world, settings, seed, output_dir),
+                       progress=progress, on_episode=on_episode)
+
+
+def execute_run(run: PreparedRun, *, progress: bool = False,
+                on_episode: Callable[[EpisodeRecord], None] | None = None) -> RunResult:
+    """Train a :func:`prepare_run` result and write its folder (see :func:`train_run`)."""
+    from tqdm import tqdm
+
+    staging = run.folder.with_name(run.folder.name + ".partial")
+    if staging.exists():
+        shutil.rmtree(staging)
+    staging.mkdir(parents=True)
+    write_json(staging / "settings.json",
+               _settings_document(run.world, run.settings, run.seed, run.optimal_cost))
+    learner = run.learner
+    bar = tqdm(total=run.settings.episodes, desc=run.folder.name, unit="ep",
+               disable=not progress, leave=True, dynamic_ncols=True)
+    successes = 0
+
+    def after_episode(record: EpisodeRecord) -> None:
+        nonlocal successes
+        successes += bool(record.reached_goal)
+        done = len(learner.records)
+        write_episodes_csv(staging / "episodes.csv", learner.records)
+        write_epochs_csv(staging / "epochs.csv", learner.epoch_losses, learner.records)
+        bar.update(1)
+        bar.set_postfix_str(f"ep {record.episode} eps {record.epsilon:.3f} "
+                            f"success {100.0 * successes / done:.0f}%")
+        if on_episode is not None:
+            on_episode(record)
+
+    began = time.perf_counter()
+    try:
+        try:
+            learner.train(run.settings.episodes, callback=after_episode)
+        finally:
+            bar.close()
+        wall = time.perf_counter() - began
+        records = list(learner.records)
+        losses = np.asarray(learner.epoch_losses, dtype=float)
+        best = None if learner.best_path is None else np.asarray(learner.best_path)
+        write_episodes_csv(staging / "episodes.csv", records)
+        write_epochs_csv(staging / "epochs.csv", losses.tolist(), records)
+        if best is not None:
+            write_json(staging / "best_path.json", best_path_document(
+                run.world, run.task.grid, best, planner=f"qlearning-{run.settings.approach}",
+                seed=run.seed, episode=_best_episode(records, best)))
+        learner.save_checkpoint(staging / "checkpoint.pt")
+        _write_figures(staging, run, records, losses, best)
+    except KeyboardInterrupt:
+        raise  # keep the .partial folder: its CSVs hold the episodes run so far
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    _publish(staging, run.folder)
+    return RunResult(run.folder, run.settings.approach, run.seed, tuple(records), losses,
+                     best, run.optimal_cost, wall)
+
+
+def _best_episode(records: list[EpisodeRecord], best: np.ndarray) -> int | None:
+    for record in records:
+        if record.reached_goal and np.array_equal(np.asarray(record.voxel_path), best):
+            return int(record.episode)
+    return None
+
+
+def _publish(staging: Path, folder: Path) -> None:
+    """Move a complete staging folder onto ``folder``, replacing an older run there."""
+    if folder.exists():
+        old = folder.with_name(folder.name + ".old")
+        if old.exists():
+            shutil.rmtree(old)
+        folder.rename(old)
+        staging.rename(folder)
+        shutil.rmtree(old)
+    else:
+        staging.rename(folder)

@@ -1,0 +1,90 @@
+"""`quadnav train` and `quadnav reproduce`: smoke runs and bad input (one line, exit 2)."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import matplotlib.image
+import pytest
+
+from quadnav.cli import main
+from quadnav.experiments.records import read_episodes_csv
+
+TINY = {"bounds": {"extents": [0, 1, 0, 1, 0, 0.5]}, "blocks": [],
+        "start": [0.1, 0.1, 0.1], "goal": [0.9, 0.9, 0.4]}
+QUICK = ["--max-epochs", "5", "--max-steps", "60", "--no-progress"]
+
+
+def _valid_png(path) -> None:
+    image = matplotlib.image.imread(path)
+    assert image.ndim == 3 and image.shape[0] > 200 and image.shape[1] > 200
+
+
+def test_train_smoke(tmp_path, capsys) -> None:
+    world = tmp_path / "tiny.json"
+    world.write_text(json.dumps(TINY))
+    out = tmp_path / "runs"
+    code = main(["train", "--approach", "persistent", "--world", str(world), "--episodes", "4",
+                 "--seed", "1", "--output-dir", str(out), *QUICK])
+    assert code == 0
+    folder = out / "persistent-tiny-seed1"
+    assert f"wrote {folder}/" in capsys.readouterr().out
+    settings = json.loads((folder / "settings.json").read_text())
+    assert settings["settings"]["max_epochs"] == 5 and settings["settings"]["episodes"] == 4
+    assert settings["seed"] == 1 and settings["versions"]["quadnav"]
+    assert len(read_episodes_csv(folder / "episodes.csv")) == 4
+    with (folder / "epochs.csv").open() as handle:
+        assert next(csv.reader(handle)) == ["epoch", "episode", "loss"]
+    for png in ("loss.png", "success.png", "best_path.png"):
+        _valid_png(folder / png)
+    assert (folder / "checkpoint.pt").stat().st_size > 0
+    if (folder / "best_path.json").exists():  # only when an episode reached the goal
+        best = json.loads((folder / "best_path.json").read_text())
+        assert {"path", "voxel_path", "cost_voxels", "world"} <= set(best)
+
+
+def test_reproduce_smoke(tmp_path, capsys) -> None:
+    out = tmp_path / "repro"
+    code = main(["reproduce", "--seeds", "1", "--episodes", "2", "--output-dir", str(out),
+                 *QUICK])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("| approach |") and "| standard | 1 |" in printed
+    assert (out / "summary.md").read_text() in printed
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["approach"] for r in rows] == ["standard", "persistent"]
+    for png in ("loss.png", "success.png", "best_paths.png", "overview.png"):
+        _valid_png(out / png)
+    assert {p.name for p in out.iterdir() if p.is_dir()} == {
+        "standard-paper-seed0", "persistent-paper-seed0"}
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["train", "--approach", "greedy"], "invalid choice: 'greedy'"),
+    (["train", "--episodes", "-3"], "episodes must be >= 0, got -3"),
+    (["train", "--episodes", "0"], "episodes must be an integer >= 1, got 0"),
+    (["train", "--episodes", "many"], "invalid int value: 'many'"),
+    (["train", "--world", "MISSING.json"], "world file not found"),
+    (["train", "--world", "BROKEN.json"], "is not valid JSON"),
+    (["train", "--world", "BLOCKED.json"], "start"),
+    (["train", "--seed", "-1"], "expected an integer >= 0"),
+    (["reproduce", "--seeds", "0"], "expected an integer >= 1"),
+    (["reproduce", "--episodes", "-1"], "episodes must be >= 0, got -1"),
+    (["reproduce", "--world", "BROKEN.json"], "is not valid JSON"),
+])
+def test_bad_input_one_line_exit_2(tmp_path, capsys, monkeypatch, argv, message) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "BROKEN.json").write_text('{"bounds": {"extents": [0, 1,')
+    blocked = dict(TINY, blocks=[{"extents": [0, 0.3, 0, 0.3, 0, 0.5]}])
+    (tmp_path / "BLOCKED.json").write_text(json.dumps(blocked))
+    out = tmp_path / "out"
+    try:
+        code = main([*argv, "--output-dir", str(out), "--no-progress"])
+    except SystemExit as exit_:  # argparse errors exit from parse_args
+        code = exit_.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert message in err
+    assert not out.exists()

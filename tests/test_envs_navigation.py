@@ -48,7 +48,7 @@ def test_egocentric_observation_by_hand() -> None:
 def test_every_transition_matches_navigation_task_step() -> None:
     env = QuadnavEnv(collision="stay")
     task = env.task
-    for index in free_voxels(task)[::7]:
+    for index in free_voxels(task)[::13]:
         for action in range(27):
             env.reset(seed=0)
             env._flat = env._tables().flat(index)
@@ -64,6 +64,22 @@ def test_every_transition_matches_navigation_task_step() -> None:
                 assert reward == 100.0
             else:
                 assert reward == pytest.approx(outcome.reward, abs=1e-12)
+
+
+def test_the_table_holds_navigation_task_step_for_every_free_voxel_and_action() -> None:
+    env = QuadnavEnv()
+    env.reset(seed=0)
+    table, task = env._tables(), env.task
+    table.fill_all()
+    for index in free_voxels(task):
+        v = table.flat(index)
+        for a in range(27):
+            outcome = task.step(index, a)
+            assert table.index(int(table.next[v, a])) == outcome.next_index
+            assert (table.collided[v, a], table.reached[v, a]) == (
+                outcome.collided, outcome.reached_goal
+            )
+            assert table.reward[v, a] == pytest.approx(outcome.reward, abs=1e-12)
 
 
 def test_following_the_astar_path_reaches_the_goal_with_the_goal_reward() -> None:
@@ -91,6 +107,9 @@ def test_collision_ends_the_standard_episode() -> None:
     obs, reward, terminated, truncated, info = env.step(26)  # (+1, +1, +1) into the first pillar
     assert (reward, terminated, truncated, info["collided"]) == (-100.0, True, False, True)
     np.testing.assert_array_equal(obs, obs0)
+    env.reset(seed=0)
+    face = ACTION_OF_OFFSET[(1, 1, 0)]  # unsensed; once it has collided it is known
+    assert env.step(face)[4]["action_mask"][face] == 0
 
 
 def test_persistent_collision_stays_and_masks_the_action_until_the_robot_moves() -> None:

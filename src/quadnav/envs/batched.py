@@ -150,10 +150,10 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._steps += 1
         terminated = reached | collided if self.collision == "end" else reached.copy()
         truncated = (self._steps >= self.max_steps) & ~terminated
-        if self.collision == "stay":
-            hit = np.flatnonzero(collided)
-            self._allowed[np.flatnonzero(nv != self._v)] = 1
-            self._allowed[hit, a[hit]] = 0
+        # A move clears the voxel's collision memory; a collision adds to it.
+        self._allowed[nv != self._v] = 1
+        hit = np.flatnonzero(collided)
+        self._allowed[hit, a[hit]] = 0
         self._v = nv
         done = self._prev_done
         if done.any():
@@ -167,6 +167,5 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
 
     def _info(self, collided: np.ndarray, reached: np.ndarray) -> dict[str, Any]:
         mask = self.table.sensed_mask[self._v]
-        if self.collision == "stay":
-            mask &= self._allowed
+        mask &= self._allowed
         return {"action_mask": mask, "collided": collided, "is_success": reached}

@@ -65,8 +65,8 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         / (n − 1) in [0, 1], ray clearances r / 21 (1 for nothing in range) and
         (goal − position) / (n − 1) in [-1, 1], for agents that should generalise
         across worlds. ``info["action_mask"]`` (int8, 1 = allowed) is 0 for moves
-        known to collide: along a ray that reads 1 and, with ``collision="stay"``,
-        those that already collided at the current voxel.
+        known to collide: along a ray that reads 1, and those that already collided
+        at the current voxel (what matters with ``collision="stay"``).
 
     Rewards
         ``ρ·(Dc − Dn)/Dc`` with ρ = 100 and ``Dc``, ``Dn`` the straight-line
@@ -149,7 +149,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         self._flat = 0
         self._steps = 0
         self._path: list[int] = []
-        self._allowed = np.ones(len(self._actions), dtype=np.int8)
+        self._mask = np.ones(len(self._actions), dtype=np.int8)
         self._renderer: Any = None
 
     def _make_table(self, world: World) -> TransitionTable:
@@ -194,7 +194,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         table.fill(self._flat)
         self._steps = 0
         self._path = [self._flat]
-        self._allowed[:] = 1
+        self._mask[:] = table.sensed_mask[self._flat]
         return table.obs[self._flat].copy(), self._info(False, False)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
@@ -209,7 +209,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         if collided:
             reward = COLLISION_REWARD
             terminated = self.collision == "end"
-            self._allowed[a] = 0
+            self._mask[a] = 0
         else:
             nv = int(table.next[v, a])
             reward = GOAL_REWARD if reached else float(table.reward[v, a])
@@ -218,7 +218,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
                 if not table.filled[nv]:
                     table.fill(nv)
                 self._flat = nv
-                self._allowed[:] = 1
+                self._mask[:] = table.sensed_mask[nv]
         self._path.append(self._flat)
         truncated = self._steps >= self.max_steps and not terminated
         return table.obs[self._flat].copy(), reward, terminated, truncated, self._info(
@@ -226,12 +226,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         )
 
     def _info(self, collided: bool, reached: bool) -> dict[str, Any]:
-        mask = self._tables().sensed_mask[self._flat]
-        if self.collision == "stay":
-            mask = mask & self._allowed
-        else:
-            mask = mask.copy()
-        return {"action_mask": mask, "collided": collided, "is_success": reached}
+        return {"action_mask": self._mask.copy(), "collided": collided, "is_success": reached}
 
     def _tables(self) -> TransitionTable:
         if self._table is None:

@@ -1,0 +1,154 @@
+"""``quadnav fly``: fly a planned path through RotorPy and judge the flight (SPEC §6)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadnav import __version__
+from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args, finite_float
+from quadnav.cli.world import load_world
+from quadnav.errors import QuadnavError
+from quadnav.flight import FlightSettings, fly_path
+from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.io import read_json, write_json
+from quadnav.worlds import World
+
+__all__ = ["PLANNERS", "load_path_document", "register"]
+
+PLANNERS: tuple[str, ...] = ("astar", "dijkstra", "dstar-lite")
+"""Planners ``--planner`` can run before the flight."""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    fly = subparsers.add_parser(
+        "fly", help="fly a path through RotorPy (Crazyflie, min-snap, SE(3) control)",
+        description="Fly a planned path in the RotorPy simulator and judge it: collision "
+                    "with the blocks for the robot radius, stopped at the goal, flight time "
+                    "and distance. Exit code 0 for a clean flight, 1 for a flight that "
+                    "collides or misses the goal, 2 for bad input.")
+    fly.add_argument("world", help="world JSON file or 'fixed'")
+    source = fly.add_mutually_exclusive_group(required=True)
+    source.add_argument("--path", help="path JSON as written by 'quadnav plan'")
+    source.add_argument("--planner", choices=PLANNERS, help="plan the path now")
+    source.add_argument("--run", metavar="RUN_DIR",
+                        help="a training run: fly its best_path.json")
+    fly.add_argument("--speed", type=finite_float, default=1.0,
+                     help="mean speed of the trajectory, m/s (default: 1.0)")
+    fly.add_argument("-o", "--output", metavar="OUT_DIR", default=None,
+                     help="output folder (default: WORLD_flight)")
+    fly.add_argument("--video", action="store_true", help="write flight.mp4")
+    fly.add_argument("--gif", action="store_true", help="write flight.gif")
+    fly.add_argument("--fps", type=finite_float, default=None,
+                     help="frames per simulated second (default: 20 for mp4, 10 for GIF)")
+    fly.add_argument("--max-frames", type=int, default=300,
+                     help="at most this many frames; more sim time plays faster (default: 300)")
+    fly.add_argument("--resolution", type=finite_float, default=None,
+                     help="voxel size, m (default: the path file's, else 0.25)")
+    fly.add_argument("--margin", type=finite_float, default=None,
+                     help="obstacle inflation, m (default: the path file's, else 0.2)")
+    fly.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_dataclass_arguments(fly, FlightSettings, exclude=("speed_m_s",))
+    fly.set_defaults(handler=_fly)
+
+
+def load_path_document(path: str | Path, world: World) -> dict[str, Any]:
+    """Read a path JSON (``quadnav plan`` / ``best_path.json`` layout) meant for ``world``."""
+    document = read_json(path)
+    if not isinstance(document, dict) or "path" not in document:
+        raise QuadnavError(f"{str(path)!r} is not a path file: expected a JSON object with "
+                           f"key 'path' (a list of [x, y, z] points in m)")
+    if "world" in document:
+        planned_for = World.from_dict(document["world"])
+        if planned_for != world:
+            raise QuadnavError(
+                f"{str(path)!r} was planned for another world (start {list(planned_for.start)},"
+                f" goal {list(planned_for.goal)}, {len(planned_for.blocks)} blocks) than the "
+                f"one given (start {list(world.start)}, goal {list(world.goal)}, "
+                f"{len(world.blocks)} blocks)")
+    return document
+
+
+def _grid_settings(
+    args: argparse.Namespace, document: dict[str, Any] | None
+) -> tuple[float, float]:
+    doc = document or {}
+    resolution = args.resolution if args.resolution is not None else doc.get(
+        "resolution_m", PAPER_RESOLUTION_M)
+    margin = args.margin if args.margin is not None else doc.get("margin_m", PAPER_MARGIN_M)
+    for name, value in (("resolution_m", resolution), ("margin_m", margin)):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise QuadnavError(f"path file {name} must be a number, got {value!r}")
+    return float(resolution), float(margin)
+
+
+def _plan_now(planner: str, world: World, grid: VoxelGrid) -> tuple[np.ndarray, float]:
+    from quadnav.planners import astar, dijkstra, dstar_lite
+
+    start = grid.check_free_point(world.start, "start")
+    goal = grid.check_free_point(world.goal, "goal")
+    functions: dict[str, Callable[..., Any]] = {
+        "astar": astar, "dijkstra": dijkstra, "dstar-lite": dstar_lite}
+    result = functions[planner](grid, start, goal, start_point=world.start,
+                                goal_point=world.goal)
+    return result.metric_path, float(result.time_s)
+
+
+def _fly(args: argparse.Namespace) -> int:
+    world = load_world(args.world)
+    settings = dataclass_from_args(FlightSettings(speed_m_s=args.speed), args)
+    if args.max_frames < 2:
+        raise QuadnavError(f"--max-frames must be >= 2, got {args.max_frames}")
+    if args.fps is not None and not args.fps > 0:
+        raise QuadnavError(f"--fps must be > 0, got {args.fps}")
+    document: dict[str, Any] | None = None
+    if args.path is not None or args.run is not None:
+        source = Path(args.path) if args.path is not None else Path(args.run) / "best_path.json"
+        if args.run is not None and not source.is_file():
+            raise QuadnavError(f"no best_path.json in run folder {args.run!r} "
+                               f"(did any episode reach the goal?)")
+        document = load_path_document(source, world)
+        label = str(source)
+    grid = VoxelGrid.from_world(world, *_grid_settings(args, document))
+    if document is not None:
+        path, search_s = document["path"], float(document.get("time_s", 0.0) or 0.0)
+    else:
+        path, search_s = _plan_now(args.planner, world, grid)
+        label = f"{args.planner} (planned now)"
+
+    progress = not args.no_progress
+    result = fly_path(world, grid, path, settings, search_time_s=search_s, progress=progress)
+    out = Path(args.output or f"{Path(args.world).stem}_flight")
+    written = _write_outputs(args, world, result, out, progress)
+    write_json(out / "flight.json", {
+        "quadnav_version": __version__,
+        "world": world.to_dict(),
+        "source": label,
+        "resolution_m": grid.resolution,
+        "margin_m": grid.margin,
+        "settings": dataclasses.asdict(settings),
+        "result": result.to_dict(),
+    })
+    print(f"{label}: {result.verdict()}")
+    print(f"wrote {out}/ ({', '.join(['flight.json', *written])})")
+    return 0 if result.success else 1
+
+
+def _write_outputs(args: argparse.Namespace, world: World, result: Any, out: Path,
+                   progress: bool) -> list[str]:
+    from quadnav.flight.outputs import save_plots, write_animation, write_csv
+
+    write_csv(result.data, out / "flight.csv")
+    names = ["flight.csv", *(p.name for p in save_plots(world, result, out))]
+    for wanted, name, fps in ((args.video, "flight.mp4", 20.0), (args.gif, "flight.gif", 10.0)):
+        if wanted:
+            write_animation(world, result, out / name, fps=args.fps or fps,
+                            max_frames=args.max_frames if name.endswith("mp4")
+                            else min(args.max_frames, 150), progress=progress)
+            names.append(name)
+    return names

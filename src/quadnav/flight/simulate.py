@@ -1,0 +1,219 @@
+"""Flying a trajectory in RotorPy: SE(3) control of the Crazyflie model.
+
+This module is glue around RotorPy's own pieces: its :func:`rotorpy.simulate.simulate`
+loop (fixed step, its hover-at-the-end exit and its collision stop), the
+:class:`~rotorpy.vehicles.multirotor.Multirotor` with the Crazyflie 2.0
+parameters, the geometric controller :class:`~rotorpy.controllers.quadrotor_control.SE3Control`
+(Lee, Leok & McClamroch 2010) and its :class:`~rotorpy.world.World` built from the
+same JSON document as :class:`quadnav.worlds.World`.
+
+The flight is deterministic: no wind, and the controller reads the true state.
+RotorPy's IMU and motion-capture models are given zero noise (their readings
+are not used), so every recorded array is the same from run to run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from quadnav.errors import QuadnavError
+from quadnav.flight.trajectory import duration_s
+from quadnav.worlds import World
+
+__all__ = ["FlightData", "FlightSettings", "hover_state", "simulate_flight"]
+
+
+def _help(text: str) -> dict[str, str]:
+    return {"help": text}
+
+
+@dataclass(frozen=True)
+class FlightSettings:
+    """How a path is flown and judged (defaults: the MEAM-620 course / SPEC §6)."""
+
+    speed_m_s: float = field(default=1.0, metadata=_help("mean speed of the trajectory, m/s"))
+    """Mean speed of the min-snap trajectory, m/s (RotorPy's ``v_avg``)."""
+    robot_radius_m: float = field(default=0.25, metadata=_help("robot radius of the judge, m"))
+    """A flown position closer than this to a block is a collision, m."""
+    goal_tolerance_m: float = field(default=0.05, metadata=_help("goal distance at the end, m"))
+    """The flight must end this close to the goal, m."""
+    rest_speed_m_s: float = field(default=0.05, metadata=_help("speed counted as at rest, m/s"))
+    """...and no faster than this, m/s."""
+    tracking_margin_m: float = field(
+        default=0.05, metadata=_help("clearance kept beyond the robot radius by the trajectory, m")
+    )
+    """The desired trajectory keeps ``robot_radius_m + tracking_margin_m`` from the blocks."""
+    sim_rate_hz: float = field(default=100.0, metadata=_help("simulation rate, Hz"))
+    """Steps per second of RotorPy's fixed-step loop, Hz."""
+    settle_time_s: float = field(
+        default=5.0, metadata=_help("time allowed after the trajectory ends to settle, s")
+    )
+    """The simulation gives up this long after the trajectory ends if not yet settled, s."""
+
+    def __post_init__(self) -> None:
+        for name in ("speed_m_s", "sim_rate_hz"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise QuadnavError(f"{name} must be a positive number, got {value!r}")
+        for name in ("robot_radius_m", "goal_tolerance_m", "rest_speed_m_s",
+                     "tracking_margin_m", "settle_time_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise QuadnavError(f"{name} must be a number >= 0, got {value!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class FlightData:
+    """What RotorPy recorded at each of its ``N`` steps (SI units, world frame).
+
+    Attributes
+    ----------
+    time_s
+        ``(N,)`` simulation time, s.
+    position_m, velocity_m_s
+        ``(N, 3)`` actual position and velocity.
+    quaternion
+        ``(N, 4)`` attitude ``[qx, qy, qz, qw]`` (body to world).
+    angular_velocity_rad_s
+        ``(N, 3)`` body rates.
+    rotor_speeds_rad_s
+        ``(N, 4)`` actual motor speeds.
+    desired_position_m, desired_velocity_m_s
+        ``(N, 3)`` the trajectory's flat outputs at the same times.
+    cmd_motor_speeds_rad_s
+        ``(N, 4)`` commanded motor speeds.
+    cmd_thrust_n
+        ``(N,)`` commanded collective thrust, N.
+    cmd_moment_n_m
+        ``(N, 3)`` commanded body moment, N·m.
+    exit_status
+        RotorPy's reason for stopping (``ExitStatus`` name, e.g. ``"COMPLETE"``).
+    """
+
+    time_s: np.ndarray
+    position_m: np.ndarray
+    velocity_m_s: np.ndarray
+    quaternion: np.ndarray
+    angular_velocity_rad_s: np.ndarray
+    rotor_speeds_rad_s: np.ndarray
+    desired_position_m: np.ndarray
+    desired_velocity_m_s: np.ndarray
+    cmd_motor_speeds_rad_s: np.ndarray
+    cmd_thrust_n: np.ndarray
+    cmd_moment_n_m: np.ndarray
+    exit_status: str
+
+    def __len__(self) -> int:
+        return len(self.time_s)
+
+
+def hover_state(point: np.ndarray | tuple[float, float, float]) -> dict[str, np.ndarray]:
+    """RotorPy initial state hovering at ``point`` (m): level, at rest, rotors at hover speed."""
+    from rotorpy.vehicles.crazyflie_params import quad_params
+
+    weight = quad_params["mass"] * 9.81
+    hover = math.sqrt(weight / (quad_params["num_rotors"] * quad_params["k_eta"]))
+    return {
+        "x": np.array(point, dtype=float),
+        "v": np.zeros(3),
+        "q": np.array([0.0, 0.0, 0.0, 1.0]),
+        "w": np.zeros(3),
+        "wind": np.zeros(3),
+        "rotor_speeds": np.full(quad_params["num_rotors"], hover),
+    }
+
+
+class _ProgressTrajectory:
+    """A trajectory that advances a progress bar with the simulation time it is asked for."""
+
+    def __init__(self, trajectory: Any, bar: Any) -> None:
+        self._trajectory = trajectory
+        self._bar = bar
+
+    def update(self, t: float) -> dict[str, Any]:
+        # RotorPy also asks for t = inf (the end point): that is not progress.
+        step = min(t, self._bar.total) - self._bar.n if math.isfinite(t) else 0.0
+        if step > 0:
+            self._bar.update(step)
+        out: dict[str, Any] = self._trajectory.update(t)
+        return out
+
+
+def simulate_flight(
+    world: World,
+    trajectory: Any,
+    settings: FlightSettings | None = None,
+    *,
+    progress: bool = False,
+) -> FlightData:
+    """Fly a RotorPy trajectory from a hover at its start and record the flight.
+
+    The loop is RotorPy's: it stops when the vehicle hovers at the trajectory's
+    end (``COMPLETE``), when it comes within ``settings.robot_radius_m`` of a
+    block or leaves the bounds (``COLLISION``), when it runs away, or
+    ``settle_time_s`` after the trajectory's end (``TIMEOUT``). ``progress``
+    shows a tqdm bar of simulated time on stderr.
+    """
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.estimators.nullestimator import NullEstimator
+    from rotorpy.sensors.external_mocap import MotionCapture
+    from rotorpy.sensors.imu import Imu
+    from rotorpy.simulate import simulate
+    from rotorpy.vehicles.crazyflie_params import quad_params
+    from rotorpy.vehicles.multirotor import Multirotor
+    from rotorpy.wind.default_winds import NoWind
+    from rotorpy.world import World as RotorpyWorld
+
+    settings = settings or FlightSettings()
+    start = trajectory.update(0.0)["x"]
+    initial = hover_state(start)
+    vehicle = Multirotor(quad_params, initial_state=initial)
+    controller = SE3Control(quad_params)
+    quiet = {"initial_bias": np.zeros(3), "noise_density": np.zeros(3),
+             "random_walk": np.zeros(3)}
+    imu = Imu(accelerometer_params=quiet, gyroscope_params=dict(quiet),
+              sampling_rate=settings.sim_rate_hz)
+    mocap = MotionCapture(
+        sampling_rate=settings.sim_rate_hz, with_artifacts=False,
+        mocap_params={"pos_noise_density": np.zeros(3), "vel_noise_density": np.zeros(3),
+                      "att_noise_density": np.zeros(3), "rate_noise_density": np.zeros(3),
+                      "vel_artifact_max": 0.0, "vel_artifact_prob": 0.0,
+                      "rate_artifact_max": 0.0, "rate_artifact_prob": 0.0},
+    )
+    t_final = duration_s(trajectory) + settings.settle_time_s
+    bar = None
+    followed = trajectory
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=t_final, unit="s", desc="simulating", leave=False,
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s sim "
+                              "[{elapsed}<{remaining}]")
+        followed = _ProgressTrajectory(trajectory, bar)
+    try:
+        time, state, control, flat, *_rest, exit_status, _camera = simulate(
+            RotorpyWorld(world.to_dict()), initial, vehicle, controller, followed, NoWind(),
+            imu, mocap, NullEstimator(), t_final, 1.0 / settings.sim_rate_hz,
+            settings.robot_radius_m, False, terminate=None,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    return FlightData(
+        time_s=np.asarray(time, dtype=float),
+        position_m=np.asarray(state["x"], dtype=float),
+        velocity_m_s=np.asarray(state["v"], dtype=float),
+        quaternion=np.asarray(state["q"], dtype=float),
+        angular_velocity_rad_s=np.asarray(state["w"], dtype=float),
+        rotor_speeds_rad_s=np.asarray(state["rotor_speeds"], dtype=float),
+        desired_position_m=np.asarray(flat["x"], dtype=float),
+        desired_velocity_m_s=np.asarray(flat["x_dot"], dtype=float),
+        cmd_motor_speeds_rad_s=np.asarray(control["cmd_motor_speeds"], dtype=float),
+        cmd_thrust_n=np.asarray(control["cmd_thrust"], dtype=float).reshape(-1),
+        cmd_moment_n_m=np.asarray(control["cmd_moment"], dtype=float),
+        exit_status=exit_status.name,
+    )

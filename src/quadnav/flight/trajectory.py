@@ -1,0 +1,182 @@
+"""Waypoints to a smooth trajectory: RotorPy's minimum-snap polynomials.
+
+The trajectory is RotorPy's :class:`~rotorpy.trajectories.minsnap.MinSnap`
+(Mellinger & Kumar 2011), 7th-order pieces timed by a constant mean speed.
+Sparse waypoints give long pieces, and a min-snap piece can bow far from its
+straight segment (half a metre on the paper map). :func:`safe_trajectory`
+therefore samples the trajectory and, for every piece that leaves the free
+voxels or comes closer than ``robot_radius + tracking_margin`` to a block,
+restores the dropped path waypoint in the middle of that piece and solves
+again — the fix of Richter, Bry & Roy (2016) for polynomial trajectories.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadnav.worlds import World
+
+__all__ = [
+    "MIN_SEGMENT_M",
+    "SafeTrajectory",
+    "block_distances",
+    "min_snap",
+    "safe_trajectory",
+    "sample_positions",
+]
+
+MIN_SEGMENT_M = 0.1
+"""RotorPy's MinSnap drops waypoints closer than this to the previous one (m)."""
+
+SAMPLE_DT_S = 0.01
+"""Time step at which trajectories are checked, s."""
+
+
+def block_distances(world: World, points: np.ndarray) -> np.ndarray:
+    """Distance (m) from each of ``points`` (``(N, 3)``) to the nearest block (inf if none).
+
+    >>> from quadnav.worlds import paper_world
+    >>> block_distances(paper_world(), np.array([[-1.25, -0.75, 1.0], [-2.0, -0.75, 1.0]])).tolist()
+    [0.0, 0.5]
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    if not world.blocks:
+        return np.full(len(pts), np.inf)
+    lower = np.array([b.lower for b in world.blocks])
+    upper = np.array([b.upper for b in world.blocks])
+    gaps = np.maximum(0.0, np.maximum(lower[None] - pts[:, None], pts[:, None] - upper[None]))
+    distances: np.ndarray = np.linalg.norm(gaps, axis=-1).min(axis=1)
+    return distances
+
+
+def min_snap(waypoints: np.ndarray, speed_m_s: float) -> object:
+    """RotorPy's minimum-snap trajectory through ``waypoints`` (``(n, 3)``, m).
+
+    Pieces last ``length / speed_m_s``; the speed at each piece's midpoint is
+    capped at 3 × ``speed_m_s``; the trajectory starts and ends at rest with
+    zero yaw. Waypoints closer than :data:`MIN_SEGMENT_M` to the previous one
+    are merged first (RotorPy's MinSnap mis-times pieces when it drops them
+    itself).
+
+    >>> traj = min_snap(np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]]), 0.5)
+    >>> traj.t_keyframes.tolist()
+    [0.0, 2.0]
+    """
+    from rotorpy.trajectories.minsnap import MinSnap
+
+    points = merge_close(np.asarray(waypoints, dtype=float))
+    return MinSnap(points, v_avg=speed_m_s, v_max=3.0 * speed_m_s, verbose=False)
+
+
+def merge_close(points: np.ndarray) -> np.ndarray:
+    """``points`` (``(n, 3)``, m) without those closer than :data:`MIN_SEGMENT_M` to the
+    previous kept one; the first and last points are always kept.
+
+    >>> merge_close(np.array([[0.0, 0, 0], [0.05, 0, 0], [1.0, 0, 0], [1.02, 0, 0]])).tolist()
+    [[0.0, 0.0, 0.0], [1.02, 0.0, 0.0]]
+    """
+    pts = np.asarray(points, dtype=float)
+    return pts[_merge_close_indices(pts, np.arange(len(pts)))]
+
+
+def _merge_close_indices(points: np.ndarray, kept: np.ndarray) -> np.ndarray:
+    out = [int(kept[0])]
+    for i in kept[1:]:
+        if np.linalg.norm(points[i] - points[out[-1]]) >= MIN_SEGMENT_M:
+            out.append(int(i))
+    if len(kept) > 1 and out[-1] != kept[-1]:
+        # The goal replaces the last kept point when the two are too close.
+        if len(out) > 1:
+            out[-1] = int(kept[-1])
+        else:
+            out.append(int(kept[-1]))
+    return np.array(out, dtype=np.int64)
+
+
+def duration_s(trajectory: object) -> float:
+    """Length in time of a RotorPy MinSnap trajectory, s (0 for a single point)."""
+    keyframes = getattr(trajectory, "t_keyframes", None)
+    return 0.0 if keyframes is None else float(keyframes[-1])
+
+
+def sample_positions(
+    trajectory: object, dt_s: float = SAMPLE_DT_S
+) -> tuple[np.ndarray, np.ndarray]:
+    """Times (s) and desired positions (m) of a trajectory every ``dt_s``, end included."""
+    end = duration_s(trajectory)
+    times = np.append(np.arange(0.0, end, dt_s), end)
+    update = trajectory.update  # type: ignore[attr-defined]
+    return times, np.array([update(t)["x"] for t in times])
+
+
+@dataclass(frozen=True, eq=False)
+class SafeTrajectory:
+    """A trajectory and the path waypoints it passes through.
+
+    Attributes
+    ----------
+    trajectory
+        The RotorPy MinSnap object (``update(t)`` gives the flat outputs).
+    waypoints
+        ``(m, 3)`` waypoints it interpolates, m.
+    keep
+        Their indices in the path.
+    safe
+        Whether the sampled trajectory stays in free voxels and clear of the
+        blocks by ``robot_radius + tracking_margin``; False when even all
+        restored waypoints could not achieve it.
+    min_clearance_m
+        Smallest distance from the sampled trajectory to a block, m.
+    """
+
+    trajectory: object
+    waypoints: np.ndarray
+    keep: np.ndarray
+    safe: bool
+    min_clearance_m: float
+
+
+def _unsafe_pieces(world: World, trajectory: object, clearance_m: float) -> tuple[set[int], float]:
+    times, points = sample_positions(trajectory)
+    keyframes = trajectory.t_keyframes  # type: ignore[attr-defined]
+    clearance = block_distances(world, points)
+    inside = np.all((points >= world.lower) & (points <= world.upper), axis=1)
+    bad = ~inside | (clearance < clearance_m)
+    piece = np.clip(np.searchsorted(keyframes, times[bad], side="right") - 1, 0,
+                    len(keyframes) - 2)
+    return {int(p) for p in piece}, float(clearance.min(initial=np.inf))
+
+
+def safe_trajectory(
+    world: World,
+    path: np.ndarray,
+    keep: np.ndarray,
+    speed_m_s: float,
+    clearance_m: float,
+    max_rounds: int = 20,
+) -> SafeTrajectory:
+    """A min-snap trajectory through ``path[keep]`` refined until it is safe.
+
+    Each round restores, for every unsafe piece, the path waypoint halfway
+    between the piece's two ends (by index); pieces between neighbouring
+    path waypoints cannot be split further. ``clearance_m`` is the distance to
+    keep from every block (robot radius plus a tracking margin).
+    """
+    points = np.asarray(path, dtype=float)
+    kept = np.asarray(keep, dtype=np.int64)
+    if len(kept) < 2:
+        return SafeTrajectory(min_snap(points[kept], speed_m_s), points[kept], kept, True,
+                              world.distance_to_blocks(points[kept[0]]))
+    for _ in range(max_rounds):
+        kept = _merge_close_indices(points, kept)
+        trajectory = min_snap(points[kept], speed_m_s)
+        unsafe, min_clearance = _unsafe_pieces(world, trajectory, clearance_m)
+        if not unsafe:
+            return SafeTrajectory(trajectory, points[kept], kept, True, min_clearance)
+        added = [(kept[p] + kept[p + 1]) // 2 for p in unsafe if kept[p + 1] - kept[p] > 1]
+        if not added:
+            break
+        kept = np.union1d(kept, added)
+    return SafeTrajectory(trajectory, points[kept], kept, False, min_clearance)

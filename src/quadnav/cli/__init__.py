@@ -24,6 +24,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "plan",
     "train",
     "reproduce",
+    "fly",
 )
 """Modules of :mod:`quadnav.cli` that register a command, in ``--help`` order."""
 

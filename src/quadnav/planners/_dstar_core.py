@@ -299,21 +299,23 @@ def update_changed_vertices(
     """
     nx, ny, nz = shape[0], shape[1], shape[2]
     new = np.empty(cells.shape[0], dtype=np.int64)
-    learned = 0
+    candidates = 0
     for i in range(cells.shape[0]):
         v = (cells[i, 0] * ny + cells[i, 1]) * nz + cells[i, 2]
         if not occ[v]:
-            new[learned] = v
-            learned += 1
-    if learned == 0:
+            new[candidates] = v
+            candidates += 1
+    if candidates == 0:
         return 0, km
     sx, sy, sz = s_start // (ny * nz), (s_start // nz) % ny, s_start % nz
     km += _h(s_last // (ny * nz), (s_last // nz) % ny, s_last % nz, sx, sy, sz)
-    for i in range(learned):
+    learned = 0
+    for i in range(candidates):
         v = new[i]
         if occ[v]:
             continue  # listed twice
         occ[v] = True
+        learned += 1
         g_v = g[v]
         x, y, z = v // (ny * nz), (v // nz) % ny, v % nz
         for k in range(offsets.shape[0]):

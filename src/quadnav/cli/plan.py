@@ -97,7 +97,7 @@ def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
         from quadnav.plots import plot_world, save_figure
 
         title = (f"{label}: travelled {result.cost:.2f} voxels, "
-                 f"{result.cost_ratio:.3f} x A* optimal, {result.replans} replans")
+                 f"{result.cost_ratio:.3f} × A* optimal, {result.replans} replans")
         fig = plot_world(world, grid=grid, paths={"D* Lite, travelled": result.metric_path},
                          title=title)
         ax = fig.axes[0]

@@ -319,8 +319,8 @@ def dstar_lite(
         if goal_point is not None:
             optimal_metric[-1] = goal_point
     cost = path_cost(voxel_path)
-    if not math.isfinite(optimal_cost):
-        ratio = math.nan  # only when max_steps stopped the robot before it learned that
+    if not reached:
+        ratio = math.nan  # max_steps stopped the robot: no travelled path to compare
     elif optimal_cost == 0.0:
         ratio = 1.0
     else:

@@ -26,10 +26,10 @@ class DStarLiteResult:
     cost_m
         Travelled length along ``metric_path``, m.
     optimal_cost
-        Shortest path length with full knowledge of the map (A*), voxels.
+        Shortest path length with full knowledge of the map (A*), voxels (∞ if none).
     cost_ratio
         ``cost / optimal_cost`` (1.0 when the robot knew the whole map; nan when
-        the goal is unreachable and the run stopped at ``max_steps``).
+        ``max_steps`` stopped the robot before the goal).
     optimal_voxel_path, optimal_metric_path
         The A* path with full knowledge (voxels; m).
     replans

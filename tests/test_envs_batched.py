@@ -7,6 +7,7 @@ import pytest
 
 from quadnav.envs import EnvArgumentError, QuadnavEnv, QuadnavVectorEnv
 from quadnav.grid import NULL_ACTION
+from quadnav.worlds import SIZES, random_block
 
 
 def run_both(num_envs: int, steps: int, seed: int, **kwargs) -> None:
@@ -49,7 +50,10 @@ def run_both(num_envs: int, steps: int, seed: int, **kwargs) -> None:
         {},
         {"collision": "stay", "max_steps": 40},
         {"observation": "egocentric", "include_null_action": False, "max_steps": 25},
+        {"world": random_block(SIZES["medium"].lower, SIZES["medium"].upper, num_blocks=12,
+                               block_height=2.5, seed=3), "collision": "stay", "max_steps": 30},
     ],
+    ids=["paper", "persistent", "egocentric-26", "medium-world"],
 )
 def test_batched_and_single_steps_agree_on_random_rollouts(kwargs: dict) -> None:
     run_both(num_envs=6, steps=120, seed=4, **kwargs)

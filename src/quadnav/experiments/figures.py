@@ -170,15 +170,19 @@ def overview_figure(
     block: int = 5,
 ) -> Figure:
     """The three figures side by side in one wide figure."""
-    fig = new_figure(figsize=(18, 5.2))[0]
+    fig = new_figure(figsize=(19, 5.6))[0]
     fig.clf()
-    draw_loss(fig.add_subplot(1, 3, 1), curves)
-    fig.axes[0].set_title("Training loss")
-    draw_success(fig.add_subplot(1, 3, 2), flags, block)
-    fig.axes[1].set_title(f"Success rate per {block} episodes")
-    ax3 = fig.add_subplot(1, 3, 3, projection="3d")
-    draw_paths(ax3, world, paths)
-    ax3.set_title("Best paths")
+    grid = fig.add_gridspec(1, 3, width_ratios=(1.0, 1.0, 1.2))
+    loss_ax = fig.add_subplot(grid[0, 0])
+    draw_loss(loss_ax, curves)
+    loss_ax.set_title("Training loss")
+    success_ax = fig.add_subplot(grid[0, 1])
+    draw_success(success_ax, flags, block)
+    success_ax.set_title(f"Success rate per {block} episodes")
+    paths_ax = fig.add_subplot(grid[0, 2], projection="3d")
+    draw_paths(paths_ax, world, paths)
+    paths_ax.set_box_aspect(tuple(world.upper - world.lower), zoom=1.3)  # fill the panel
+    paths_ax.set_title("Best paths")
     fig.suptitle(title)
     fig.tight_layout()
     return fig

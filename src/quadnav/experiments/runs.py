@@ -17,9 +17,9 @@ holds:
     the paper's three figures.
 
 The run is built in ``<name>.partial`` beside its final place and renamed when
-complete, so a folder with the run's name is always whole. ``episodes.csv`` and
-``epochs.csv`` are rewritten (atomically) after every episode, so an interrupted
-run keeps its data in the ``.partial`` folder.
+complete, so a folder with the run's name is always whole. ``episodes.csv`` is
+rewritten (atomically) after every episode and ``epochs.csv`` every few seconds,
+so an interrupted run keeps its data in the ``.partial`` folder.
 """
 
 from __future__ import annotations
@@ -57,6 +57,10 @@ if TYPE_CHECKING:
 __all__ = [
     "PreparedRun", "RunResult", "execute_run", "make_task", "prepare_run", "run_name", "train_run",
 ]
+
+
+EPOCHS_CHECKPOINT_S = 5.0
+"""During a run, ``epochs.csv`` is rewritten at most this often (s); at the end, always."""
 
 
 def run_name(approach: str, world_name: str, seed: int) -> str:
@@ -271,18 +275,24 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
     bar = tqdm(total=run.settings.episodes, desc=run.folder.name, unit="ep",
                disable=not progress, leave=True, dynamic_ncols=True)
     successes = 0
+    bookkeeping_s = 0.0  # time spent here, left out of the run's wall time
+    epochs_written = time.perf_counter()
 
     def after_episode(record: EpisodeRecord) -> None:
-        nonlocal successes
+        nonlocal successes, bookkeeping_s, epochs_written
+        entered = time.perf_counter()
         successes += bool(record.reached_goal)
         done = len(learner.records)
         write_episodes_csv(staging / "episodes.csv", learner.records)
-        write_epochs_csv(staging / "epochs.csv", learner.epoch_losses, learner.records)
+        if entered - epochs_written >= EPOCHS_CHECKPOINT_S:  # it grows to ~10^4 rows
+            write_epochs_csv(staging / "epochs.csv", learner.epoch_losses, learner.records)
+            epochs_written = time.perf_counter()
         bar.update(1)
         bar.set_postfix_str(f"ep {record.episode} eps {record.epsilon:.3f} "
                             f"success {100.0 * successes / done:.0f}%")
         if on_episode is not None:
             on_episode(record)
+        bookkeeping_s += time.perf_counter() - entered
 
     began = time.perf_counter()
     try:
@@ -290,7 +300,7 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
             learner.train(run.settings.episodes, callback=after_episode)
         finally:
             bar.close()
-        wall = time.perf_counter() - began
+        wall = time.perf_counter() - began - bookkeeping_s
         records = list(learner.records)
         losses = np.asarray(learner.epoch_losses, dtype=float)
         best = None if learner.best_path is None else np.asarray(learner.best_path)

@@ -12,6 +12,7 @@ from quadnav.cli.world import load_world
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import write_json
 from quadnav.planners import PlanResult, astar, dijkstra, dstar_lite
+from quadnav.planners.dstar_lite import warm_up as warm_up_dstar_lite
 from quadnav.sensing import PAPER_RAY_RANGE
 from quadnav.worlds import World
 
@@ -81,6 +82,7 @@ def _plan(args: argparse.Namespace) -> int:
 
 def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
                      start: tuple[int, int, int], goal: tuple[int, int, int]) -> int:
+    warm_up_dstar_lite()  # so that the printed time is planning, not numba's first call
     result = dstar_lite(grid, start, goal, sensor=args.sensor, sensor_range=args.sensor_range,
                         start_point=world.start, goal_point=world.goal)
     output = Path(args.output or f"{Path(args.world).stem}_{args.planner}.json")

@@ -47,7 +47,7 @@ from quadnav.planners.astar import NEIGHBOR_OFFSETS, path_cost, search_occupancy
 from quadnav.planners.dstar_result import DStarLiteResult
 from quadnav.sensing import PAPER_RAY_RANGE, RaySensor
 
-__all__ = ["SENSORS", "DStarLite", "DStarLiteResult", "SensorModel", "dstar_lite"]
+__all__ = ["SENSORS", "DStarLite", "DStarLiteResult", "SensorModel", "dstar_lite", "warm_up"]
 
 SENSORS: tuple[str, ...] = ("rays14", "sphere", "full")
 """Sensor models by name."""
@@ -342,3 +342,10 @@ def dstar_lite(
         sensor=sensor,
         sensor_range=model.max_range,
     )
+
+
+def warm_up() -> None:
+    """Load (or, the first time, compile) the numba kernels now, so that the next
+    run's ``time_s`` measures planning rather than the kernels' first call."""
+    dstar_lite(VoxelGrid(np.zeros((2, 2, 1), dtype=bool), np.zeros(3), 1.0),
+               (0, 0, 0), (1, 1, 0), sensor="full")

@@ -105,7 +105,9 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._v = np.full(num_envs, self.table.start, dtype=np.int64)
         self._steps = np.zeros(num_envs, dtype=np.int64)
         self._prev_done = np.zeros(num_envs, dtype=bool)
-        self._allowed = np.ones((num_envs, width), dtype=np.int8)
+        self._sensed = self.table.sensed_mask.astype(bool)
+        # False where an action collided at the robot's current voxel.
+        self._allowed = np.ones((num_envs, width), dtype=bool)
 
     @property
     def task(self) -> NavigationTask:
@@ -128,9 +130,9 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._v[:] = self.table.start
         self._steps[:] = 0
         self._prev_done[:] = False
-        self._allowed[:] = 1
+        self._allowed[:] = True
         collided = np.zeros(self.num_envs, dtype=bool)
-        return self.table.obs[self._v], self._info(collided, collided.copy())
+        return self._observe(), self._info(collided, collided.copy())
 
     def step(
         self, actions: Any
@@ -143,29 +145,33 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if a.min() < 0 or a.max() >= self._width:
             raise EnvArgumentError(f"actions must lie in 0..{self._width - 1}")
         key = self._v * self._width + a
-        nv = self._next[key]
-        reward = self._reward[key]
-        collided = self._collided[key]
-        reached = self._reached[key]
+        nv = np.take(self._next, key)
+        reward = np.take(self._reward, key)
+        collided = np.take(self._collided, key)
+        reached = np.take(self._reached, key)
         self._steps += 1
         terminated = reached | collided if self.collision == "end" else reached.copy()
         truncated = (self._steps >= self.max_steps) & ~terminated
         # A move clears the voxel's collision memory; a collision adds to it.
-        self._allowed[nv != self._v] = 1
+        np.logical_or(self._allowed, (nv != self._v)[:, None], out=self._allowed)
         hit = np.flatnonzero(collided)
-        self._allowed[hit, a[hit]] = 0
+        self._allowed[hit, a[hit]] = False
         self._v = nv
         done = self._prev_done
         if done.any():
             self._v[done] = self.table.start
             self._steps[done] = 0
-            self._allowed[done] = 1
+            self._allowed[done] = True
             reward[done] = 0.0
             terminated[done] = truncated[done] = collided[done] = reached[done] = False
         self._prev_done = terminated | truncated
-        return self.table.obs[self._v], reward, terminated, truncated, self._info(collided, reached)
+        return self._observe(), reward, terminated, truncated, self._info(collided, reached)
+
+    def _observe(self) -> np.ndarray:
+        # np.take copies rows several times faster than fancy indexing.
+        return np.take(self.table.obs, self._v, axis=0)
 
     def _info(self, collided: np.ndarray, reached: np.ndarray) -> dict[str, Any]:
-        mask = self.table.sensed_mask[self._v]
+        mask = np.take(self._sensed, self._v, axis=0)
         mask &= self._allowed
-        return {"action_mask": mask, "collided": collided, "is_success": reached}
+        return {"action_mask": mask.view(np.int8), "collided": collided, "is_success": reached}

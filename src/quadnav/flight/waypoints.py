@@ -167,7 +167,8 @@ def validate_path(grid: VoxelGrid, world: World, path: Any) -> np.ndarray:
     ``world.goal``, and every segment free in the inflated grid. Repeated
     points are merged; when the ends are voxel centres rather than the exact
     start and goal, the exact points are added (a segment inside one free
-    voxel is free).
+    voxel is free), and when the exact start or goal does not see its
+    neighbour, the path goes through the centre of its voxel.
 
     Raises
     ------
@@ -205,6 +206,7 @@ def validate_path(grid: VoxelGrid, world: World, path: Any) -> np.ndarray:
     distinct = np.ones(len(points), dtype=bool)
     distinct[1:] = np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-9
     points = points[distinct]
+    points = _via_end_centres(grid, points)
     for i in range(len(points) - 1):
         if not segment_is_free(grid, points[i], points[i + 1]):
             raise InvalidPathError(
@@ -212,6 +214,22 @@ def validate_path(grid: VoxelGrid, world: World, path: Any) -> np.ndarray:
                 f"obstacle inflated by {grid.margin} m"
             )
     return points
+
+
+def _via_end_centres(grid: VoxelGrid, points: np.ndarray) -> np.ndarray:
+    """Route the first and last segments through their end voxel's centre when the
+    exact start (goal) does not see its neighbour: a planner's metric path swaps the
+    end voxel centres for the exact points, and from an off-centre point a diagonal
+    step can clip a third voxel. The centre is in the same free voxel, and a move
+    between neighbouring voxel centres is always free when both voxels are."""
+    if len(points) < 2:
+        return points
+    out = list(points)
+    if not segment_is_free(grid, out[0], out[1]):
+        out.insert(1, grid.index_to_point(grid.point_to_index(out[0])))
+    if not segment_is_free(grid, out[-2], out[-1]):
+        out.insert(len(out) - 1, grid.index_to_point(grid.point_to_index(out[-1])))
+    return np.array(out)
 
 
 def _fmt(point: np.ndarray) -> list[float]:

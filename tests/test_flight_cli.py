@@ -1,0 +1,143 @@
+"""``quadnav fly``: smoke runs, exit codes, and one-line errors on bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import imageio.v3 as iio
+import pytest
+
+from quadnav.cli import main
+from quadnav.io import write_json
+from quadnav.worlds import paper_world, random_block
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("plan")
+    assert main(["plan", "fixed", "-o", str(folder / "fixed_astar.json"), "--no-png"]) == 0
+    return folder / "fixed_astar.json"
+
+
+def _error_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_fly_a_planned_path_with_video(planned: Path, tmp_path, capsys) -> None:
+    out = tmp_path / "out"
+    code = main(["fly", "fixed", "--path", str(planned), "-o", str(out), "--video",
+                 "--fps", "2", "--max-frames", "6", "--no-progress"])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "clean flight" in printed and "collision no" in printed and "at goal yes" in printed
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["flight.csv", "flight.json", "flight.mp4", "flight_3d.png", "tracking.png"]
+    summary = json.loads((out / "flight.json").read_text())
+    assert summary["result"]["success"] is True
+    assert summary["settings"]["speed_m_s"] == 1.0
+    assert summary["margin_m"] == 0.2 and "quadnav_version" in summary
+    assert len(iio.imread(out / "flight.mp4", index=None)) == 6
+
+
+def test_fly_plans_now_with_dstar_lite_and_writes_a_gif(tmp_path, capsys) -> None:
+    out = tmp_path / "out"
+    code = main(["fly", "fixed", "--planner", "dstar-lite", "-o", str(out), "--gif",
+                 "--max-frames", "3", "--speed", "0.8", "--no-progress"])
+    assert code == 0, capsys.readouterr()
+    assert "dstar-lite (planned now): clean flight" in capsys.readouterr().out
+    assert iio.imread(out / "flight.gif", index=None).shape[0] == 3
+    assert json.loads((out / "flight.json").read_text())["settings"]["speed_m_s"] == 0.8
+
+
+def test_fly_the_best_path_of_a_run(planned: Path, tmp_path, capsys) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "best_path.json").write_text(planned.read_text())
+    code = main(["fly", "fixed", "--run", str(run), "-o", str(tmp_path / "out"),
+                 "--no-progress"])
+    assert code == 0
+    assert "best_path.json: clean flight" in capsys.readouterr().out
+
+
+def test_a_flight_that_collides_exits_1(planned: Path, tmp_path, capsys) -> None:
+    # A robot of radius 0.45 m cannot pass between the pillars 1 m apart.
+    code = main(["fly", "fixed", "--path", str(planned), "-o", str(tmp_path / "out"),
+                 "--robot-radius-m", "0.45", "--no-progress"])
+    assert code == 1
+    assert "COLLISION" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "out" / "flight.json").read_text())
+    assert summary["result"]["collided"] is True and summary["settings"]["robot_radius_m"] == 0.45
+
+
+def _path_file(tmp_path: Path, planned: Path, path: object, **changes: object) -> Path:
+    document = json.loads(planned.read_text())
+    document["path"] = path
+    document.update(changes)
+    target = tmp_path / "bad.json"
+    write_json(target, document)
+    return target
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda doc: [], "the path is empty"),
+        (lambda doc: [doc["path"][0], [-2.5, 0.0, 1.0], doc["path"][-1]],
+         "leaves the world bounds"),
+        (lambda doc: [doc["path"][0], doc["path"][-1]], "crosses an obstacle"),
+        (lambda doc: doc["path"][2:], "the path starts at"),
+        (lambda doc: "nowhere", "list of [x, y, z] points"),
+    ],
+)
+def test_bad_paths_exit_2_with_one_line(planned: Path, tmp_path, capsys, make, message) -> None:
+    document = json.loads(planned.read_text())
+    bad = _path_file(tmp_path, planned, make(document))
+    assert main(["fly", "fixed", "--path", str(bad), "-o", str(tmp_path / "o")]) == 2
+    line = _error_line(capsys)
+    assert line.startswith("quadnav fly: error:") and message in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_path_planned_for_another_world_exits_2(planned: Path, tmp_path, capsys) -> None:
+    other = random_block(seed=3)
+    bad = _path_file(tmp_path, planned, json.loads(planned.read_text())["path"],
+                     world=other.to_dict())
+    assert main(["fly", "fixed", "--path", str(bad)]) == 2
+    assert "was planned for another world" in _error_line(capsys)
+    # Without the embedded world, the start and goal still give it away.
+    world_file = tmp_path / "other.json"
+    paper_world().with_endpoints((2.5, 1.5, 1.0), (2.0, 0.0, 1.5)).to_file(world_file)
+    assert main(["fly", str(world_file), "--path", str(planned)]) == 2
+    assert "planned for another world" in _error_line(capsys)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["fly", "missing.json", "--planner", "astar"], "world file not found"),
+        (["fly", "fixed", "--path", "missing.json"], "file not found"),
+        (["fly", "fixed", "--run", "no_such_run"], "no best_path.json in run folder"),
+        (["fly", "fixed", "--planner", "astar", "--speed", "0"], "speed_m_s must be a positive"),
+        (["fly", "fixed", "--planner", "astar", "--max-frames", "1"], "--max-frames must be"),
+    ],
+)
+def test_bad_arguments_exit_2(argv: list[str], message: str, capsys) -> None:
+    assert main(argv) == 2
+    assert message in _error_line(capsys)
+
+
+def test_a_source_is_required(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["fly", "fixed"])
+    assert exc.value.code == 2
+    assert "one of the arguments --path --planner --run is required" in capsys.readouterr().err
+
+
+def test_not_a_path_file(tmp_path, capsys) -> None:
+    bad = tmp_path / "x.json"
+    bad.write_text(json.dumps({"points": []}))
+    assert main(["fly", "fixed", "--path", str(bad)]) == 2
+    assert "is not a path file" in _error_line(capsys)

@@ -62,7 +62,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         ``Box(20,)`` float32 with exact bounds. ``"paper"``: position index (3), the 14
         ray readings (steps to the first obstacle or the grid's edge, 1..20, or 0 when
         none lies within range) and the goal index (3). ``"egocentric"``: position
-        / (n − 1) in [0, 1], ray clearances r / 21 (1 for nothing in range) and
+        / (n − 1) in [0, 1], ray clearances r / (R + 1) (1 for nothing in range) and
         (goal − position) / (n − 1) in [-1, 1], for agents that should generalise
         across worlds. ``info["action_mask"]`` (int8, 1 = allowed) is 0 for moves
         known to collide: along a ray that reads 1, and those that already collided

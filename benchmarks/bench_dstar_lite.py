@@ -19,7 +19,8 @@ numba kernels:
    D* Lite's ``argmin c + g``, so it travels a different path; its travelled cost
    and total A* time are printed beside (comparison by travelled COST).
 
-Run: ``python benchmarks/bench_dstar_lite.py [--worlds 5] [--seed 0] [--repeats 3]``.
+Run: ``python benchmarks/bench_dstar_lite.py [--worlds 5] [--seed 0] [--repeats 3]
+[--heuristic euclidean|octile]``.
 """
 
 from __future__ import annotations
@@ -64,8 +65,8 @@ def endpoints(world: World, grid: VoxelGrid) -> tuple[Voxel, Voxel]:
     return grid.check_free_point(world.start, "start"), grid.check_free_point(world.goal, "goal")
 
 
-def astar_robot(grid: VoxelGrid, start: Voxel, goal: Voxel,
-                model: SensorModel) -> tuple[float, int, float]:
+def astar_robot(grid: VoxelGrid, start: Voxel, goal: Voxel, model: SensorModel,
+                heuristic: str = "euclidean") -> tuple[float, int, float]:
     """The A*-replanning robot: ``(travelled cost, searches, total search time s)``."""
     known = np.zeros(grid.shape, dtype=bool)
     seen = model.occupied_seen(start)
@@ -75,7 +76,7 @@ def astar_robot(grid: VoxelGrid, start: Voxel, goal: Voxel,
     def search(here: Voxel) -> np.ndarray:
         nonlocal searches, total_s
         tic = time.perf_counter()
-        plan, _, _ = search_occupancy(known, here, goal)
+        plan, _, _ = search_occupancy(known, here, goal, heuristic=heuristic)
         total_s += time.perf_counter() - tic
         searches += 1
         if len(plan) == 0:
@@ -99,7 +100,8 @@ def astar_robot(grid: VoxelGrid, start: Voxel, goal: Voxel,
     return path_cost(np.array(travelled)), searches, total_s
 
 
-def measure(world: World, sensor: str, sensor_range: int, repeats: int) -> Row:
+def measure(world: World, sensor: str, sensor_range: int, heuristic: str,
+            repeats: int) -> Row:
     grid = VoxelGrid.from_world(world)
     start, goal = endpoints(world, grid)
     points: list[tuple[Voxel, np.ndarray, float]] = []
@@ -108,10 +110,11 @@ def measure(world: World, sensor: str, sensor_range: int, repeats: int) -> Row:
         points.append((voxel, known.copy(), rhs_start))
 
     result = dstar_lite(grid, start, goal, sensor=sensor, sensor_range=sensor_range,
-                        on_replan=record)
+                        heuristic=heuristic, on_replan=record)
     dstar_s = result.time_s
     for _ in range(repeats - 1):
-        again = dstar_lite(grid, start, goal, sensor=sensor, sensor_range=sensor_range)
+        again = dstar_lite(grid, start, goal, sensor=sensor, sensor_range=sensor_range,
+                           heuristic=heuristic)
         assert np.array_equal(again.voxel_path, result.voxel_path), "D* Lite is not deterministic"
         dstar_s = min(dstar_s, again.time_s)
 
@@ -120,14 +123,14 @@ def measure(world: World, sensor: str, sensor_range: int, repeats: int) -> Row:
         total, astar_expanded = 0.0, 0
         for voxel, known, rhs_start in points:
             tic = time.perf_counter()
-            _, cost, expanded = search_occupancy(known, voxel, goal)
+            _, cost, expanded = search_occupancy(known, voxel, goal, heuristic=heuristic)
             total += time.perf_counter() - tic
             astar_expanded += expanded
             assert abs(cost - rhs_start) <= 1e-9 * max(1.0, cost), (voxel, cost, rhs_start)
         astar_s = min(astar_s, total)
 
     model = SensorModel(grid, sensor, sensor_range)
-    robot = min((astar_robot(grid, start, goal, model) for _ in range(repeats)),
+    robot = min((astar_robot(grid, start, goal, model, heuristic) for _ in range(repeats)),
                 key=lambda r: r[2])
     return Row(world.name, sensor, result.num_steps, len(points), dstar_s,
                result.nodes_expanded, astar_s, astar_expanded, result.cost,
@@ -139,8 +142,9 @@ def warm_up() -> None:
     grid = VoxelGrid.from_world(world)
     start, goal = endpoints(world, grid)
     for sensor in ("rays14", "sphere"):
-        dstar_lite(grid, start, goal, sensor=sensor)
-        astar_robot(grid, start, goal, SensorModel(grid, sensor))
+        for heuristic in ("euclidean", "octile"):
+            dstar_lite(grid, start, goal, sensor=sensor, heuristic=heuristic)
+            astar_robot(grid, start, goal, SensorModel(grid, sensor), heuristic)
 
 
 def main() -> None:
@@ -150,6 +154,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timing repeats, min kept")
     parser.add_argument("--sensor", choices=["rays14", "sphere", "both"], default="both")
     parser.add_argument("--sensor-range", type=int, default=20, help="R, voxels (default 20)")
+    parser.add_argument("--heuristic", choices=["euclidean", "octile"], default="euclidean",
+                        help="heuristic of both planners (default: euclidean, the paper's)")
     args = parser.parse_args()
     sensors = ["rays14", "sphere"] if args.sensor == "both" else [args.sensor]
 
@@ -160,6 +166,7 @@ def main() -> None:
     shape = VoxelGrid.from_world(worlds[0]).shape
     print(f"large suite, seed {args.seed}: {len(worlds)} worlds of {shape} = "
           f"{int(np.prod(shape))} voxels; sensor range {args.sensor_range}; "
+          f"{args.heuristic} heuristic for both planners; "
           f"min of {args.repeats} repeats\n")
     header = (f"{'world':<12}{'sensor':<8}{'steps':>6}{'srch':>5}"
               f"{'D* ms':>9}{'D* exp':>9}{'D* exp/s':>10}"
@@ -170,7 +177,7 @@ def main() -> None:
     rows = []
     for world in worlds:
         for sensor in sensors:
-            row = measure(world, sensor, args.sensor_range, args.repeats)
+            row = measure(world, sensor, args.sensor_range, args.heuristic, args.repeats)
             rows.append(row)
             print(f"{row.world:<12}{row.sensor:<8}{row.steps:>6}{row.searches:>5}"
                   f"{row.dstar_s * 1e3:>9.1f}{row.dstar_expanded:>9}"

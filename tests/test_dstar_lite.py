@@ -97,12 +97,13 @@ def test_walled_in_goal_is_reported_unreachable(sensor):
 WORLDS = [paper_world(), *world_suite(4, "paper", seed=11), *world_suite(1, "medium", seed=2)]
 
 
+@pytest.mark.parametrize("heuristic", ["euclidean", "octile"])
 @pytest.mark.parametrize("world", WORLDS, ids=lambda w: w.name)
-def test_full_knowledge_travels_the_astar_optimum(world):
+def test_full_knowledge_travels_the_astar_optimum(world, heuristic):
     grid = VoxelGrid.from_world(world)
     start = grid.check_free_point(world.start, "start")
     goal = grid.check_free_point(world.goal, "goal")
-    result = dstar_lite(grid, start, goal, sensor="full",
+    result = dstar_lite(grid, start, goal, sensor="full", heuristic=heuristic,
                         start_point=world.start, goal_point=world.goal)
     reference = astar(grid, start, goal)
     assert result.cost == pytest.approx(reference.cost, rel=1e-12)
@@ -159,8 +160,8 @@ def random_grids(draw):
 
 @settings(max_examples=300, deadline=None)
 @given(case=random_grids(), sensor=st.sampled_from(["rays14", "sphere", "full"]),
-       sensor_range=st.integers(1, 5))
-def test_random_grids_reach_every_reachable_goal(case, sensor, sensor_range):
+       sensor_range=st.integers(1, 5), heuristic=st.sampled_from(["euclidean", "octile"]))
+def test_random_grids_reach_every_reachable_goal(case, sensor, sensor_range, heuristic):
     occupied, start, goal = case
     grid = _grid(occupied)
     replans: list[tuple[float, float]] = []
@@ -173,10 +174,10 @@ def test_random_grids_reach_every_reachable_goal(case, sensor, sensor_range):
     if not _reachable(occupied, start, goal):
         with pytest.raises(NoPathError):
             dstar_lite(grid, start, goal, sensor=sensor, sensor_range=sensor_range,
-                       max_steps=cap)
+                       heuristic=heuristic, max_steps=cap)
         return
     result = dstar_lite(grid, start, goal, sensor=sensor, sensor_range=sensor_range,
-                        max_steps=cap, on_replan=scratch)
+                        heuristic=heuristic, max_steps=cap, on_replan=scratch)
     assert result.reached_goal
     _check_travel(grid, result, start, goal)
     if sensor == "full":
@@ -300,6 +301,7 @@ def test_invalid_points(start, goal, match):
     ({"sensor_range": 0}, "sensor range must be an integer in 1..255"),
     ({"sensor": "sphere", "sensor_range": 256}, "sensor range"),
     ({"max_steps": -1}, "max_steps must be >= 0"),
+    ({"heuristic": "manhattan"}, "unknown heuristic 'manhattan'"),
 ])
 def test_bad_options(options, match):
     with pytest.raises(QuadnavError, match=match):

@@ -38,6 +38,7 @@ def test_dstar_lite_rays14_prints_writes_json_and_png(tmp_path, capsys):
         assert key in doc, key
     assert doc["planner"] == "dstar-lite" and doc["sensor"] == "rays14"
     assert doc["sensor_range"] == 20 and doc["reached_goal"] is True
+    assert doc["heuristic"] == "euclidean"
     assert doc["voxel_path"] == expected.voxel_path.tolist()
     assert doc["cost_voxels"] == pytest.approx(expected.cost)
     assert doc["optimal_cost_voxels"] == pytest.approx(18.928203)
@@ -50,10 +51,11 @@ def test_dstar_lite_sphere_range_and_default_name(tmp_path, monkeypatch, capsys)
     monkeypatch.chdir(tmp_path)
     paper_world().to_file("paper.json")
     assert main(["plan", "paper.json", "--planner", "dstar-lite", "--sensor", "sphere",
-                 "--sensor-range", "3", "--no-png"]) == 0
+                 "--sensor-range", "3", "--heuristic", "octile", "--no-png"]) == 0
     assert "dstar-lite (sphere, R=3)" in capsys.readouterr().out
     doc = json.loads((tmp_path / "paper_dstar-lite.json").read_text())
     assert doc["sensor"] == "sphere" and doc["sensor_range"] == 3
+    assert doc["heuristic"] == "octile"
     assert doc["cost_ratio"] >= 1.0 and math.isfinite(doc["cost_ratio"])
     assert not (tmp_path / "paper_dstar-lite.png").exists()
 

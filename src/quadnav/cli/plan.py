@@ -29,8 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="planner (default: astar); dstar-lite navigates the unknown world "
                            "with limited perception")
     plan.add_argument("--heuristic", choices=["euclidean", "octile"], default="euclidean",
-                      help="A* heuristic: the paper's Euclidean distance, or the 3D octile "
-                           "distance (same optimum, far fewer expansions) (default: euclidean)")
+                      help="A* and D* Lite heuristic: the paper's Euclidean distance, or the "
+                           "3D octile distance (same optimum, far fewer expansions) "
+                           "(default: euclidean)")
     plan.add_argument("--resolution", type=finite_float, default=PAPER_RESOLUTION_M,
                       help="voxel size, m (default: 0.25)")
     plan.add_argument("--margin", type=finite_float, default=PAPER_MARGIN_M,
@@ -84,7 +85,8 @@ def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
                      start: tuple[int, int, int], goal: tuple[int, int, int]) -> int:
     warm_up_dstar_lite()  # so that the printed time is planning, not numba's first call
     result = dstar_lite(grid, start, goal, sensor=args.sensor, sensor_range=args.sensor_range,
-                        start_point=world.start, goal_point=world.goal)
+                        heuristic=args.heuristic, start_point=world.start,
+                        goal_point=world.goal)
     output = Path(args.output or f"{Path(args.world).stem}_{args.planner}.json")
     document = {
         "quadnav_version": __version__,

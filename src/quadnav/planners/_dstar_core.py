@@ -4,7 +4,8 @@ The procedures keep the paper's names and notation so the code can be read
 against the pseudocode: ``g``, ``rhs``, ``km``, the priority queue ``U``,
 ``s_start``, ``s_goal``, ``CalculateKey``, ``UpdateVertex``,
 ``ComputeShortestPath``. The search runs backwards, from ``s_goal`` towards
-``s_start``, on the 26-connected grid with step costs 1, √2, √3.
+``s_start``, on the 26-connected grid with step costs 1, √2, √3; ``kind``
+selects the heuristic as :data:`quadnav.planners.astar.HEURISTICS` does.
 
 Vertices are flat C-order voxel indices. An edge ``(u, v)`` costs the step length
 when both ends are free in the *known* map and ∞ otherwise, so a known occupied
@@ -30,10 +31,10 @@ one-element array holding the number of entries, all mutated in place.
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
+
+from quadnav.planners.astar import _heuristic
 
 __all__ = [
     "argmin_successor",
@@ -137,10 +138,11 @@ def _drop_stale_top(
 
 # ------------------------------------------------------------ D* Lite proper
 @numba.njit(cache=True, inline="always")
-def _h(x: int, y: int, z: int, sx: int, sy: int, sz: int) -> float:
-    # h(s_start, s): Euclidean distance in voxels, consistent for steps 1, √2, √3.
-    # Taken from coordinates, not flat indices: integer division is the slow part.
-    return math.sqrt((x - sx) ** 2 + (y - sy) ** 2 + (z - sz) ** 2)
+def _h(x: int, y: int, z: int, sx: int, sy: int, sz: int, kind: int) -> float:
+    # h(s_start, s) in voxels: Euclidean (kind 0) or 3D octile (kind 1), both metrics
+    # below the true distance, as D* Lite needs. Taken from coordinates, not flat
+    # indices: integer division is the slow part.
+    return _heuristic(x - sx, y - sy, z - sz, kind)
 
 
 @numba.njit(cache=True)
@@ -190,7 +192,7 @@ def _update_vertex(
 def initialize(
     g: np.ndarray, rhs: np.ndarray, in_u: np.ndarray, kk1: np.ndarray, kk2: np.ndarray,
     hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
-    s_start: int, s_goal: int, shape: np.ndarray,
+    s_start: int, s_goal: int, shape: np.ndarray, kind: int,
 ) -> None:
     """Initialize(): U = ∅, g = rhs = ∞, rhs(s_goal) = 0, U.Insert(s_goal, CalculateKey)."""
     g[:] = _INF
@@ -200,7 +202,7 @@ def initialize(
     rhs[s_goal] = 0.0
     ny, nz = shape[1], shape[2]
     h_goal = _h(s_goal // (ny * nz), (s_goal // nz) % ny, s_goal % nz,
-                s_start // (ny * nz), (s_start // nz) % ny, s_start % nz)
+                s_start // (ny * nz), (s_start // nz) % ny, s_start % nz, kind)
     _update_vertex(s_goal, h_goal, g, rhs, in_u, kk1, kk2, hk1, hk2, hn, hsize, 0.0)
 
 
@@ -209,7 +211,7 @@ def compute_shortest_path(
     occ: np.ndarray, g: np.ndarray, rhs: np.ndarray, in_u: np.ndarray, kk1: np.ndarray,
     kk2: np.ndarray, hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
     s_start: int, s_goal: int, km: float, shape: np.ndarray,
-    offsets: np.ndarray, costs: np.ndarray,
+    offsets: np.ndarray, costs: np.ndarray, kind: int,
 ) -> int:
     """ComputeShortestPath(); returns the number of vertices expanded (g changed)."""
     nx, ny, nz = shape[0], shape[1], shape[2]
@@ -231,7 +233,7 @@ def compute_shortest_path(
         _heap_pop(hk1, hk2, hn, hsize)
         in_u[u] = False  # popped; the branches below re-insert it when needed
         x, y, z = u // (ny * nz), (u // nz) % ny, u % nz
-        h_u = _h(x, y, z, sx, sy, sz)
+        h_u = _h(x, y, z, sx, sy, sz, kind)
         m = min(g[u], rhs[u])
         new1 = m + h_u + km
         if _key_less(top1, top2, new1, m):
@@ -255,7 +257,7 @@ def compute_shortest_path(
                     value = costs[k] + g[u]
                     if value < rhs[s]:
                         rhs[s] = value
-                        _update_vertex(s, _h(ax, ay, az, sx, sy, sz), g, rhs, in_u,
+                        _update_vertex(s, _h(ax, ay, az, sx, sy, sz, kind), g, rhs, in_u,
                                        kk1, kk2, hk1, hk2, hn, hsize, km)
         else:
             # Underconsistent: g(u) = ∞; every s in Pred(u) ∪ {u} whose rhs came
@@ -273,7 +275,7 @@ def compute_shortest_path(
                         continue
                     if s != s_goal and rhs[s] == costs[k] + g_old:
                         rhs[s] = _min_succ(s, occ, g, shape, offsets, costs)
-                        _update_vertex(s, _h(ax, ay, az, sx, sy, sz), g, rhs, in_u,
+                        _update_vertex(s, _h(ax, ay, az, sx, sy, sz, kind), g, rhs, in_u,
                                        kk1, kk2, hk1, hk2, hn, hsize, km)
             # s = u: rhs(u) never equals c(u, u) + g_old = g_old here (g_old < rhs(u)).
             _update_vertex(u, h_u, g, rhs, in_u, kk1, kk2, hk1, hk2, hn, hsize, km)
@@ -285,7 +287,7 @@ def update_changed_vertices(
     cells: np.ndarray, occ: np.ndarray, g: np.ndarray, rhs: np.ndarray,
     in_u: np.ndarray, kk1: np.ndarray, kk2: np.ndarray, hk1: np.ndarray, hk2: np.ndarray,
     hn: np.ndarray, hsize: np.ndarray, s_start: int, s_last: int, s_goal: int, km: float,
-    shape: np.ndarray, offsets: np.ndarray, costs: np.ndarray,
+    shape: np.ndarray, offsets: np.ndarray, costs: np.ndarray, kind: int,
 ) -> tuple[int, float]:
     """The map-change block of Main() for ``(k, 3)`` voxels sensed occupied.
 
@@ -308,7 +310,7 @@ def update_changed_vertices(
     if candidates == 0:
         return 0, km
     sx, sy, sz = s_start // (ny * nz), (s_start // nz) % ny, s_start % nz
-    km += _h(s_last // (ny * nz), (s_last // nz) % ny, s_last % nz, sx, sy, sz)
+    km += _h(s_last // (ny * nz), (s_last // nz) % ny, s_last % nz, sx, sy, sz, kind)
     learned = 0
     for i in range(candidates):
         v = new[i]
@@ -329,12 +331,12 @@ def update_changed_vertices(
             # g(v) = ∞ the test holds only for rhs(u) = ∞, which stays ∞.
             if u != s_goal and g_v < _INF and rhs[u] == costs[k] + g_v:
                 rhs[u] = _min_succ(u, occ, g, shape, offsets, costs)
-                _update_vertex(u, _h(ax, ay, az, sx, sy, sz), g, rhs, in_u, kk1, kk2,
+                _update_vertex(u, _h(ax, ay, az, sx, sy, sz, kind), g, rhs, in_u, kk1, kk2,
                                hk1, hk2, hn, hsize, km)
         if v != s_goal:
             rhs[v] = _INF
-        _update_vertex(v, _h(x, y, z, sx, sy, sz), g, rhs, in_u, kk1, kk2, hk1, hk2, hn,
-                       hsize, km)
+        _update_vertex(v, _h(x, y, z, sx, sy, sz, kind), g, rhs, in_u, kk1, kk2, hk1, hk2,
+                       hn, hsize, km)
     return learned, km
 
 

@@ -8,8 +8,9 @@ occupancy only from what its sensor returns and, whenever the known map
 changes, repairs ``g`` and ``rhs`` around the newly occupied voxels and runs
 ``ComputeShortestPath`` again instead of planning from scratch.
 
-The 26-connected grid, step costs 1, √2, √3 voxels and the Euclidean heuristic
-are those of :func:`~quadnav.planners.astar`. The procedures themselves are
+The 26-connected grid, step costs 1, √2, √3 voxels and the heuristics (the
+Euclidean distance by default, or the tighter 3D octile distance) are those of
+:func:`~quadnav.planners.astar`. The procedures themselves are
 numba kernels in :mod:`quadnav.planners._dstar_core`; :class:`DStarLite`
 holds their state and :func:`dstar_lite` is the paper's ``Main()``.
 
@@ -43,7 +44,7 @@ import numpy as np
 from quadnav.errors import NoPathError, QuadnavError
 from quadnav.grid import IndexLike, VoxelGrid
 from quadnav.planners import _dstar_core as core
-from quadnav.planners.astar import NEIGHBOR_OFFSETS, path_cost, search_occupancy
+from quadnav.planners.astar import HEURISTICS, NEIGHBOR_OFFSETS, path_cost, search_occupancy
 from quadnav.planners.dstar_result import DStarLiteResult
 from quadnav.sensing import PAPER_RAY_RANGE, RaySensor
 
@@ -117,9 +118,18 @@ class DStarLite:
         Voxels per axis of the grid.
     start, goal
         Voxel indices of the robot and the goal.
+    heuristic
+        ``"euclidean"`` (default) or ``"octile"``; both are metrics below the true
+        distance, as D* Lite's ``km`` bookkeeping requires.
     """
 
-    def __init__(self, shape: Sequence[int], start: IndexLike, goal: IndexLike) -> None:
+    def __init__(self, shape: Sequence[int], start: IndexLike, goal: IndexLike,
+                 heuristic: str = "euclidean") -> None:
+        if heuristic not in HEURISTICS:
+            raise QuadnavError(f"unknown heuristic {heuristic!r}; "
+                               f"expected one of {list(HEURISTICS)}")
+        self.heuristic = heuristic
+        self._kind = HEURISTICS[heuristic]
         self.shape = (int(shape[0]), int(shape[1]), int(shape[2]))
         n = self.shape[0] * self.shape[1] * self.shape[2]
         self._shape = np.array(self.shape, dtype=np.int64)
@@ -141,7 +151,7 @@ class DStarLite:
         self._hsize = np.zeros(1, dtype=np.int64)
         core.initialize(self.g, self.rhs, self._in_u, self._kk1, self._kk2, self._hk1,
                         self._hk2, self._hn, self._hsize, self.s_start, self.s_goal,
-                        self._shape)
+                        self._shape, self._kind)
 
     def _flat(self, index: IndexLike) -> int:
         x, y, z = (int(v) for v in index)
@@ -180,7 +190,7 @@ class DStarLite:
         learned, self.km = core.update_changed_vertices(
             cells, self.known_occupied, self.g, self.rhs, self._in_u, self._kk1, self._kk2,
             self._hk1, self._hk2, self._hn, self._hsize, self.s_start, self.s_last,
-            self.s_goal, self.km, self._shape, _OFFSETS, _COSTS,
+            self.s_goal, self.km, self._shape, _OFFSETS, _COSTS, self._kind,
         )
         if learned:
             self.s_last = self.s_start
@@ -191,7 +201,7 @@ class DStarLite:
         return int(core.compute_shortest_path(
             self.known_occupied, self.g, self.rhs, self._in_u, self._kk1, self._kk2,
             self._hk1, self._hk2, self._hn, self._hsize, self.s_start, self.s_goal,
-            self.km, self._shape, _OFFSETS, _COSTS,
+            self.km, self._shape, _OFFSETS, _COSTS, self._kind,
         ))
 
     def next_voxel(self) -> Voxel | None:
@@ -215,6 +225,7 @@ def dstar_lite(
     *,
     sensor: str = "rays14",
     sensor_range: int = PAPER_RAY_RANGE,
+    heuristic: str = "euclidean",
     start_point: Sequence[float] | None = None,
     goal_point: Sequence[float] | None = None,
     max_steps: int | None = None,
@@ -232,6 +243,10 @@ def dstar_lite(
     sensor, sensor_range
         Sensor model (``"rays14"``, ``"sphere"``, ``"full"``) and its range ``R``
         in voxels (paper: 20).
+    heuristic
+        ``"euclidean"`` (the paper's, default) or ``"octile"`` (the exact distance
+        on an empty grid: the same optimal cost at every search, far fewer
+        expansions; ties may send the robot along another path).
     start_point, goal_point
         Optional metric points for the two ends of the metric path (m).
     max_steps
@@ -250,7 +265,7 @@ def dstar_lite(
     NoPathError
         When the robot learns that the goal is unreachable: ``rhs(s_start) = ∞``.
     QuadnavError
-        On an unknown sensor or a range outside 1..255.
+        On an unknown sensor or heuristic, or a range outside 1..255.
     """
     s = grid.check_free(start, "start")
     t = grid.check_free(goal, "goal")
@@ -258,7 +273,7 @@ def dstar_lite(
         raise QuadnavError(f"max_steps must be >= 0, got {max_steps!r}")
     model = SensorModel(grid, sensor, sensor_range)
     began = time.perf_counter()
-    planner = DStarLite(grid.shape, s, t)
+    planner = DStarLite(grid.shape, s, t, heuristic)
     planning_s = time.perf_counter() - began
     known_view = planner.known_occupied.reshape(grid.shape)  # a view: it follows the map
     expanded = 0
@@ -341,6 +356,7 @@ def dstar_lite(
         reached_goal=reached,
         sensor=sensor,
         sensor_range=model.max_range,
+        heuristic=heuristic,
     )
 
 

@@ -46,6 +46,8 @@ class DStarLiteResult:
         Whether the robot reached the goal (False only when ``max_steps`` ran out).
     sensor, sensor_range
         Sensor model and its range ``R`` in voxels.
+    heuristic
+        ``"euclidean"`` or ``"octile"``.
     """
 
     voxel_path: np.ndarray
@@ -63,6 +65,7 @@ class DStarLiteResult:
     reached_goal: bool
     sensor: str
     sensor_range: int
+    heuristic: str = "euclidean"
     planner: str = "dstar-lite"
 
     @property
@@ -83,6 +86,7 @@ class DStarLiteResult:
             "path": self.metric_path.tolist(),
             "sensor": self.sensor,
             "sensor_range": self.sensor_range,
+            "heuristic": self.heuristic,
             "reached_goal": self.reached_goal,
             "replans": self.replans,
             "collisions": self.collisions,

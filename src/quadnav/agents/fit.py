@@ -30,16 +30,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-import numba
 import numpy as np
 import torch
 
-from quadnav.agents.qnetwork import QNetwork
+from quadnav.agents.fused import FusedState, fit_epochs, stop_rule
+from quadnav.agents.qnetwork import INPUT_SIZE, QNetwork
 
 __all__ = ["FitResult", "Fitter", "StopReason"]
 
 StopReason = Literal["tolerance", "patience", "max_epochs", "empty"]
 _REASONS: dict[int, StopReason] = {1: "tolerance", 2: "patience"}
+_BETA1, _BETA2, _EPS = 0.9, 0.999, 1e-8  # torch.optim.Adam's defaults
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,8 @@ class Fitter:
         self.backend = backend
         self.chunk_epochs = int(chunk_epochs)
         self.optimizer = torch.optim.Adam(network.parameters(), lr=self.learning_rate,
-                                          foreach=False)
+                                          betas=(_BETA1, _BETA2), eps=_EPS, foreach=False)
+        self._fused = FusedState(INPUT_SIZE, network.hidden1.out_features)
         self.steps = 0
         self._init_state()
 
@@ -115,11 +117,11 @@ class Fitter:
         self.optimizer.load_state_dict(state_dict)
         self._init_state()
 
-    def _fused_views(self) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
-        params = self.network.numpy_weights()
+    def _fused_views(self) -> list[list[np.ndarray]]:
+        """The parameters and Adam's moments as numpy views of the torch tensors."""
         states = [self.optimizer.state[p] for p in self.network.parameters()]
-        return (params, [s["exp_avg"].numpy() for s in states],
-                [s["exp_avg_sq"].numpy() for s in states])
+        return [self.network.numpy_weights(), [s["exp_avg"].numpy() for s in states],
+                [s["exp_avg_sq"].numpy() for s in states]]
 
     # ------------------------------------------------------------------ fit
     def fit(self, inputs: np.ndarray, targets: np.ndarray) -> FitResult:
@@ -130,25 +132,42 @@ class Fitter:
         if n == 0 or self.max_epochs == 0:
             reason: StopReason = "empty" if n == 0 else "max_epochs"
             return FitResult(0, np.empty(0), reason, 0)
+        # Flush denormals to zero for the fit (both backends): Adam's first moment of
+        # a dead unit decays geometrically into the denormal range, where every
+        # float op costs ~100x (4x slower fits measured). The values flushed are
+        # below 1e-38, so the results do not move.
+        torch.set_flush_denormal(True)
+        try:
+            return self._fit(x, y)
+        finally:
+            torch.set_flush_denormal(False)
+
+    def _fit(self, x: np.ndarray, y: np.ndarray) -> FitResult:
+        n = len(y)
         losses = np.empty(self.max_epochs, dtype=np.float64)
         best, since, done, code = np.inf, 0, 0, 0
         steps_before = self.steps
         identity = np.arange(n, dtype=np.int64)
-        if self.backend == "fused":
-            params, means, squares = self._fused_views()
+        fused = self.backend == "fused"
+        if fused:
+            views = self._fused_views()
+            self._fused.load(views)
+            x = self._fused.pad_inputs(x)
         while done < self.max_epochs and code == 0:
             count = min(self.chunk_epochs, self.max_epochs - done)
-            orders = self.rng.permuted(np.broadcast_to(identity, (count, n)), axis=1)
+            orders = np.ascontiguousarray(
+                self.rng.permuted(np.broadcast_to(identity, (count, n)), axis=1))
             out = losses[done: done + count]
-            if self.backend == "fused":
-                ran, code, self.steps, best, since = _fit_epochs(  # type: ignore[call-arg]
-                    x, y, orders, *params, *means, *squares, self.steps, self.learning_rate,
-                    0.9, 0.999, 1e-8, self.batch_size, self.loss_tolerance, self.patience,
-                    best, since, out)
+            if fused:
+                ran, code, self.steps, best, since = fit_epochs(
+                    x, y, orders, self._fused.params, self._fused.first, self._fused.second,
+                    self._fused.hidden, self.steps, self.learning_rate, _BETA1, _BETA2, _EPS,
+                    self.batch_size, self.loss_tolerance, self.patience, best, since, out)
             else:
                 ran, code, best, since = self._torch_epochs(x, y, orders, best, since, out)
             done += ran
-        if self.backend == "fused":
+        if fused:
+            self._fused.store(views)
             for p in self.network.parameters():
                 self.optimizer.state[p]["step"].fill_(float(self.steps))
         reason = _REASONS.get(code, "max_epochs")
@@ -175,145 +194,10 @@ class Fitter:
                     self.steps += 1
                     total += loss.item() * len(rows)
                 out[e] = total / n
-                code, best, since = _stop_rule(out[e], best, since, self.loss_tolerance,
+                code, best, since = stop_rule(out[e], best, since, self.loss_tolerance,
                                                self.patience)
                 if code:
                     return e + 1, code, best, since
             return len(orders), 0, best, since
         finally:
             torch.set_num_threads(threads)
-
-
-@numba.njit(cache=True)
-def _stop_rule(loss: float, best: float, since: int, tolerance: float,
-               patience: int) -> tuple[int, float, int]:
-    """Early stopping after an epoch: ``(code, best, since)``, code 1 = below
-    tolerance, 2 = best loss not improved for ``patience`` epochs, 0 = go on."""
-    if loss < tolerance:
-        return 1, min(best, loss), 0
-    if loss < best:
-        return 0, loss, 0
-    since += 1
-    return (2 if since >= patience else 0), best, since
-
-
-@numba.njit(cache=True, inline="always")
-def _adam(p: np.ndarray, g: np.ndarray, m: np.ndarray, v: np.ndarray, neg_step: np.float32,
-          bc2_sqrt: np.float32, beta1: np.float32, beta2: np.float32,
-          eps: np.float32) -> None:
-    # The single-tensor torch.optim.Adam update, element by element, in float32.
-    one = np.float32(1.0)
-    w1 = one - beta1
-    w2 = one - beta2
-    p, g, m, v = p.reshape(-1), g.reshape(-1), m.reshape(-1), v.reshape(-1)
-    for k in range(p.size):
-        mk = m[k] + w1 * (g[k] - m[k])             # exp_avg.lerp_(grad, 1 - beta1)
-        vk = v[k] * beta2 + w2 * g[k] * g[k]        # exp_avg_sq.mul_(b2).addcmul_(g, g, 1 - b2)
-        m[k] = mk
-        v[k] = vk
-        denom = np.sqrt(vk) / bc2_sqrt + eps
-        p[k] = p[k] + neg_step * mk / denom         # param.addcdiv_(exp_avg, denom, -step_size)
-
-
-@numba.njit(cache=True, fastmath={"reassoc", "contract"})
-def _fit_epochs(x, y, orders, w1, b1, w2, b2, w3, b3, m_w1, m_b1, m_w2, m_b2, m_w3, m_b3,
-                v_w1, v_b1, v_w2, v_b2, v_w3, v_b3, step, lr, beta1, beta2, eps, batch_size,
-                tolerance, patience, best, since, losses):  # pragma: no cover - compiled
-    """Run the epochs of ``orders`` (one shuffle per row) until a stop rule fires.
-
-    Returns ``(epochs_run, stop_code, adam_step, best, since)``.
-    """
-    n, d = x.shape
-    h = w1.shape[0]
-    bmax = min(batch_size, n)
-    f32 = np.float32
-    h1 = np.empty((bmax, h), np.float32)
-    h2 = np.empty((bmax, h), np.float32)
-    g1 = np.empty((bmax, h), np.float32)
-    g2 = np.empty((bmax, h), np.float32)
-    out = np.empty(bmax, np.float32)
-    go = np.empty(bmax, np.float32)
-    gw1 = np.empty_like(w1)
-    gb1 = np.empty_like(b1)
-    gw2 = np.empty_like(w2)
-    gb2 = np.empty_like(b2)
-    gw3 = np.empty_like(w3)
-    gb3 = np.empty_like(b3)
-    fb1, fb2, feps = f32(beta1), f32(beta2), f32(eps)
-    code = 0
-    for e in range(orders.shape[0]):
-        order = orders[e]
-        total = 0.0
-        for start in range(0, n, batch_size):
-            bn = min(batch_size, n - start)
-            # forward
-            for r in range(bn):
-                row = order[start + r]
-                for j in range(h):
-                    acc = f32(0.0)
-                    for i in range(d):
-                        acc += x[row, i] * w1[j, i]
-                    acc += b1[j]
-                    h1[r, j] = acc if acc > 0 else f32(0.0)
-                for k in range(h):
-                    acc = f32(0.0)
-                    for j in range(h):
-                        acc += h1[r, j] * w2[k, j]
-                    acc += b2[k]
-                    h2[r, k] = acc if acc > 0 else f32(0.0)
-                acc = f32(0.0)
-                for k in range(h):
-                    acc += h2[r, k] * w3[0, k]
-                out[r] = acc + b3[0]
-            # MSE loss and its gradient 2 (q - y) / bn
-            sq = f32(0.0)
-            norm = f32(2.0 / bn)
-            for r in range(bn):
-                diff = out[r] - y[order[start + r]]
-                sq += diff * diff
-                go[r] = norm * diff
-            total += float(sq / f32(bn)) * bn
-            # backward
-            gw1[:] = 0
-            gb1[:] = 0
-            gw2[:] = 0
-            gb2[:] = 0
-            gw3[:] = 0
-            gb3[:] = 0
-            for r in range(bn):
-                row = order[start + r]
-                gb3[0] += go[r]
-                for k in range(h):
-                    gw3[0, k] += go[r] * h2[r, k]
-                    g2[r, k] = go[r] * w3[0, k] if h2[r, k] > 0 else f32(0.0)
-                    gb2[k] += g2[r, k]
-                for j in range(h):
-                    g1[r, j] = f32(0.0)
-                for k in range(h):
-                    gk = g2[r, k]
-                    if gk != 0:
-                        for j in range(h):
-                            gw2[k, j] += gk * h1[r, j]
-                            g1[r, j] += gk * w2[k, j]
-                for j in range(h):
-                    gj = g1[r, j] if h1[r, j] > 0 else f32(0.0)
-                    if gj != 0:
-                        gb1[j] += gj
-                        for i in range(d):
-                            gw1[j, i] += gj * x[row, i]
-            # Adam
-            step += 1
-            bc1 = 1.0 - beta1**step
-            neg_step = f32(-(lr / bc1))
-            bc2_sqrt = f32(np.sqrt(1.0 - beta2**step))
-            _adam(w1, gw1, m_w1, v_w1, neg_step, bc2_sqrt, fb1, fb2, feps)
-            _adam(b1, gb1, m_b1, v_b1, neg_step, bc2_sqrt, fb1, fb2, feps)
-            _adam(w2, gw2, m_w2, v_w2, neg_step, bc2_sqrt, fb1, fb2, feps)
-            _adam(b2, gb2, m_b2, v_b2, neg_step, bc2_sqrt, fb1, fb2, feps)
-            _adam(w3, gw3, m_w3, v_w3, neg_step, bc2_sqrt, fb1, fb2, feps)
-            _adam(b3, gb3, m_b3, v_b3, neg_step, bc2_sqrt, fb1, fb2, feps)
-        losses[e] = total / n
-        code, best, since = _stop_rule(losses[e], best, since, tolerance, patience)
-        if code:
-            return e + 1, code, step, best, since
-    return orders.shape[0], code, step, best, since

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import pickle
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -54,7 +55,7 @@ from quadnav.agents.warmup import ORIGINAL_EXTRA_COPIES, ORIGINAL_EXTRA_LABEL, w
 from quadnav.errors import QuadnavError
 from quadnav.grid import ACTION_COSTS, ACTIONS, IndexLike, action_set
 from quadnav.io import atomic_path
-from quadnav.navigation import NavigationTask
+from quadnav.navigation import NavigationTask, StepOutcome
 
 __all__ = ["CHECKPOINT_VERSION", "EpisodeRecord", "QLearner"]
 
@@ -191,16 +192,7 @@ class QLearner:
                 action = int(choices[np.argmax(q[choices])])
             outcome = self.task.step(here, action)
             steps += 1
-            q_xa = float(q[action])
-            if outcome.reached_goal:
-                target = s.goal_value
-            elif outcome.collided:
-                target = q_xa + s.alpha * (s.collision_reward + s.gamma * s.collision_next_value
-                                           - q_xa)
-            else:
-                q_next = float(np.max(cache.q_values(outcome.next_index)[allowed_base]))
-                target = q_xa + s.alpha * (outcome.reward + s.gamma * q_next - q_xa)
-            self.training_set.add(cache.matrix(here)[action], target)
+            self.training_set.add(cache.matrix(here)[action], self._target(q, action, outcome))
             if outcome.collided:
                 collisions += 1
                 if not persistent:
@@ -231,6 +223,23 @@ class QLearner:
             self.best_path = voxel_path
             self._best_length = length
         return record
+
+    def _target(self, q: np.ndarray, action: int, outcome: StepOutcome) -> float:
+        s = self.settings
+        q_xa = float(q[action])
+        if outcome.reached_goal:
+            return s.goal_value
+        if outcome.collided:
+            return q_xa + s.alpha * (s.collision_reward + s.gamma * s.collision_next_value - q_xa)
+        q_next = float(np.max(self._cache.q_values(outcome.next_index)[self._allowed]))
+        return q_xa + s.alpha * (outcome.reward + s.gamma * q_next - q_xa)
+
+    def target(self, index: IndexLike, action: int) -> tuple[float, StepOutcome]:
+        """The Q-learning target of taking ``action`` at voxel ``index`` under the
+        current weights, and what the move does (nothing is stored)."""
+        voxel = self.task.grid.check_free(index, "voxel")
+        outcome = self.task.step(voxel, action)
+        return self._target(self._cache.q_values(voxel), action, outcome), outcome
 
     def _fit(self) -> FitResult:
         inputs, targets = self.training_set.inputs, self.training_set.targets
@@ -321,7 +330,8 @@ class QLearner:
         try:
             data = torch.load(source, weights_only=True)
             settings = LearnerSettings.from_dict(dict(data["settings"]))
-        except (RuntimeError, KeyError, TypeError, ValueError) as error:
+        except (RuntimeError, KeyError, TypeError, ValueError, EOFError,
+                pickle.UnpicklingError) as error:
             raise QuadnavError(f"not a quadnav checkpoint: {str(source)!r} ({error})") from None
         learner = cls(task, settings)
         learner.network.load_state_dict(data["state_dict"])

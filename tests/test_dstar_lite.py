@@ -312,3 +312,24 @@ def test_max_steps_stops_the_robot_early():
     result = dstar_lite(_grid(np.zeros((6, 1, 1))), (0, 0, 0), (5, 0, 0), max_steps=2)
     assert not result.reached_goal and result.num_steps == 2
     assert math.isnan(result.cost_ratio) and result.optimal_cost == 5.0
+
+
+def test_exact_heuristic_ties_do_not_stop_the_search_early():
+    # With the octile heuristic, k1 of every vertex on a shortest path equals
+    # k1(s_start) in exact arithmetic; before h was scaled below 1, an ulp of rounding
+    # stopped ComputeShortestPath with a stale rhs(s_start) on this 200k-voxel world.
+    world = world_suite(1, "large", seed=0)[0]
+    grid = VoxelGrid.from_world(world)
+    start = grid.check_free_point(world.start, "start")
+    goal = grid.check_free_point(world.goal, "goal")
+    mismatches = []
+
+    def scratch(known, voxel, rhs_start):
+        cost = search_occupancy(known, voxel, goal, heuristic="octile")[1]
+        if not rhs_start == pytest.approx(cost, rel=1e-12):
+            mismatches.append((voxel, rhs_start, cost))
+
+    result = dstar_lite(grid, start, goal, sensor="sphere", heuristic="octile",
+                        on_replan=scratch)
+    assert result.reached_goal and result.replans > 50
+    assert mismatches == []

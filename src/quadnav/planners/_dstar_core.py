@@ -137,12 +137,23 @@ def _drop_stale_top(
 
 
 # ------------------------------------------------------------ D* Lite proper
+# The heuristic is scaled by 1 - 1e-9. Where h(s_start, s) equals the true distance
+# (octile h along any straight-line-free path, Euclidean h along an axis or a
+# diagonal), a vertex s on the shortest path has k1(s) = k1(s_start) in exact
+# arithmetic and the k2 tie-break must decide; in floating point, h summed one way
+# and the path cost another can differ by an ulp, put k1(s) above k1(s_start) and
+# stop ComputeShortestPath with a stale rhs(s_start). The scaled h is still a
+# metric below the true distance, and its margin (1e-9 per voxel) is far above the
+# rounding of sums of a few thousand steps.
+_H_SCALE = 1.0 - 1e-9
+
+
 @numba.njit(cache=True, inline="always")
 def _h(x: int, y: int, z: int, sx: int, sy: int, sz: int, kind: int) -> float:
     # h(s_start, s) in voxels: Euclidean (kind 0) or 3D octile (kind 1), both metrics
     # below the true distance, as D* Lite needs. Taken from coordinates, not flat
     # indices: integer division is the slow part.
-    return _heuristic(x - sx, y - sy, z - sz, kind)
+    return _H_SCALE * _heuristic(x - sx, y - sy, z - sz, kind)
 
 
 @numba.njit(cache=True)

@@ -21,9 +21,11 @@ from quadnav.flight import (
     hover_state,
     judge,
     min_snap,
+    prune_waypoints,
+    safe_trajectory,
 )
 from quadnav.flight.outputs import CSV_COLUMNS, save_plots, write_animation, write_csv
-from quadnav.flight.trajectory import merge_close
+from quadnav.flight.trajectory import merge_close, sample_positions
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
 from quadnav.worlds import paper_world
@@ -73,6 +75,7 @@ def test_paper_astar_path_flies_clean(paper_flight: FlightResult) -> None:
     assert 4.0 < r.flight_time_s < 15.0
     assert 0.0 < r.planning_time_s < 5.0
     assert 2 <= len(r.waypoints) < len(r.path)
+    assert 0.5 < r.trajectory_speed_m_s <= 1.0  # slowed to 3 m/s² at most
 
 
 def test_path_cut_through_a_block_is_reported_as_colliding(crash: FlightResult) -> None:
@@ -141,10 +144,31 @@ def test_min_snap_passes_through_waypoints_at_mean_speed() -> None:
         [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
 
 
-@pytest.mark.parametrize("field", ["speed_m_s", "sim_rate_hz"])
+def test_safe_trajectory_is_clear_and_slowed_to_the_acceleration_limit() -> None:
+    grid = VoxelGrid.from_world(WORLD)
+    plan = astar(grid, (2, 2, 2), (16, 8, 6), start_point=WORLD.start, goal_point=WORLD.goal)
+    path = plan.metric_path
+    keep = prune_waypoints(grid, path)
+    fast = safe_trajectory(WORLD, path, keep, 1.0, 0.30)
+    slow = safe_trajectory(WORLD, path, keep, 1.0, 0.30, max_acceleration_m_s2=3.0)
+    assert fast.safe and slow.safe
+    assert fast.speed_m_s == 1.0 and fast.peak_acceleration_m_s2 > 3.0
+    assert slow.speed_m_s < 1.0 and slow.peak_acceleration_m_s2 <= 3.0
+    _, desired = sample_positions(slow.trajectory)
+    assert block_distances(WORLD, desired).min() >= 0.30
+    # Slowing down is a pure time scaling: the same curve, later.
+    np.testing.assert_array_equal(fast.waypoints, slow.waypoints)
+    scale = fast.speed_m_s / slow.speed_m_s
+    for t in np.linspace(0.0, 6.0, 13):
+        np.testing.assert_allclose(slow.trajectory.update(t * scale)["x"],
+                                   fast.trajectory.update(t)["x"], atol=1e-4)
+
+
+@pytest.mark.parametrize("field", ["speed_m_s", "sim_rate_hz", "max_acceleration_m_s2"])
 def test_settings_reject_non_positive(field: str) -> None:
     with pytest.raises(QuadnavError, match=field):
         FlightSettings(**{field: 0.0})
+    assert FlightSettings(max_acceleration_m_s2=float("inf")).max_acceleration_m_s2 > 1e300
     with pytest.raises(QuadnavError, match="robot_radius_m"):
         FlightSettings(robot_radius_m=-0.1)
 

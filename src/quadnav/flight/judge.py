@@ -44,6 +44,9 @@ class FlightResult:
         Length of the flown trajectory, m.
     planning_time_s
         Wall time of the path search (when known) plus waypoints and trajectory, s.
+    trajectory_speed_m_s
+        Mean speed the trajectory was timed with, m/s (the requested one, or
+        lower under the acceleration limit).
     path_length_m
         Length of the path that was flown (or of the waypoints when flown directly), m.
     min_clearance_m
@@ -66,6 +69,7 @@ class FlightResult:
     flight_time_s: float
     flight_distance_m: float
     planning_time_s: float
+    trajectory_speed_m_s: float
     path_length_m: float
     min_clearance_m: float
     exit_status: str
@@ -89,7 +93,8 @@ class FlightResult:
                 f"at goal {'yes' if self.at_goal else 'no'} (error {self.goal_error_m:.3f} m, "
                 f"speed {self.final_speed_m_s:.3f} m/s), flight time {self.flight_time_s:.2f} s, "
                 f"distance {self.flight_distance_m:.2f} m, min clearance "
-                f"{self.min_clearance_m:.3f} m, planning {self.planning_time_s * 1e3:.1f} ms, "
+                f"{self.min_clearance_m:.3f} m, mean speed {self.trajectory_speed_m_s:.2f} m/s, "
+                f"planning {self.planning_time_s * 1e3:.1f} ms, "
                 f"{len(self.waypoints)} waypoints, RotorPy exit {self.exit_status}")
 
     def to_dict(self) -> dict[str, Any]:
@@ -105,6 +110,7 @@ class FlightResult:
             "flight_time_s": self.flight_time_s,
             "flight_distance_m": self.flight_distance_m,
             "planning_time_s": self.planning_time_s,
+            "trajectory_speed_m_s": self.trajectory_speed_m_s,
             "path_length_m": self.path_length_m,
             "min_clearance_m": self.min_clearance_m,
             "exit_status": self.exit_status,
@@ -143,6 +149,7 @@ def judge(
     waypoints: np.ndarray,
     settings: FlightSettings,
     planning_time_s: float,
+    trajectory_speed_m_s: float | None = None,
 ) -> FlightResult:
     """Judge a recorded flight in ``world`` (see the module docstring)."""
     positions = data.position_m
@@ -161,6 +168,8 @@ def judge(
         flight_time_s=float(data.time_s[-1]),
         flight_distance_m=_length(positions),
         planning_time_s=float(planning_time_s),
+        trajectory_speed_m_s=float(settings.speed_m_s if trajectory_speed_m_s is None
+                                   else trajectory_speed_m_s),
         path_length_m=_length(np.asarray(path, dtype=float)),
         min_clearance_m=float(clearance),
         exit_status=data.exit_status,

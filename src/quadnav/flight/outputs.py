@@ -81,7 +81,7 @@ def plot_tracking(result: FlightResult) -> Figure:
         ax.legend(ncol=3, fontsize=8, loc="best")
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(f"{_headline(result)}: tracking of the min-snap trajectory "
-                      f"({result.settings.speed_m_s:g} m/s mean)")
+                      f"({result.trajectory_speed_m_s:.2g} m/s mean)")
     fig.tight_layout()
     return fig
 
@@ -99,7 +99,8 @@ def _draw_plan(ax: Any, result: FlightResult) -> None:
             mec="k", mew=0.5, label=f"waypoints ({len(result.waypoints)})")
 
 
-def _draw_top_view(ax: Any, world: World, result: FlightResult) -> None:
+def _draw_top_view(ax: Any, world: World, result: FlightResult, *, flown: bool = True,
+                   legend: bool = True) -> None:
     from matplotlib.patches import FancyBboxPatch, Rectangle
 
     radius = result.settings.robot_radius_m
@@ -114,10 +115,11 @@ def _draw_top_view(ax: Any, world: World, result: FlightResult) -> None:
             label="planned path")
     ax.plot(*result.waypoints[:, :2].T, ls="none", marker="D", ms=5, color="tab:purple",
             mec="k", mew=0.5, label="waypoints")
-    ax.plot(*result.data.position_m[:, :2].T, color="tab:blue", lw=2, label="flown")
+    if flown:
+        ax.plot(*result.data.position_m[:, :2].T, color="tab:blue", lw=2, label="flown")
     ax.plot(*world.start[:2], "o", color="tab:green", mec="k", ms=8, label="start")
     ax.plot(*world.goal[:2], "*", color="gold", mec="k", ms=12, label="goal")
-    if result.first_collision_m is not None:
+    if flown and result.first_collision_m is not None:
         ax.plot(*result.first_collision_m[:2], "X", color="red", ms=10, label="first collision")
     lo, hi = world.lower, world.upper
     ax.set_xlim(lo[0], hi[0])
@@ -125,9 +127,12 @@ def _draw_top_view(ax: Any, world: World, result: FlightResult) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title("top view (x–y)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    if legend:
+        ax.set_title("top view (x–y)")
+        ax.legend(fontsize=7, loc="best")
+    else:
+        ax.set_title(f"top view (x–y); dashed: robot radius {radius:g} m", fontsize=9)
 
 
 def plot_flight(world: World, result: FlightResult, *, title: str | None = None) -> Figure:
@@ -146,7 +151,7 @@ def plot_flight(world: World, result: FlightResult, *, title: str | None = None)
     ax.view_init(elev=35, azim=-60)
     _draw_top_view(fig.add_subplot(1, 2, 2), world, result)
     fig.suptitle(title or f"{world.name}: {_headline(result)}, {result.flight_distance_m:.2f} m "
-                          f"flown at {result.settings.speed_m_s:g} m/s mean, min clearance "
+                          f"flown at {result.trajectory_speed_m_s:.2g} m/s mean, min clearance "
                           f"{result.min_clearance_m:.3f} m")
     fig.subplots_adjust(left=0.02, right=0.98, bottom=0.1, top=0.9, wspace=0.12)
     return fig
@@ -174,15 +179,16 @@ def write_animation(
     *,
     fps: float = 20.0,
     max_frames: int = 300,
-    size_px: tuple[int, int] = (640, 480),
+    size_px: tuple[int, int] = (960, 432),
     progress: bool = False,
 ) -> int:
     """Write an mp4 (or a GIF, by the suffix) of the quadrotor flying; return the frame count.
 
     One frame per ``1 / fps`` s of simulated time, fewer when that exceeds
     ``max_frames`` (the video then plays faster than real time). The arms are
-    drawn :data:`ARM_DRAWN_M` long, turned by the flown attitude, with a trail.
-    ``size_px`` should be multiples of 16 for mp4.
+    drawn :data:`ARM_DRAWN_M` long, turned by the flown attitude, with a trail;
+    a top view beside the 3D view shows the clearance to the blocks (the dashed
+    outline is the robot radius). ``size_px`` should be multiples of 16 for mp4.
     """
     import imageio.v2 as imageio
     from scipy.spatial.transform import Rotation
@@ -194,16 +200,20 @@ def write_animation(
     steps = np.clip(np.searchsorted(data.time_s, times), 0, len(data) - 1)
     dpi = 80
     fig = _pyplot().figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
-    ax = fig.add_subplot(projection="3d")
+    ax = fig.add_subplot(1, 2, 1, projection="3d", position=(0.0, 0.02, 0.58, 0.9))
     draw_world(ax, world)
     _draw_plan(ax, result)
+    top = fig.add_axes((0.64, 0.12, 0.34, 0.76))
+    _draw_top_view(top, world, result, flown=False, legend=False)
+    top_trail, = top.plot([], [], color="tab:blue", lw=2, animated=True)
+    top_body, = top.plot([], [], ls="none", marker="o", ms=6, color="tab:orange", mec="k",
+                         animated=True)
     trail, = ax.plot([], [], [], color="tab:blue", lw=2, label="flown", animated=True)
     arms = [ax.plot([], [], [], color="k", lw=2.5, animated=True)[0] for _ in range(2)]
     body, = ax.plot([], [], [], ls="none", marker="o", ms=5, color="tab:orange",
                     mec="k", label="quadrotor (arms ×3.5)", animated=True)
-    ax.legend(loc="upper left", fontsize=7)
+    ax.legend(loc="upper left", fontsize=6)
     ax.view_init(elev=35, azim=-60)
-    fig.subplots_adjust(left=0.0, right=0.95, bottom=0.02, top=0.93)
     title = fig.suptitle("", fontsize=10, animated=True)
     # The view never moves: draw the world once and blit the moving artists over it.
     fig.canvas.draw()
@@ -231,11 +241,15 @@ def write_animation(
                 for arm, (a, b) in zip(arms, ((0, 1), (2, 3)), strict=True):
                     arm.set_data_3d(*np.stack([ends[a], ends[b]]).T)
                 body.set_data_3d([p[0]], [p[1]], [p[2]])
+                top_trail.set_data(data.position_m[: i + 1, 0], data.position_m[: i + 1, 1])
+                top_body.set_data([p[0]], [p[1]])
                 title.set_text(f"{world.name}: t = {times[f]:4.1f} s of {times[-1]:.1f} s, "
-                               f"{result.settings.speed_m_s:g} m/s mean — {_headline(result)}")
+                               f"{result.trajectory_speed_m_s:.2g} m/s mean — {_headline(result)}")
                 fig.canvas.restore_region(background)
                 for artist in (trail, *arms, body):
                     ax.draw_artist(artist)
+                top.draw_artist(top_trail)
+                top.draw_artist(top_body)
                 fig.draw_artist(title)
                 writer.append_data(  # type: ignore[attr-defined]
                     np.asarray(fig.canvas.buffer_rgba())[..., :3])

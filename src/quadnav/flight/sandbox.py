@@ -44,6 +44,13 @@ def fly_path(
 ) -> FlightResult:
     """Fly a planned path through ``world`` and judge the flight.
 
+    The path is checked (:func:`~quadnav.flight.validate_path`), pruned
+    (:func:`~quadnav.flight.prune_waypoints`) and turned into a min-snap
+    trajectory that keeps ``robot_radius_m + tracking_margin_m`` from the blocks
+    and asks for at most ``max_acceleration_m_s2``
+    (:func:`~quadnav.flight.safe_trajectory`); RotorPy flies it and
+    :func:`~quadnav.flight.judge` gives the verdict.
+
     Parameters
     ----------
     world
@@ -72,11 +79,12 @@ def fly_path(
     began = time.perf_counter()
     keep = prune_waypoints(grid, points)
     safe = safe_trajectory(world, points, keep, settings.speed_m_s,
-                           settings.robot_radius_m + settings.tracking_margin_m)
+                           settings.robot_radius_m + settings.tracking_margin_m,
+                           settings.max_acceleration_m_s2)
     planning_s = search_time_s + time.perf_counter() - began
     data = simulate_flight(world, safe.trajectory, settings, progress=progress)
     return judge(world, data, path=points, waypoints=safe.waypoints, settings=settings,
-                 planning_time_s=planning_s)
+                 planning_time_s=planning_s, trajectory_speed_m_s=safe.speed_m_s)
 
 
 def fly_waypoints(
@@ -88,8 +96,8 @@ def fly_waypoints(
 ) -> FlightResult:
     """Fly a min-snap trajectory through ``waypoints`` (``(m, 3)``, m) exactly as given.
 
-    Nothing is checked or refined: a trajectory through a block is flown into
-    it, and the result reports the collision.
+    Nothing is checked or refined, and the speed is not limited: a trajectory
+    through a block is flown into it, and the result reports the collision.
     """
     settings = settings or FlightSettings()
     points = np.asarray(waypoints, dtype=float).reshape(-1, 3)
@@ -100,4 +108,4 @@ def fly_waypoints(
     planning_s = time.perf_counter() - began
     data = simulate_flight(world, trajectory, settings, progress=progress)
     return judge(world, data, path=points, waypoints=points, settings=settings,
-                 planning_time_s=planning_s)
+                 planning_time_s=planning_s, trajectory_speed_m_s=settings.speed_m_s)

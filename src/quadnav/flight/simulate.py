@@ -47,6 +47,15 @@ class FlightSettings:
         default=0.05, metadata=_help("clearance kept beyond the robot radius by the trajectory, m")
     )
     """The desired trajectory keeps ``robot_radius_m + tracking_margin_m`` from the blocks."""
+    max_acceleration_m_s2: float = field(
+        default=3.0, metadata=_help("desired acceleration limit; slower flight above it, m/s²")
+    )
+    """A trajectory asking for more is flown slower (time-scaled), m/s²; inf: never.
+
+    RotorPy's min-snap times each piece by its length alone, so short pieces at
+    sharp turns can ask for 6–15 m/s²; the Crazyflie's SE(3) tracking then lags
+    by 0.2–0.4 m, more than the 0.05 m between the grid's margin and the robot
+    radius. At 3 m/s² the lag stays near 0.1 m, mostly along the track."""
     sim_rate_hz: float = field(default=100.0, metadata=_help("simulation rate, Hz"))
     """Steps per second of RotorPy's fixed-step loop, Hz."""
     settle_time_s: float = field(
@@ -55,9 +64,9 @@ class FlightSettings:
     """The simulation gives up this long after the trajectory ends if not yet settled, s."""
 
     def __post_init__(self) -> None:
-        for name in ("speed_m_s", "sim_rate_hz"):
+        for name in ("speed_m_s", "sim_rate_hz", "max_acceleration_m_s2"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
+            if not (value > 0 and (math.isfinite(value) or name == "max_acceleration_m_s2")):
                 raise QuadnavError(f"{name} must be a positive number, got {value!r}")
         for name in ("robot_radius_m", "goal_tolerance_m", "rest_speed_m_s",
                      "tracking_margin_m", "settle_time_s"):

@@ -123,30 +123,46 @@ class SafeTrajectory:
         ``(m, 3)`` waypoints it interpolates, m.
     keep
         Their indices in the path.
+    speed_m_s
+        The mean speed it was timed with, m/s: the one asked for, or lower when
+        that asked for more than the acceleration limit.
     safe
-        Whether the sampled trajectory stays in free voxels and clear of the
-        blocks by ``robot_radius + tracking_margin``; False when even all
-        restored waypoints could not achieve it.
+        Whether the sampled trajectory stays inside the bounds and clear of the
+        blocks by the requested clearance; False when even all restored
+        waypoints could not achieve it.
     min_clearance_m
         Smallest distance from the sampled trajectory to a block, m.
+    peak_acceleration_m_s2
+        Largest desired acceleration along it, m/s².
     """
 
     trajectory: object
     waypoints: np.ndarray
     keep: np.ndarray
+    speed_m_s: float
     safe: bool
     min_clearance_m: float
+    peak_acceleration_m_s2: float
 
 
-def _unsafe_pieces(world: World, trajectory: object, clearance_m: float) -> tuple[set[int], float]:
+@dataclass(frozen=True)
+class _Check:
+    unsafe: set[int]
+    min_clearance_m: float
+    peak_acceleration_m_s2: float
+
+
+def _check(world: World, trajectory: object, clearance_m: float) -> _Check:
     times, points = sample_positions(trajectory)
+    update = trajectory.update  # type: ignore[attr-defined]
+    acceleration = max(float(np.linalg.norm(update(t)["x_ddot"])) for t in times)
     keyframes = trajectory.t_keyframes  # type: ignore[attr-defined]
     clearance = block_distances(world, points)
     inside = np.all((points >= world.lower) & (points <= world.upper), axis=1)
     bad = ~inside | (clearance < clearance_m)
     piece = np.clip(np.searchsorted(keyframes, times[bad], side="right") - 1, 0,
                     len(keyframes) - 2)
-    return {int(p) for p in piece}, float(clearance.min(initial=np.inf))
+    return _Check({int(p) for p in piece}, float(clearance.min(initial=np.inf)), acceleration)
 
 
 def safe_trajectory(
@@ -155,28 +171,42 @@ def safe_trajectory(
     keep: np.ndarray,
     speed_m_s: float,
     clearance_m: float,
-    max_rounds: int = 20,
+    max_acceleration_m_s2: float = np.inf,
+    max_rounds: int = 30,
 ) -> SafeTrajectory:
-    """A min-snap trajectory through ``path[keep]`` refined until it is safe.
+    """A min-snap trajectory through ``path[keep]`` refined until it is safe and feasible.
 
     Each round restores, for every unsafe piece, the path waypoint halfway
-    between the piece's two ends (by index); pieces between neighbouring
-    path waypoints cannot be split further. ``clearance_m`` is the distance to
-    keep from every block (robot radius plus a tracking margin).
+    between the piece's two ends (by index); pieces between neighbouring path
+    waypoints cannot be split further. ``clearance_m`` is the distance to keep
+    from every block (robot radius plus a tracking margin). Once the geometry
+    is safe, a trajectory whose desired acceleration exceeds
+    ``max_acceleration_m_s2`` is slowed down as a whole: acceleration grows with
+    the square of a time scaling, which leaves the curve itself unchanged.
     """
     points = np.asarray(path, dtype=float)
     kept = np.asarray(keep, dtype=np.int64)
+    speed = float(speed_m_s)
     if len(kept) < 2:
-        return SafeTrajectory(min_snap(points[kept], speed_m_s), points[kept], kept, True,
-                              world.distance_to_blocks(points[kept[0]]))
+        return SafeTrajectory(min_snap(points[kept], speed), points[kept], kept, speed, True,
+                              world.distance_to_blocks(points[kept[0]]), 0.0)
+    safe = False
     for _ in range(max_rounds):
         kept = _merge_close_indices(points, kept)
-        trajectory = min_snap(points[kept], speed_m_s)
-        unsafe, min_clearance = _unsafe_pieces(world, trajectory, clearance_m)
-        if not unsafe:
-            return SafeTrajectory(trajectory, points[kept], kept, True, min_clearance)
-        added = [(kept[p] + kept[p + 1]) // 2 for p in unsafe if kept[p + 1] - kept[p] > 1]
-        if not added:
+        trajectory = min_snap(points[kept], speed)
+        check = _check(world, trajectory, clearance_m)
+        if check.unsafe:
+            added = [(kept[p] + kept[p + 1]) // 2 for p in check.unsafe
+                     if kept[p + 1] - kept[p] > 1]
+            if not added:
+                break
+            kept = np.union1d(kept, added)
+            continue
+        safe = True
+        if check.peak_acceleration_m_s2 <= max_acceleration_m_s2 * (1 + 1e-6):
             break
-        kept = np.union1d(kept, added)
-    return SafeTrajectory(trajectory, points[kept], kept, False, min_clearance)
+        # 1 % below the exact factor so that sampling does not leave it just above.
+        speed *= 0.99 * float(np.sqrt(max_acceleration_m_s2 / check.peak_acceleration_m_s2))
+        safe = False
+    return SafeTrajectory(trajectory, points[kept], kept, speed, safe, check.min_clearance_m,
+                          check.peak_acceleration_m_s2)

@@ -18,12 +18,14 @@ dropped when it reaches the top. ``U.Update`` pushes a fresh entry and
 ``U.Remove`` only clears ``in_u``. When the heap array is full it is compacted to
 one entry per vertex of ``U`` (at most ``n``, and the capacity is ``2n + 64``).
 
-One departure from the letter of the pseudocode: ``UpdateVertex(s)`` of a
-neighbour runs only when ``rhs(s)`` changed. Otherwise ``s`` stays consistent, or
-stays in ``U`` with a key computed under an older ``km`` and ``s_start``, which is
-a lower bound of its current key (triangle inequality of ``h``) and is refreshed
-by the ``k_old < k_new`` test when it reaches the top, as in the paper. Skipping
-saves a key computation and a heap push per neighbour.
+Two departures from the letter of the pseudocode. The heuristic is scaled by
+``1 - 1e-9`` (see ``_H_SCALE``) so that rounding cannot break its exact ties. And
+``UpdateVertex(s)`` of a neighbour runs only when ``rhs(s)`` changed: otherwise
+``s`` stays consistent, or stays in ``U`` with a key computed under an older
+``km`` and ``s_start``, which is a lower bound of its current key (triangle
+inequality of ``h``) and is refreshed by the ``k_old < k_new`` test when it
+reaches the top, as in the paper. Skipping saves a key computation and a heap
+push per neighbour.
 
 The heap state is ``(hk1, hk2, hn, hsize)``: entry keys, entry vertices and a
 one-element array holding the number of entries, all mutated in place.

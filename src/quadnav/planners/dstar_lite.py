@@ -6,7 +6,10 @@ knowing only its sensor's first reading, treats every unknown voxel as free,
 moves one voxel at a time to ``argmin_{s'} c(s_start, s') + g(s')``, learns
 occupancy only from what its sensor returns and, whenever the known map
 changes, repairs ``g`` and ``rhs`` around the newly occupied voxels and runs
-``ComputeShortestPath`` again instead of planning from scratch.
+``ComputeShortestPath`` again instead of planning from scratch. Ties in the move
+go to the first neighbour in :data:`~quadnav.planners.astar.NEIGHBOR_OFFSETS`
+order. The goal is unreachable once ``rhs(s_start) = ∞``: the test of Fig. 4,
+whose ComputeShortestPath stops with ``g(s_start)`` possibly still ∞.
 
 The 26-connected grid, step costs 1, √2, √3 voxels and the heuristics (the
 Euclidean distance by default, or the tighter 3D octile distance) are those of

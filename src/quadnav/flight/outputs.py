@@ -230,7 +230,7 @@ def write_animation(
     if progress:
         from tqdm import tqdm
 
-        frames = tqdm(frames, desc="rendering", unit="frame", leave=False)
+        frames = tqdm(frames, desc="rendering", unit="frame", leave=False, disable=None)
     try:
         with atomic_path(path) as tmp, imageio.get_writer(tmp, mode="I", **options) as writer:
             for f in frames:

@@ -121,7 +121,12 @@ class FlightData:
 
 
 def hover_state(point: np.ndarray | tuple[float, float, float]) -> dict[str, np.ndarray]:
-    """RotorPy initial state hovering at ``point`` (m): level, at rest, rotors at hover speed."""
+    """RotorPy initial state hovering at ``point`` (m): level, at rest, rotors at hover speed.
+
+    >>> state = hover_state((0.0, 0.0, 1.0))
+    >>> state["rotor_speeds"].round(1).tolist()  # sqrt(m g / (4 k_eta)) for the Crazyflie
+    [1788.6, 1788.6, 1788.6, 1788.6]
+    """
     from rotorpy.vehicles.crazyflie_params import quad_params
 
     weight = quad_params["mass"] * 9.81
@@ -199,7 +204,7 @@ def simulate_flight(
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=t_final, unit="s", desc="simulating", leave=False,
+        bar = tqdm(total=t_final, unit="s", desc="simulating", leave=False, disable=None,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s sim "
                               "[{elapsed}<{remaining}]")
         followed = _ProgressTrajectory(trajectory, bar)

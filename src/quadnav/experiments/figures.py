@@ -6,8 +6,8 @@
 
 Each takes a mapping ``label → list of runs`` (one entry per seed): with one
 seed the curve is drawn as it is; with several, the thin lines are the seeds,
-the bold line their mean (geometric mean for the loss) and the band their
-spread (min–max of the loss, ±1 standard deviation of the success rate).
+the bold line their mean (for the loss a geometric mean, lightly smoothed) and the
+band their spread (min–max of the loss, ±1 standard deviation of the success rate).
 
 >>> import numpy as np
 >>> fig = loss_figure({"standard": [np.array([1.0, 0.1, 0.01])]})
@@ -64,6 +64,17 @@ def _seeds_note(runs: Mapping[str, Sequence[Any]]) -> str:
     return f" ({'/'.join(str(c) for c in sorted(counts))} seeds: mean and spread)"
 
 
+def _moving_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """Centred moving mean over ``window`` samples (shorter at the two ends)."""
+    if window <= 1:
+        return values
+    sums = np.concatenate(([0.0], np.cumsum(values)))
+    index = np.arange(len(values))
+    lo = np.maximum(index - window // 2, 0)
+    hi = np.minimum(index + window - window // 2, len(values))
+    return (sums[hi] - sums[lo]) / (hi - lo)
+
+
 def draw_loss(ax: Any, curves: Mapping[str, Sequence[np.ndarray]]) -> None:
     """Loss per cumulative epoch on ``ax``: per seed, and their geometric mean and range."""
     for position, (label, runs) in enumerate(curves.items()):
@@ -77,14 +88,18 @@ def draw_loss(ax: Any, curves: Mapping[str, Sequence[np.ndarray]]) -> None:
                     label=label)
             continue
         for curve in losses:
-            ax.plot(np.arange(1, len(curve) + 1), curve, color=color, lw=0.6, alpha=0.3)
+            ax.plot(np.arange(1, len(curve) + 1), curve, color=color, lw=0.5, alpha=0.25)
         common = min(len(c) for c in losses)
-        stack = np.stack([c[:common] for c in losses])
+        logs = np.log(np.stack([c[:common] for c in losses]))
+        # Seeds' episodes start at different epochs, so the raw mean jumps; smooth it
+        # (in log space) over ~0.5 % of the epochs. The thin lines are the raw seeds.
+        window = max(1, common // 200)
         epochs = np.arange(1, common + 1)
-        ax.fill_between(epochs, stack.min(axis=0), stack.max(axis=0), color=color, alpha=0.2,
-                        lw=0)
-        ax.plot(epochs, np.exp(np.log(stack).mean(axis=0)), color=color, lw=1.8,
-                label=f"{label} (geometric mean, {len(losses)} seeds)")
+        low, high = _moving_mean(logs.min(axis=0), window), _moving_mean(logs.max(axis=0), window)
+        ax.fill_between(epochs, np.exp(low), np.exp(high), color=color, alpha=0.2, lw=0)
+        smoothing = f", smoothed over {window} epochs" if window > 1 else ""
+        ax.plot(epochs, np.exp(_moving_mean(logs.mean(axis=0), window)), color=color, lw=1.8,
+                label=f"{label} (geometric mean of {len(losses)} seeds{smoothing})")
     ax.set_yscale("log")
     ax.set_xlabel("cumulative training epoch")
     ax.set_ylabel("training loss (MSE of Q targets)")
@@ -114,7 +129,7 @@ def draw_success(ax: Any, flags: Mapping[str, Sequence[Sequence[bool]]], block: 
     ax.set_xlabel(f"episode (end of each block of {block})")
     ax.set_ylabel(f"success rate per {block} episodes (%)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="best")
 
 
 def draw_paths(ax: Any, world: World, paths: Mapping[str, np.ndarray],

@@ -171,6 +171,12 @@ def test_warmup_modes() -> None:
 def test_settings_and_task_are_checked() -> None:
     assert LearnerSettings.paper() == LearnerSettings()
     assert LearnerSettings.from_dict(LearnerSettings.paper().to_dict()) == LearnerSettings()
+    assert LearnerSettings.preset("paper") == LearnerSettings.paper()
+    assert LearnerSettings.preset("original-code").warmup == "original"
+    assert LearnerSettings.preset("no-null", episodes=3) == LearnerSettings.paper(
+        include_null_action=False, episodes=3)
+    with pytest.raises(QuadnavError, match="preset"):
+        LearnerSettings.preset("fast")
     with pytest.raises(QuadnavError, match="approach"):
         LearnerSettings.paper(approach="sideways")
     with pytest.raises(QuadnavError, match="episodes"):

@@ -76,6 +76,8 @@ class EpisodeRecord:
     path_length: float
     """Length of the path actually flown, voxels."""
     training_set_size: int
+    """Rows the fit after this episode trained on (with ``warmup="original"`` its
+    fixed extra copies included)."""
     epochs: int
     final_loss: float
     seconds: float
@@ -149,6 +151,7 @@ class QLearner:
         self.epoch_losses: list[float] = []
         self.pretrain_losses: list[float] = []
         self.best_path: np.ndarray | None = None
+        self._best_length: float | None = None
 
     # ------------------------------------------------------------- warm-up
     def _warm_up(self) -> None:
@@ -214,7 +217,8 @@ class QLearner:
         record = EpisodeRecord(
             episode=episode, epsilon=epsilon, steps=steps, collisions=collisions,
             reached_goal=reached, path_length=length,
-            training_set_size=len(self.training_set), epochs=result.epochs,
+            training_set_size=len(self.training_set) + len(self._fixed_targets),
+            epochs=result.epochs,
             final_loss=result.final_loss, seconds=now - began, voxel_path=voxel_path,
             fit_seconds=now - fit_began, optimizer_steps=result.optimizer_steps)
         self.records.append(record)
@@ -268,7 +272,7 @@ class QLearner:
     @property
     def best_length(self) -> float | None:
         """Length in voxels of :attr:`best_path` (None before the first success)."""
-        return getattr(self, "_best_length", None)
+        return self._best_length
 
     # ------------------------------------------------------------ queries
     def q_values(self, index: IndexLike) -> np.ndarray:

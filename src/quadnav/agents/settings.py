@@ -8,6 +8,8 @@ few fields overridden.
 >>> s = LearnerSettings.paper(approach="persistent")
 >>> s.approach, s.alpha, s.gamma, s.max_epochs
 ('persistent', 0.3, 0.9, 2000)
+>>> LearnerSettings.preset("no-null", approach="persistent").include_null_action
+False
 """
 
 from __future__ import annotations
@@ -20,11 +22,13 @@ from quadnav.errors import QuadnavError
 from quadnav.navigation import NavigationTask
 from quadnav.worlds import World
 
-__all__ = ["APPROACHES", "BACKENDS", "WARMUPS", "LearnerSettings"]
+__all__ = ["APPROACHES", "BACKENDS", "PRESETS", "WARMUPS", "LearnerSettings"]
 
 APPROACHES = ("standard", "persistent")
 WARMUPS = ("off", "pretrain", "original")
 BACKENDS = ("fused", "torch")
+PRESETS = ("paper", "original-code", "no-null")
+"""Names accepted by :meth:`LearnerSettings.preset`; only ``"paper"`` is the paper."""
 
 Approach = Literal["standard", "persistent"]
 Warmup = Literal["off", "pretrain", "original"]
@@ -118,6 +122,32 @@ class LearnerSettings:
         if unknown:
             raise QuadnavError(f"unknown learner setting(s) {unknown}; known: {sorted(known)}")
         return cls(**overrides)
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> LearnerSettings:
+        """A named preset (see :data:`PRESETS`), with ``overrides`` on top.
+
+        ``"paper"`` is exactly the paper (:meth:`paper`). The others change one
+        documented field, for measured reasons (``benchmarks/bench_learner.py``):
+
+        ``"original-code"``
+            ``warmup="original"``: what the original scripts really ran for the
+            standard approach (SPEC §7). Without these rows the standard approach
+            does not reach the goal on the paper map in 100 episodes (0 % for
+            seeds 0–3): collisions end its episodes within a few steps, the
+            −100 targets generalise to every action, and the goal is never seen.
+        ``"no-null"``
+            ``include_null_action=False`` (SPEC §3 lets presets drop it). With
+            the null move, the greedy policy of the persistent approach stalls
+            in place once ε has decayed (hundreds of null moves per failed
+            episode), which holds its late success near 75–95 %.
+        """
+        if name not in PRESETS:
+            raise QuadnavError(f"unknown learner preset {name!r}; expected one of {PRESETS}")
+        changes: dict[str, dict[str, Any]] = {
+            "paper": {}, "original-code": {"warmup": "original"},
+            "no-null": {"include_null_action": False}}
+        return cls.paper(**(changes[name] | overrides))
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> LearnerSettings:

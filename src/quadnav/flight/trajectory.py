@@ -153,9 +153,12 @@ class _Check:
 
 
 def _check(world: World, trajectory: object, clearance_m: float) -> _Check:
-    times, points = sample_positions(trajectory)
+    end = duration_s(trajectory)
+    times = np.append(np.arange(0.0, end, SAMPLE_DT_S), end)
     update = trajectory.update  # type: ignore[attr-defined]
-    acceleration = max(float(np.linalg.norm(update(t)["x_ddot"])) for t in times)
+    flats = [update(t) for t in times]
+    points = np.array([f["x"] for f in flats])
+    acceleration = max(float(np.linalg.norm(f["x_ddot"])) for f in flats)
     keyframes = trajectory.t_keyframes  # type: ignore[attr-defined]
     clearance = block_distances(world, points)
     inside = np.all((points >= world.lower) & (points <= world.upper), axis=1)

@@ -39,7 +39,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     source.add_argument("--run", metavar="RUN_DIR",
                         help="a training run: fly its best_path.json")
     fly.add_argument("--speed", type=finite_float, default=1.0,
-                     help="mean speed of the trajectory, m/s (default: 1.0)")
+                     help="mean speed asked of the trajectory, m/s; lowered when it would "
+                          "need more than --max-acceleration-m-s2 (default: 1.0)")
     fly.add_argument("-o", "--output", metavar="OUT_DIR", default=None,
                      help="output folder (default: WORLD_flight)")
     fly.add_argument("--video", action="store_true", help="write flight.mp4")

@@ -48,7 +48,8 @@ class FlightSettings:
     )
     """The desired trajectory keeps ``robot_radius_m + tracking_margin_m`` from the blocks."""
     max_acceleration_m_s2: float = field(
-        default=3.0, metadata=_help("desired acceleration limit; slower flight above it, m/s²")
+        default=3.0, metadata=_help("desired acceleration limit, m/s²; a trajectory asking "
+                                    "more is flown slower (a huge value keeps --speed)")
     )
     """A trajectory asking for more is flown slower (time-scaled), m/s²; inf: never.
 

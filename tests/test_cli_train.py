@@ -26,13 +26,14 @@ def test_train_smoke(tmp_path, capsys) -> None:
     world.write_text(json.dumps(TINY))
     out = tmp_path / "runs"
     code = main(["train", "--approach", "persistent", "--world", str(world), "--episodes", "4",
-                 "--seed", "1", "--output-dir", str(out), *QUICK])
+                 "--seed", "1", "--preset", "no-null", "--output-dir", str(out), *QUICK])
     assert code == 0
-    folder = out / "persistent-tiny-seed1"
+    folder = out / "persistent-no-null-tiny-seed1"
     assert f"wrote {folder}/" in capsys.readouterr().out
     settings = json.loads((folder / "settings.json").read_text())
     assert settings["settings"]["max_epochs"] == 5 and settings["settings"]["episodes"] == 4
     assert settings["seed"] == 1 and settings["versions"]["quadnav"]
+    assert settings["preset"] == "no-null" and settings["settings"]["include_null_action"] is False
     assert len(read_episodes_csv(folder / "episodes.csv")) == 4
     with (folder / "epochs.csv").open() as handle:
         assert next(csv.reader(handle)) == ["epoch", "episode", "loss"]
@@ -62,6 +63,7 @@ def test_reproduce_smoke(tmp_path, capsys) -> None:
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["train", "--approach", "greedy"], "invalid choice: 'greedy'"),
+    (["train", "--preset", "best"], "invalid choice: 'best'"),
     (["train", "--episodes", "-3"], "episodes must be >= 0, got -3"),
     (["train", "--episodes", "0"], "episodes must be an integer >= 1, got 0"),
     (["train", "--episodes", "many"], "invalid int value: 'many'"),

@@ -15,7 +15,7 @@ DEFAULT_SEEDS = 3
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from quadnav.agents import LearnerSettings
+    from quadnav.agents import PRESETS, LearnerSettings
 
     parser = subparsers.add_parser(
         "reproduce", help="reproduce the paper: both approaches over several seeds",
@@ -34,6 +34,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="runs trained at once in a process pool; results do not "
                              "depend on it (default: 1)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    parser.add_argument(
+        "--preset", choices=PRESETS, default="paper",
+        help="learner preset that the setting options below override (default: paper, "
+             "the paper's constants; see LearnerSettings.preset)")
     add_dataclass_arguments(parser, LearnerSettings, exclude=("approach",))
     parser.set_defaults(handler=_reproduce)
 
@@ -43,10 +47,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     from quadnav.experiments.reproduce import summary_markdown
 
     world = load_world(args.world)
-    settings = dataclass_from_args(LearnerSettings.paper(), args)
+    settings = dataclass_from_args(LearnerSettings.preset(args.preset), args)
     result = reproduce(args.seeds, settings, args.output_dir, world=world, jobs=args.jobs,
-                       progress=not args.no_progress)
-    print(summary_markdown(result.summaries, result.optimal.cost), end="")
+                       progress=not args.no_progress, preset=args.preset)
+    print(summary_markdown(result.summaries, result.optimal.cost, args.preset), end="")
     print(f"wrote {result.output_dir}/ (loss.png, success.png, best_paths.png, overview.png, "
           "summary.csv, summary.md, runs.csv and one folder per run)")
     return 0

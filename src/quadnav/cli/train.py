@@ -25,7 +25,7 @@ def nonnegative_int(text: str) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from quadnav.agents import LearnerSettings
+    from quadnav.agents import PRESETS, LearnerSettings
 
     train = subparsers.add_parser(
         "train", help="train the Q-learner and write a run folder",
@@ -40,6 +40,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--output-dir", default="runs",
                        help="parent folder of the run folder (default: runs)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    train.add_argument(
+        "--preset", choices=PRESETS, default="paper",
+        help="learner preset that the setting options below override (default: paper, "
+             "the paper's constants; see LearnerSettings.preset)")
     add_dataclass_arguments(train, LearnerSettings)
     train.set_defaults(handler=_train)
 
@@ -69,8 +73,8 @@ def _train(args: argparse.Namespace) -> int:
     from quadnav.agents import LearnerSettings
 
     world = load_world(args.world)
-    settings = dataclass_from_args(LearnerSettings.paper(), args)
-    run = prepare_run(world, settings, args.seed, args.output_dir)
+    settings = dataclass_from_args(LearnerSettings.preset(args.preset), args)
+    run = prepare_run(world, settings, args.seed, args.output_dir, preset=args.preset)
     try:
         result = execute_run(run, progress=not args.no_progress)
     except KeyboardInterrupt:

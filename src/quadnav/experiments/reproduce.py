@@ -106,7 +106,8 @@ def _fmt(mean: float, std: float, digits: int, scale: float = 1.0, unit: str = "
     return f"{mean * scale:.{digits}f} ± {std * scale:.{digits}f}{unit}"
 
 
-def summary_markdown(summaries: Sequence[ApproachSummary], optimal_cost: float) -> str:
+def summary_markdown(summaries: Sequence[ApproachSummary], optimal_cost: float,
+                     preset: str = "paper") -> str:
     """The summary table in Markdown, with a note on how each column is measured."""
     lines = [
         "| approach | seeds | first successful episode | success, last 20 episodes "
@@ -126,7 +127,8 @@ def summary_markdown(summaries: Sequence[ApproachSummary], optimal_cost: float) 
     episodes = max((s.episodes for s in summaries), default=0)
     lines += [
         "",
-        f"Mean ± standard deviation over seeds; {episodes} episodes per run. "
+        f"Mean ± standard deviation over seeds; {episodes} episodes per run, "
+        f"{preset!r} preset. "
         f"A* optimal cost {optimal_cost:.2f} voxels between the same start and goal voxels. "
         "Episodes are numbered as in episodes.csv; wall time is the training loop only.",
     ]
@@ -172,9 +174,9 @@ def _one_torch_thread() -> Iterator[None]:
 
 
 def _run_one(world: World, settings: LearnerSettings, seed: int, output_dir: Path,
-             progress: bool) -> RunResult:
+             progress: bool, preset: str) -> RunResult:
     with _one_torch_thread():
-        return train_run(world, settings, seed, output_dir, progress=progress)
+        return train_run(world, settings, seed, output_dir, progress=progress, preset=preset)
 
 
 def reproduce(
@@ -185,6 +187,7 @@ def reproduce(
     world: World | None = None,
     jobs: int = 1,
     progress: bool = False,
+    preset: str = "paper",
 ) -> Reproduction:
     """Train both approaches for seeds ``0 .. seeds-1``; write figures and the summary.
 
@@ -204,6 +207,8 @@ def reproduce(
         Runs trained at once in a process pool (1: one after another).
     progress
         Progress bars on stderr.
+    preset
+        Name of the preset ``settings`` started from (recorded in each run).
     """
     from tqdm import tqdm
 
@@ -217,7 +222,7 @@ def reproduce(
     out = Path(output_dir)
     per_approach = {a: dataclasses.replace(settings, approach=a) for a in APPROACHES}
     for approach_settings in per_approach.values():  # fail on bad input before any run
-        prepare_run(world, approach_settings, 0, out)
+        prepare_run(world, approach_settings, 0, out, preset=preset)
     task = make_task(world, settings)
     optimal = astar(task.grid, task.start, task.goal, start_point=world.start,
                     goal_point=world.goal)
@@ -227,7 +232,8 @@ def reproduce(
     try:
         if jobs == 1:
             for a, seed in plan:
-                results[a, seed] = _run_one(world, per_approach[a], seed, out, progress)
+                results[a, seed] = _run_one(world, per_approach[a], seed, out, progress,
+                                            preset)
                 bar.update(1)
         else:
             import multiprocessing
@@ -235,7 +241,7 @@ def reproduce(
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
                 futures = {key: pool.submit(_run_one, world, per_approach[key[0]], key[1], out,
-                                            False) for key in plan}
+                                            False, preset) for key in plan}
                 for key in plan:
                     results[key] = futures[key].result()
                     bar.update(1)
@@ -244,7 +250,7 @@ def reproduce(
     runs: dict[str, tuple[RunResult, ...]] = {
         a: tuple(results[a, seed] for seed in range(seeds)) for a in APPROACHES}
     summaries = tuple(summarize(a, runs[a]) for a in APPROACHES)
-    _write_outputs(out, world, task.grid, runs, optimal, summaries)
+    _write_outputs(out, world, task.grid, runs, optimal, summaries, preset)
     return Reproduction(out, world, runs, optimal, summaries)
 
 
@@ -266,7 +272,7 @@ def _best_paths(world: World, grid: VoxelGrid, runs: dict[str, tuple[RunResult, 
 
 def _write_outputs(out: Path, world: World, grid: VoxelGrid,
                    runs: dict[str, tuple[RunResult, ...]], optimal: PlanResult,
-                   summaries: tuple[ApproachSummary, ...]) -> None:
+                   summaries: tuple[ApproachSummary, ...], preset: str) -> None:
     from quadnav.plots import save_figure
 
     curves = {a: [r.epoch_losses for r in rs] for a, rs in runs.items()}
@@ -279,8 +285,9 @@ def _write_outputs(out: Path, world: World, grid: VoxelGrid,
                                     f"{seeds} seeds vs A* optimal"), out / "best_paths.png")
     save_figure(figures.overview_figure(
         world, curves, flags, paths,
-        f"Standard vs persistent Q-learning on the {world.name} map, {seeds} seeds"),
+        f"Standard vs persistent Q-learning on the {world.name} map, {seeds} seeds, "
+        f"{preset!r} preset"),
         out / "overview.png")
     atomic_write_text(out / "summary.csv", summary_csv_text(summaries))
-    atomic_write_text(out / "summary.md", summary_markdown(summaries, optimal.cost))
+    atomic_write_text(out / "summary.md", summary_markdown(summaries, optimal.cost, preset))
     atomic_write_text(out / "runs.csv", runs_csv_text([r for rs in runs.values() for r in rs]))

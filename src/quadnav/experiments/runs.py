@@ -63,16 +63,19 @@ EPOCHS_CHECKPOINT_S = 5.0
 """During a run, ``epochs.csv`` is rewritten at most this often (s); at the end, always."""
 
 
-def run_name(approach: str, world_name: str, seed: int) -> str:
-    """Folder name of a run: ``<approach>-<world>-seed<seed>``, safe as a file name.
+def run_name(approach: str, world_name: str, seed: int, preset: str = "paper") -> str:
+    """Folder name of a run: ``<approach>[-<preset>]-<world>-seed<seed>``, safe as a file name.
+
+    The preset appears only when it is not the paper's.
 
     >>> run_name("standard", "paper", 0)
     'standard-paper-seed0'
-    >>> run_name("persistent", "my map", 3)
-    'persistent-my_map-seed3'
+    >>> run_name("persistent", "my map", 3, preset="no-null")
+    'persistent-no-null-my_map-seed3'
     """
     safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", world_name).strip("._") or "world"
-    return f"{approach}-{safe}-seed{seed}"
+    label = approach if preset == "paper" else f"{approach}-{preset}"
+    return f"{label}-{safe}-seed{seed}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,9 +150,10 @@ def _versions() -> dict[str, str]:
 
 
 def _settings_document(world: World, settings: LearnerSettings, seed: int,
-                       optimal_cost: float) -> dict[str, Any]:
+                       optimal_cost: float, preset: str) -> dict[str, Any]:
     return {
         "approach": settings.approach,
+        "preset": preset,
         "seed": seed,
         "episodes": settings.episodes,
         "settings": dataclasses.asdict(settings),
@@ -172,11 +176,15 @@ class PreparedRun:
     learner: QLearner
     optimal_cost: float
     folder: Path
+    preset: str = "paper"
 
 
 def prepare_run(world: World, settings: LearnerSettings, seed: int,
-                output_dir: str | Path) -> PreparedRun:
+                output_dir: str | Path, *, preset: str = "paper") -> PreparedRun:
     """Check everything a run needs and build its learner, before any file is written.
+
+    ``preset`` names the preset ``settings`` started from (recorded in
+    ``settings.json`` and, when not ``"paper"``, in the folder name).
 
     Raises
     ------
@@ -193,7 +201,7 @@ def prepare_run(world: World, settings: LearnerSettings, seed: int,
         raise QuadnavError(f"seed must be an integer >= 0, got {seed}")
     task = make_task(world, settings)
     optimal = astar(task.grid, task.start, task.goal).cost
-    folder = Path(output_dir) / run_name(settings.approach, world.name, seed)
+    folder = Path(output_dir) / run_name(settings.approach, world.name, seed, preset)
     if folder.exists() and not (folder / "settings.json").is_file():
         raise QuadnavError(f"{str(folder)!r} exists and is not a quadnav run folder; "
                            "move it or choose another --output-dir")
@@ -201,7 +209,7 @@ def prepare_run(world: World, settings: LearnerSettings, seed: int,
         learner = QLearner(task, settings, seed=seed)
     except ValueError as exc:
         raise QuadnavError(str(exc)) from None
-    return PreparedRun(world, settings, seed, task, learner, optimal, folder)
+    return PreparedRun(world, settings, seed, task, learner, optimal, folder, preset)
 
 
 def _write_figures(folder: Path, run: PreparedRun, result_records: list[EpisodeRecord],
@@ -237,6 +245,7 @@ def train_run(
     *,
     progress: bool = False,
     on_episode: Callable[[EpisodeRecord], None] | None = None,
+    preset: str = "paper",
 ) -> RunResult:
     """Train one learner on ``world`` and write its run folder under ``output_dir``.
 
@@ -255,8 +264,11 @@ def train_run(
         Show a tqdm bar on stderr with the episode, ε and running success rate.
     on_episode
         Called with each episode record as it completes.
+    preset
+        Name of the preset ``settings`` started from (recorded; in the folder
+        name unless ``"paper"``).
     """
-    return execute_run(prepare_run(world, settings, seed, output_dir),
+    return execute_run(prepare_run(world, settings, seed, output_dir, preset=preset),
                        progress=progress, on_episode=on_episode)
 
 
@@ -270,7 +282,8 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
         shutil.rmtree(staging)
     staging.mkdir(parents=True)
     write_json(staging / "settings.json",
-               _settings_document(run.world, run.settings, run.seed, run.optimal_cost))
+               _settings_document(run.world, run.settings, run.seed, run.optimal_cost,
+                                  run.preset))
     learner = run.learner
     bar = tqdm(total=run.settings.episodes, desc=run.folder.name, unit="ep",
                disable=not progress, leave=True, dynamic_ncols=True)

@@ -14,15 +14,20 @@ Two backends compute the same fit in float32:
     Plain PyTorch: ``QNetwork`` forward, ``MSELoss``, ``backward``,
     ``torch.optim.Adam(foreach=False)``, one Python iteration per mini-batch.
 ``"fused"``
-    One numba kernel that runs whole epochs (forward, backward, Adam, the
-    epoch loss and the early-stopping rule) on the module's own parameter and
-    Adam-state memory, so the torch module is always in sync. It follows the
-    torch arithmetic step by step in float32 (same mini-batches, the same Adam
-    update order); only the summation order of the dot products differs, so the
-    two agree to float32 rounding (see ``tests/test_agents_fit.py``).
+    One numba kernel (:mod:`quadnav.agents.fused`) that runs whole epochs
+    (forward, backward, Adam, the epoch loss and the early-stopping rule). The
+    module's weights and Adam's moments are copied into the kernel's padded
+    layout at the start of a fit and written back into the same torch tensors
+    at its end, so the torch module is in sync whenever a fit is not running.
+    It follows the torch arithmetic step by step in float32 (same mini-batches,
+    the same Adam update order); only the summation order of the dot products
+    differs, so the two agree to float32 rounding (``tests/test_agents_fit.py``).
+    The vectorised sums depend on the CPU's vector width: same seed ⇒ identical
+    results on one machine, float32-rounding-level differences across machines.
 
 Both draw each chunk of ``chunk_epochs`` shuffles at once from the generator, so
-they consume the random stream identically.
+they consume the random stream identically. Both run with denormals flushed to
+zero (``torch.set_flush_denormal``, switched off again after the fit).
 """
 
 from __future__ import annotations

@@ -132,15 +132,20 @@ class LearnerSettings:
 
         ``"original-code"``
             ``warmup="original"``: what the original scripts really ran for the
-            standard approach (SPEC §7). Without these rows the standard approach
-            does not reach the goal on the paper map in 100 episodes (0 % for
-            seeds 0–3): collisions end its episodes within a few steps, the
-            −100 targets generalise to every action, and the goal is never seen.
+            standard approach (SPEC §7). Standard, success over the last 20 of
+            100 episodes, seeds 0–3: 100/100/95/90 % with it, 0/0/0/0 % with the
+            paper preset. Without the warm-up rows 84–88 % of the standard
+            episodes end in a collision within a few steps, the −100 targets
+            spread to every action through the network, the greedy policy then
+            loops or stalls until the step limit, and the robot never comes
+            nearer than 8–11 voxels to the goal (15.7 away at the start).
         ``"no-null"``
             ``include_null_action=False`` (SPEC §3 lets presets drop it). With
-            the null move, the greedy policy of the persistent approach stalls
-            in place once ε has decayed (hundreds of null moves per failed
-            episode), which holds its late success near 75–95 %.
+            the null move, the persistent approach's failed late episodes are
+            stalls (hundreds of null moves once ε has decayed): last-20 success
+            75/95/75/95 % (seeds 0–3); without it 95/70/100/100 %: the stalls
+            go, loops between voxels remain. It does not help the standard
+            approach (0 %).
         """
         if name not in PRESETS:
             raise QuadnavError(f"unknown learner preset {name!r}; expected one of {PRESETS}")

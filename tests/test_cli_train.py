@@ -48,17 +48,18 @@ def test_train_smoke(tmp_path, capsys) -> None:
 def test_reproduce_smoke(tmp_path, capsys) -> None:
     out = tmp_path / "repro"
     code = main(["reproduce", "--seeds", "1", "--episodes", "2", "--output-dir", str(out),
-                 *QUICK])
+                 "--standard-preset", "original-code", *QUICK])
     assert code == 0
     printed = capsys.readouterr().out
-    assert printed.startswith("| approach |") and "| standard | 1 |" in printed
+    assert printed.startswith("| approach |")
+    assert "| standard | original-code | 1 |" in printed and "| persistent | paper | 1 |" in printed
     assert (out / "summary.md").read_text() in printed
     rows = list(csv.DictReader((out / "summary.csv").open()))
     assert [r["approach"] for r in rows] == ["standard", "persistent"]
     for png in ("loss.png", "success.png", "best_paths.png", "overview.png"):
         _valid_png(out / png)
     assert {p.name for p in out.iterdir() if p.is_dir()} == {
-        "standard-paper-seed0", "persistent-paper-seed0"}
+        "standard-original-code-paper-seed0", "persistent-paper-seed0"}
 
 
 @pytest.mark.parametrize(("argv", "message"), [

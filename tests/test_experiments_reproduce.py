@@ -31,14 +31,16 @@ def _scores(path) -> list[dict[str, str]]:
 
 def test_summary_markdown_exact() -> None:
     rows = (
-        ApproachSummary("standard", 3, 100, 20.0, 2.0, 3, 0.9, 0.05, 1.0123, 0.01, 8.0, 0.5),
-        ApproachSummary("persistent", 3, 100, math.nan, math.nan, 0, 0.0, 0.0, math.nan,
+        ApproachSummary("standard", "original-code", 3, 100, 20.0, 2.0, 3, 0.9, 0.05, 1.0123,
+                        0.01, 8.0, 0.5),
+        ApproachSummary("persistent", "paper", 3, 100, math.nan, math.nan, 0, 0.0, 0.0, math.nan,
                         math.nan, 30.0, 1.0),
     )
     text = summary_markdown(rows, 18.93)
     lines = text.splitlines()
-    assert lines[2] == "| standard | 3 | 20.0 ± 2.0 | 90 ± 5 % | 1.012 ± 0.010 | 8.0 ± 0.5 |"
-    assert lines[3] == "| persistent | 3 | n/a (0/3 seeds) | 0 ± 0 % | n/a | 30.0 ± 1.0 |"
+    assert lines[2] == ("| standard | original-code | 3 | 20.0 ± 2.0 | 90 ± 5 % | 1.012 ± 0.010 "
+                        "| 8.0 ± 0.5 |")
+    assert lines[3] == "| persistent | paper | 3 | n/a (0/3 seeds) | 0 ± 0 % | n/a | 30.0 ± 1.0 |"
     assert "18.93 voxels" in text and "100 episodes" in text
     parsed = list(csv.DictReader(summary_csv_text(rows).splitlines()))
     assert [r["approach"] for r in parsed] == ["standard", "persistent"]

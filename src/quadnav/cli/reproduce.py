@@ -38,6 +38,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--preset", choices=PRESETS, default="paper",
         help="learner preset that the setting options below override (default: paper, "
              "the paper's constants; see LearnerSettings.preset)")
+    for approach in ("standard", "persistent"):
+        parser.add_argument(
+            f"--{approach}-preset", choices=PRESETS, default=None,
+            help=f"preset of the {approach} runs only (default: --preset); e.g. the "
+                 "original experiment is --standard-preset original-code")
     add_dataclass_arguments(parser, LearnerSettings, exclude=("approach",))
     parser.set_defaults(handler=_reproduce)
 
@@ -47,10 +52,13 @@ def _reproduce(args: argparse.Namespace) -> int:
     from quadnav.experiments.reproduce import summary_markdown
 
     world = load_world(args.world)
-    settings = dataclass_from_args(LearnerSettings.preset(args.preset), args)
+    presets = {a: getattr(args, f"{a}_preset") or args.preset
+               for a in ("standard", "persistent")}
+    settings = {a: dataclass_from_args(LearnerSettings.preset(name), args)
+                for a, name in presets.items()}
     result = reproduce(args.seeds, settings, args.output_dir, world=world, jobs=args.jobs,
-                       progress=not args.no_progress, preset=args.preset)
-    print(summary_markdown(result.summaries, result.optimal.cost, args.preset), end="")
+                       progress=not args.no_progress, preset=presets)
+    print(summary_markdown(result.summaries, result.optimal.cost), end="")
     print(f"wrote {result.output_dir}/ (loss.png, success.png, best_paths.png, overview.png, "
           "summary.csv, summary.md, runs.csv and one folder per run)")
     return 0

@@ -136,11 +136,16 @@ def draw_paths(ax: Any, world: World, paths: Mapping[str, np.ndarray],
                grid: VoxelGrid | None = None) -> None:
     """World and labelled metric paths (``(n, 3)``, m) on a 3D ``ax``."""
     draw_world(ax, world, grid=grid)
+    markers = {"standard": "o", "persistent": "s"}
     for position, (label, path) in enumerate(paths.items()):
         points = np.asarray(path, dtype=float).reshape(-1, 3)
-        style = "--" if label.startswith("A*") else "-"
-        ax.plot(*points.T, style, marker="o", color=_color(label.split(" (")[0], position),
-                lw=2, ms=3, label=label)
+        name = label.split(" (")[0]
+        if label.startswith("A*"):  # wide and pale, so that equal paths drawn over it show
+            ax.plot(*points.T, "--", color=_color(name, position), lw=4, alpha=0.5,
+                    label=label)
+        else:
+            ax.plot(*points.T, "-", marker=markers.get(name, "o"), color=_color(name, position),
+                    lw=1.6, ms=3.5, label=label)
     ax.legend(loc="upper left", fontsize=7)
     ax.view_init(elev=35, azim=-60)
 

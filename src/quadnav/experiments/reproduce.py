@@ -21,7 +21,7 @@ import csv
 import dataclasses
 import io
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -64,6 +64,7 @@ class ApproachSummary:
     """Mean ± std over seeds of one approach's scores (NaN when no seed has the score)."""
 
     approach: str
+    preset: str
     seeds: int
     episodes: int
     first_success_mean: float
@@ -88,14 +89,14 @@ class Reproduction:
     summaries: tuple[ApproachSummary, ...]
 
 
-def summarize(approach: str, runs: Sequence[RunResult]) -> ApproachSummary:
-    """Mean ± std of the scores of ``runs`` (all of one approach)."""
+def summarize(approach: str, runs: Sequence[RunResult], preset: str = "paper") -> ApproachSummary:
+    """Mean ± std of the scores of ``runs`` (all of one approach and preset)."""
     first = mean_std(r.first_success for r in runs)
     last = mean_std(r.success_last(LAST_EPISODES) for r in runs)
     ratio = mean_std(r.cost_ratio for r in runs)
     wall = mean_std(r.wall_time_s for r in runs)
     return ApproachSummary(
-        approach, len(runs), max((len(r.records) for r in runs), default=0),
+        approach, preset, len(runs), max((len(r.records) for r in runs), default=0),
         first[0], first[1], first[2], last[0], last[1], ratio[0], ratio[1], wall[0], wall[1],
     )
 
@@ -106,20 +107,19 @@ def _fmt(mean: float, std: float, digits: int, scale: float = 1.0, unit: str = "
     return f"{mean * scale:.{digits}f} ± {std * scale:.{digits}f}{unit}"
 
 
-def summary_markdown(summaries: Sequence[ApproachSummary], optimal_cost: float,
-                     preset: str = "paper") -> str:
+def summary_markdown(summaries: Sequence[ApproachSummary], optimal_cost: float) -> str:
     """The summary table in Markdown, with a note on how each column is measured."""
     lines = [
-        "| approach | seeds | first successful episode | success, last 20 episodes "
+        "| approach | preset | seeds | first successful episode | success, last 20 episodes "
         "| best path ÷ A* optimal | wall time (s) |",
-        "|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|",
     ]
     for s in summaries:
         first = _fmt(s.first_success_mean, s.first_success_std, 1)
         if s.seeds_with_success < s.seeds:
             first += f" ({s.seeds_with_success}/{s.seeds} seeds)"
         lines.append(
-            f"| {s.approach} | {s.seeds} | {first} "
+            f"| {s.approach} | {s.preset} | {s.seeds} | {first} "
             f"| {_fmt(s.success_last_mean, s.success_last_std, 0, 100.0, ' %')} "
             f"| {_fmt(s.cost_ratio_mean, s.cost_ratio_std, 3)} "
             f"| {_fmt(s.wall_time_s_mean, s.wall_time_s_std, 1)} |"
@@ -127,8 +127,7 @@ def summary_markdown(summaries: Sequence[ApproachSummary], optimal_cost: float,
     episodes = max((s.episodes for s in summaries), default=0)
     lines += [
         "",
-        f"Mean ± standard deviation over seeds; {episodes} episodes per run, "
-        f"{preset!r} preset. "
+        f"Mean ± standard deviation over seeds; {episodes} episodes per run. "
         f"A* optimal cost {optimal_cost:.2f} voxels between the same start and goal voxels. "
         "Episodes are numbered as in episodes.csv; wall time is the training loop only.",
     ]
@@ -181,13 +180,13 @@ def _run_one(world: World, settings: LearnerSettings, seed: int, output_dir: Pat
 
 def reproduce(
     seeds: int,
-    settings: LearnerSettings,
+    settings: LearnerSettings | Mapping[str, LearnerSettings],
     output_dir: str | Path,
     *,
     world: World | None = None,
     jobs: int = 1,
     progress: bool = False,
-    preset: str = "paper",
+    preset: str | Mapping[str, str] = "paper",
 ) -> Reproduction:
     """Train both approaches for seeds ``0 .. seeds-1``; write figures and the summary.
 
@@ -196,7 +195,8 @@ def reproduce(
     seeds
         Number of seeds K (seeds 0 .. K-1).
     settings
-        Learner settings shared by every run; ``approach`` is set per run.
+        Learner settings of every run, or per approach (``{"standard": ...,
+        "persistent": ...}``); ``approach`` is set per run.
     output_dir
         Folder of the run folders, figures (``loss.png``, ``success.png``,
         ``best_paths.png``, ``overview.png``) and tables (``summary.csv``,
@@ -208,7 +208,8 @@ def reproduce(
     progress
         Progress bars on stderr.
     preset
-        Name of the preset ``settings`` started from (recorded in each run).
+        Name of the preset ``settings`` started from, or per approach
+        (recorded in each run and in the table).
     """
     from tqdm import tqdm
 
@@ -220,10 +221,17 @@ def reproduce(
         raise QuadnavError(f"jobs must be an integer >= 1, got {jobs}")
     world = paper_world() if world is None else world
     out = Path(output_dir)
-    per_approach = {a: dataclasses.replace(settings, approach=a) for a in APPROACHES}
-    for approach_settings in per_approach.values():  # fail on bad input before any run
-        prepare_run(world, approach_settings, 0, out, preset=preset)
-    task = make_task(world, settings)
+    per_approach = {a: dataclasses.replace(
+        settings[a] if isinstance(settings, Mapping) else settings, approach=a)
+        for a in APPROACHES}
+    presets = {a: preset if isinstance(preset, str) else preset[a] for a in APPROACHES}
+    for a in APPROACHES:  # fail on bad input before any run
+        prepare_run(world, per_approach[a], 0, out, preset=presets[a])
+    grids = {(s.resolution, s.margin) for s in per_approach.values()}
+    if len(grids) > 1:
+        raise QuadnavError(f"both approaches must use one grid, got (resolution, margin) "
+                           f"{sorted(grids)}")
+    task = make_task(world, per_approach["standard"])
     optimal = astar(task.grid, task.start, task.goal, start_point=world.start,
                     goal_point=world.goal)
     plan = [(a, seed) for seed in range(seeds) for a in APPROACHES]
@@ -233,7 +241,7 @@ def reproduce(
         if jobs == 1:
             for a, seed in plan:
                 results[a, seed] = _run_one(world, per_approach[a], seed, out, progress,
-                                            preset)
+                                            presets[a])
                 bar.update(1)
         else:
             import multiprocessing
@@ -241,7 +249,7 @@ def reproduce(
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
                 futures = {key: pool.submit(_run_one, world, per_approach[key[0]], key[1], out,
-                                            False, preset) for key in plan}
+                                            False, presets[key[0]]) for key in plan}
                 for key in plan:
                     results[key] = futures[key].result()
                     bar.update(1)
@@ -249,8 +257,8 @@ def reproduce(
         bar.close()
     runs: dict[str, tuple[RunResult, ...]] = {
         a: tuple(results[a, seed] for seed in range(seeds)) for a in APPROACHES}
-    summaries = tuple(summarize(a, runs[a]) for a in APPROACHES)
-    _write_outputs(out, world, task.grid, runs, optimal, summaries, preset)
+    summaries = tuple(summarize(a, runs[a], presets[a]) for a in APPROACHES)
+    _write_outputs(out, world, task.grid, runs, optimal, summaries)
     return Reproduction(out, world, runs, optimal, summaries)
 
 
@@ -270,9 +278,16 @@ def _best_paths(world: World, grid: VoxelGrid, runs: dict[str, tuple[RunResult, 
     return paths
 
 
+def _presets_note(summaries: Sequence[ApproachSummary]) -> str:
+    names = {s.preset for s in summaries}
+    if len(names) == 1:
+        return f"{names.pop()!r} preset"
+    return ", ".join(f"{s.approach}: {s.preset!r}" for s in summaries) + " presets"
+
+
 def _write_outputs(out: Path, world: World, grid: VoxelGrid,
                    runs: dict[str, tuple[RunResult, ...]], optimal: PlanResult,
-                   summaries: tuple[ApproachSummary, ...], preset: str) -> None:
+                   summaries: tuple[ApproachSummary, ...]) -> None:
     from quadnav.plots import save_figure
 
     curves = {a: [r.epoch_losses for r in rs] for a, rs in runs.items()}
@@ -286,8 +301,8 @@ def _write_outputs(out: Path, world: World, grid: VoxelGrid,
     save_figure(figures.overview_figure(
         world, curves, flags, paths,
         f"Standard vs persistent Q-learning on the {world.name} map, {seeds} seeds, "
-        f"{preset!r} preset"),
+        f"{_presets_note(summaries)}"),
         out / "overview.png")
     atomic_write_text(out / "summary.csv", summary_csv_text(summaries))
-    atomic_write_text(out / "summary.md", summary_markdown(summaries, optimal.cost, preset))
+    atomic_write_text(out / "summary.md", summary_markdown(summaries, optimal.cost))
     atomic_write_text(out / "runs.csv", runs_csv_text([r for rs in runs.values() for r in rs]))

@@ -57,7 +57,7 @@ def test_run_folder_contents(tmp_path) -> None:
     assert best["cost_voxels"] == pytest.approx(result.best_cost)
     successful = [r.path_length for r in result.records if r.reached_goal]
     assert result.best_cost == pytest.approx(min(successful))
-    assert result.cost_ratio >= 1.0
+    assert result.cost_ratio >= 1.0 - 1e-12  # equal to A* up to summation order
     assert result.best_path is not None and path_cost(result.best_path) == result.best_cost
 
     checkpoint = torch.load(folder / "checkpoint.pt", weights_only=True)

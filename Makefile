@@ -24,13 +24,26 @@ lint: install
 test: lint
 	$(BIN)/pytest -n 2 --durations=15
 
+# The demo reproduces the paper on its map (2 seeds x 100 episodes of both approaches;
+# the standard run with the original code's warm-up rows, which produced the paper's
+# results, SPEC §7), then flies the best learned path of each approach through RotorPy.
 demo: install
-	$(BIN)/quadnav world new --kind fixed -o $(DEMO_DIR)/paper.json
-	$(BIN)/quadnav plan $(DEMO_DIR)/paper.json --planner astar -o $(DEMO_DIR)/paper_astar.json
-	@echo "demo figures in $(DEMO_DIR)/"
+	$(BIN)/quadnav reproduce --seeds 2 --jobs 2 --standard-preset original-code \
+		--output-dir $(DEMO_DIR)
+	$(BIN)/quadnav fly fixed --run $(DEMO_DIR)/standard-original-code-paper-seed0 --video \
+		-o $(DEMO_DIR)/flight-standard
+	$(BIN)/quadnav fly fixed --run $(DEMO_DIR)/persistent-paper-seed0 --video \
+		-o $(DEMO_DIR)/flight-persistent
+	@echo
+	@echo "demo figures: $(DEMO_DIR)/overview.png (loss, success, best paths), $(DEMO_DIR)/summary.md,"
+	@echo "              $(DEMO_DIR)/flight-*/flight.mp4, flight_3d.png, tracking.png"
 
 bench: install
-	$(BIN)/python benchmarks/bench_planners.py
+	$(BIN)/python benchmarks/bench_planners.py --skip-slow
+	$(BIN)/python benchmarks/bench_dstar_lite.py
+	$(BIN)/python benchmarks/bench_env.py
+	$(BIN)/python benchmarks/bench_learner.py --torch-episodes 10
+	$(BIN)/python benchmarks/bench_flight.py
 
 clean:
 	rm -rf $(VENV) runs

@@ -1,10 +1,8 @@
 """Command-line options generated from a settings dataclass.
 
 Every field of a settings ``@dataclass`` becomes ``--field-name`` with the field's
-default and the first line of its docstring-style comment as help, so that the
-CLI and the Python API cannot drift apart.
-
-The field's help text comes from ``metadata={"help": ...}`` on the field.
+default and its ``metadata={"help": ...}`` as help, so that the CLI and the Python
+API cannot drift apart.
 """
 
 from __future__ import annotations
@@ -18,7 +16,13 @@ from typing import Any, TypeVar, Union, get_args, get_origin
 
 from quadnav.errors import QuadnavError
 
-__all__ = ["add_dataclass_arguments", "dataclass_from_args", "finite_float", "positive_int"]
+__all__ = [
+    "add_dataclass_arguments",
+    "dataclass_from_args",
+    "finite_float",
+    "nonnegative_int",
+    "positive_int",
+]
 
 T = TypeVar("T")
 
@@ -34,15 +38,24 @@ def finite_float(text: str) -> float:
     return value
 
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
+def _int_at_least(text: str, minimum: int) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {value}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    return _int_at_least(text, 1)
+
+
+def nonnegative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    return _int_at_least(text, 0)
 
 
 def _bool(text: str) -> bool:
@@ -94,6 +107,7 @@ def add_dataclass_arguments(
             kwargs["type"] = str
         else:
             continue  # composite fields are not exposed on the command line
+        kwargs.setdefault("metavar", None if literal else field.name.upper())
         kwargs["help"] = f"{help_text} (default: {default})".strip()
         group.add_argument(f"--{field.name.replace('_', '-')}", **kwargs)
 

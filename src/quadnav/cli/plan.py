@@ -11,7 +11,7 @@ from quadnav.cli.options import finite_float, positive_int
 from quadnav.cli.world import load_world
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import write_json
-from quadnav.planners import PlanResult, astar, dijkstra, dstar_lite
+from quadnav.planners import DStarLiteResult, PlanResult, astar, dijkstra, dstar_lite
 from quadnav.planners.dstar_lite import warm_up as warm_up_dstar_lite
 from quadnav.sensing import PAPER_RAY_RANGE
 from quadnav.worlds import World
@@ -52,52 +52,50 @@ def _plan(args: argparse.Namespace) -> int:
     grid = VoxelGrid.from_world(world, args.resolution, args.margin)
     start = grid.check_free_point(world.start, "start")
     goal = grid.check_free_point(world.goal, "goal")
-    if args.planner == "dstar-lite":
-        return _plan_dstar_lite(args, world, grid, start, goal)
-    options = {"heuristic": args.heuristic} if args.planner == "astar" else {}
-    result = PLANNERS[args.planner](
-        grid, start, goal, start_point=world.start, goal_point=world.goal, **options
-    )
     output = Path(args.output or f"{Path(args.world).stem}_{args.planner}.json")
-    document = {
+    png = None if args.no_png else output.with_suffix(".png")
+    plan = _plan_dstar_lite if args.planner == "dstar-lite" else _plan_known_map
+    result, summary = plan(args, world, grid, start, goal, png)
+    # The PNG (if any) is written first: a failure there leaves no JSON behind.
+    write_json(output, {
         "quadnav_version": __version__,
         "world": world.to_dict(),
         "resolution_m": grid.resolution,
         "margin_m": grid.margin,
         **result.to_dict(),
-    }
-    png = output.with_suffix(".png")
-    if not args.no_png:
+    })
+    print(summary)
+    print(f"wrote {output}" + ("" if png is None else f" and {png}"))
+    return 0
+
+
+def _plan_known_map(args: argparse.Namespace, world: World, grid: VoxelGrid,
+                    start: tuple[int, int, int], goal: tuple[int, int, int],
+                    png: Path | None) -> tuple[PlanResult, str]:
+    options = {"heuristic": args.heuristic} if args.planner == "astar" else {}
+    result = PLANNERS[args.planner](
+        grid, start, goal, start_point=world.start, goal_point=world.goal, **options
+    )
+    if png is not None:
         from quadnav.plots import plot_world, save_figure
 
         title = f"{args.planner}: {result.cost:.2f} voxels ({result.cost_m:.2f} m)"
         save_figure(plot_world(world, grid=grid, paths={args.planner: result.metric_path},
                                title=title), png)
-    write_json(output, document)
-    print(f"{args.planner}: cost {result.cost:.4f} voxels ({result.cost_m:.3f} m), "
-          f"{result.num_steps} steps, {result.nodes_expanded} nodes expanded in "
-          f"{result.time_s * 1e3:.2f} ms")
-    print(f"wrote {output}" + ("" if args.no_png else f" and {png}"))
-    return 0
+    return result, (f"{args.planner}: cost {result.cost:.4f} voxels ({result.cost_m:.3f} m), "
+                    f"{result.num_steps} steps, {result.nodes_expanded} nodes expanded in "
+                    f"{result.time_s * 1e3:.2f} ms")
 
 
 def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
-                     start: tuple[int, int, int], goal: tuple[int, int, int]) -> int:
+                     start: tuple[int, int, int], goal: tuple[int, int, int],
+                     png: Path | None) -> tuple[DStarLiteResult, str]:
     warm_up_dstar_lite()  # so that the printed time is planning, not numba's first call
     result = dstar_lite(grid, start, goal, sensor=args.sensor, sensor_range=args.sensor_range,
                         heuristic=args.heuristic, start_point=world.start,
                         goal_point=world.goal)
-    output = Path(args.output or f"{Path(args.world).stem}_{args.planner}.json")
-    document = {
-        "quadnav_version": __version__,
-        "world": world.to_dict(),
-        "resolution_m": grid.resolution,
-        "margin_m": grid.margin,
-        **result.to_dict(),
-    }
-    png = output.with_suffix(".png")
     label = f"dstar-lite ({args.sensor}, R={args.sensor_range})"
-    if not args.no_png:
+    if png is not None:
         from quadnav.plots import plot_world, save_figure
 
         title = (f"{label}: travelled {result.cost:.2f} voxels, "
@@ -109,10 +107,8 @@ def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
                 label="A* optimal (full map)")
         ax.legend(loc="upper left", fontsize=8)
         save_figure(fig, png)
-    write_json(output, document)
-    print(f"{label}: travelled cost {result.cost:.4f} voxels ({result.cost_m:.3f} m), "
-          f"cost ÷ A* optimal {result.cost_ratio:.4f} (A* {result.optimal_cost:.4f} voxels), "
-          f"{result.replans} replans, {result.collisions} collisions, {result.num_steps} steps, "
-          f"{result.nodes_expanded} nodes expanded in {result.time_s * 1e3:.2f} ms planning")
-    print(f"wrote {output}" + ("" if args.no_png else f" and {png}"))
-    return 0
+    return result, (
+        f"{label}: travelled cost {result.cost:.4f} voxels ({result.cost_m:.3f} m), "
+        f"cost ÷ A* optimal {result.cost_ratio:.4f} (A* {result.optimal_cost:.4f} voxels), "
+        f"{result.replans} replans, {result.collisions} collisions, {result.num_steps} steps, "
+        f"{result.nodes_expanded} nodes expanded in {result.time_s * 1e3:.2f} ms planning")

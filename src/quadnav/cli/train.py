@@ -6,22 +6,11 @@ import argparse
 import math
 import sys
 
-from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args
+from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args, nonnegative_int
 from quadnav.cli.world import load_world
 from quadnav.experiments.runs import RunResult, execute_run, prepare_run
 
-__all__ = ["nonnegative_int", "register", "summary_lines"]
-
-
-def nonnegative_int(text: str) -> int:
-    """argparse type: an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
+__all__ = ["register", "summary_lines"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -1,5 +1,7 @@
 """Benchmark: quadnav's A* against scikit-image, networkx, dijkstra3d and pathfinding3d.
 
+quadnav's A* runs with its default octile heuristic and with the paper's Euclidean one.
+
 Every planner runs in the same process on the same occupancy grids (64×64×16 and
 128×128×32 voxels of block obstacles), between the same start and goal. Each
 time is the median of several runs after a warm-up (numba compilation and
@@ -84,11 +86,11 @@ def run_case(shape: tuple[int, int, int], num_blocks: int, repeats: int, skip_sl
     astar(grid, start, goal)  # warm-up: numba loads or compiles the kernel
     t_astar, plan = median_time(lambda: astar(grid, start, goal), repeats)
     optimum = plan.cost  # type: ignore[attr-defined]
-    rows = [Row("quadnav astar (euclidean)", t_astar, optimum,
+    rows = [Row("quadnav astar (octile)", t_astar, optimum,
                 f"{plan.nodes_expanded:,} expanded")]  # type: ignore[attr-defined]
-    t_oct, oplan = median_time(lambda: astar(grid, start, goal, heuristic="octile"), repeats)
-    rows.append(Row("quadnav astar (octile)", t_oct, oplan.cost,  # type: ignore[attr-defined]
-                    f"{oplan.nodes_expanded:,} expanded"))  # type: ignore[attr-defined]
+    t_euc, eplan = median_time(lambda: astar(grid, start, goal, heuristic="euclidean"), repeats)
+    rows.append(Row("quadnav astar (euclidean)", t_euc, eplan.cost,  # type: ignore[attr-defined]
+                    f"{eplan.nodes_expanded:,} expanded"))  # type: ignore[attr-defined]
     t_dij, dplan = median_time(lambda: dijkstra(grid, start, goal), repeats)
     rows.append(Row("quadnav dijkstra", t_dij, dplan.cost))  # type: ignore[attr-defined]
 
@@ -149,15 +151,15 @@ def run_case(shape: tuple[int, int, int], num_blocks: int, repeats: int, skip_sl
         rows.append(Row("pathfinding3d AStarFinder", t_pf, float(pf_cost)))  # type: ignore[arg-type]
 
     print(f"{'planner':28s} {'time':>10s} {'ratio':>9s} {'cost':>9s}  optimal?  "
-          "(ratio = time / quadnav astar euclidean)")
+          "(ratio = time / quadnav astar, default octile heuristic)")
     for row in rows:
         ratio = row.time_s / t_astar
         optimal = "yes" if abs(row.cost - optimum) < 1e-6 else f"no (+{row.cost - optimum:.3f})"
         print(f"{row.planner:27s} {row.time_s * 1e3:8.2f}ms {ratio:8.1f}x {row.cost:9.4f}  "
               f"{optimal} {row.note}")
-    print(f"target: MCP_Geometric / astar >= 10x -> euclidean {t_mcp / t_astar:.1f}x, "
-          f"octile {t_mcp / t_oct:.1f}x; networkx / astar >= 50x -> euclidean "
-          f"{t_nx / t_astar:.1f}x, octile {t_nx / t_oct:.1f}x")
+    print(f"target: MCP_Geometric / astar >= 10x -> {t_mcp / t_astar:.1f}x "
+          f"(paper's euclidean heuristic: {t_mcp / t_euc:.1f}x); networkx / astar >= 50x -> "
+          f"{t_nx / t_astar:.1f}x (euclidean: {t_nx / t_euc:.1f}x)")
 
 
 def time_grid_and_rays(repeats: int) -> None:

@@ -54,8 +54,12 @@ class WarmupRows:
 
 
 def warmup_rows(task: NavigationTask, include_null_action: bool = True) -> WarmupRows:
-    """Rows labelled 10 / −100 / 0 along the A* path from ``task.start`` to ``task.goal``."""
-    path = astar(task.grid, task.start, task.goal).voxel_path
+    """Rows labelled 10 / −100 / 0 along the A* path from ``task.start`` to ``task.goal``.
+
+    The path is A*'s with the paper's Euclidean heuristic (its Section 2.2): among
+    equally short paths, the one the paper's planner would pick.
+    """
+    path = astar(task.grid, task.start, task.goal, heuristic="euclidean").voxel_path
     actions = action_set(include_null_action)
     inputs, targets, chosen = [], [], []
     for here, there in itertools.pairwise(path):

@@ -28,10 +28,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plan.add_argument("--planner", choices=[*PLANNERS, "dstar-lite"], default="astar",
                       help="planner (default: astar); dstar-lite navigates the unknown world "
                            "with limited perception")
-    plan.add_argument("--heuristic", choices=["euclidean", "octile"], default="euclidean",
-                      help="A* and D* Lite heuristic: the paper's Euclidean distance, or the "
-                           "3D octile distance (same optimum, far fewer expansions) "
-                           "(default: euclidean)")
+    plan.add_argument("--heuristic", choices=["euclidean", "octile"], default=None,
+                      help="A* and D* Lite heuristic: the 3D octile distance (exact on an "
+                           "empty grid, fewest expansions) or the paper's Euclidean distance; "
+                           "both give the optimum (default: octile for astar, euclidean for "
+                           "dstar-lite)")
     plan.add_argument("--resolution", type=finite_float, default=PAPER_RESOLUTION_M,
                       help="voxel size, m (default: 0.25)")
     plan.add_argument("--margin", type=finite_float, default=PAPER_MARGIN_M,
@@ -72,7 +73,7 @@ def _plan(args: argparse.Namespace) -> int:
 def _plan_known_map(args: argparse.Namespace, world: World, grid: VoxelGrid,
                     start: tuple[int, int, int], goal: tuple[int, int, int],
                     png: Path | None) -> tuple[PlanResult, str]:
-    options = {"heuristic": args.heuristic} if args.planner == "astar" else {}
+    options = {"heuristic": args.heuristic or "octile"} if args.planner == "astar" else {}
     result = PLANNERS[args.planner](
         grid, start, goal, start_point=world.start, goal_point=world.goal, **options
     )
@@ -92,7 +93,7 @@ def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
                      png: Path | None) -> tuple[DStarLiteResult, str]:
     warm_up_dstar_lite()  # so that the printed time is planning, not numba's first call
     result = dstar_lite(grid, start, goal, sensor=args.sensor, sensor_range=args.sensor_range,
-                        heuristic=args.heuristic, start_point=world.start,
+                        heuristic=args.heuristic or "euclidean", start_point=world.start,
                         goal_point=world.goal)
     label = f"dstar-lite ({args.sensor}, R={args.sensor_range})"
     if png is not None:

@@ -1,11 +1,11 @@
 """A* and Dijkstra on the 26-connected voxel grid.
 
-A* (Hart, Nilsson & Raphael 1968) with the Euclidean distance as heuristic, which
-is consistent for step costs 1, √2 and √3, so the first expansion of the goal is
-optimal. Dijkstra is the same search with a zero heuristic. The search runs in a
-numba-compiled kernel over flat voxel indices with a binary heap and lazy
-deletion; ties in ``f`` go to the larger ``g`` (deeper node), which expands fewer
-voxels on open maps. The 3D octile distance is offered as a tighter heuristic.
+A* (Hart, Nilsson & Raphael 1968) with a consistent heuristic for step costs 1,
+√2 and √3, so the first expansion of the goal is optimal: the 3D octile distance
+by default, or the paper's Euclidean distance. Dijkstra is the same search with a
+zero heuristic. The search runs in a numba-compiled kernel over flat voxel indices
+with a binary heap and lazy deletion; ties in ``f`` go to the larger ``g`` (deeper
+node), which expands fewer voxels on open maps.
 
 >>> from quadnav.grid import VoxelGrid
 >>> from quadnav.worlds import paper_world
@@ -273,9 +273,9 @@ def astar(
     *,
     start_point: Sequence[float] | None = None,
     goal_point: Sequence[float] | None = None,
-    heuristic: str = "euclidean",
+    heuristic: str = "octile",
 ) -> PlanResult:
-    """Shortest 26-connected path between two free voxels by A* (Euclidean heuristic).
+    """Shortest 26-connected path between two free voxels by A*.
 
     Parameters
     ----------
@@ -287,8 +287,11 @@ def astar(
         Optional metric points that replace the first and last voxel centres of
         the metric path (the world's exact start and goal).
     heuristic
-        ``"euclidean"`` (the paper's L2 norm, default) or ``"octile"`` (the exact distance
-        on an empty 26-connected grid: same optimal cost, fewer expansions).
+        ``"octile"`` (default): the 3D octile distance, the exact path length on an
+        empty 26-connected grid, so the tightest consistent heuristic that ignores
+        obstacles; or ``"euclidean"``, the paper's L2 norm. Both give the optimal
+        cost; the Euclidean distance underestimates diagonal moves and makes A*
+        expand 8–50 times more voxels (``benchmarks/bench_planners.py``).
 
     Raises
     ------

@@ -300,9 +300,9 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
         if entered - epochs_written >= EPOCHS_CHECKPOINT_S:  # it grows to ~10^4 rows
             write_epochs_csv(staging / "epochs.csv", learner.epoch_losses, learner.records)
             epochs_written = time.perf_counter()
+        bar.set_postfix_str(f"ep {record.episode} ε {record.epsilon:.3f} "
+                            f"success {100.0 * successes / done:.0f}%", refresh=False)
         bar.update(1)
-        bar.set_postfix_str(f"ep {record.episode} eps {record.epsilon:.3f} "
-                            f"success {100.0 * successes / done:.0f}%")
         if on_episode is not None:
             on_episode(record)
         bookkeeping_s += time.perf_counter() - entered

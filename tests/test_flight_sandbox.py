@@ -76,6 +76,7 @@ def test_paper_astar_path_flies_clean(paper_flight: FlightResult) -> None:
     assert 0.0 < r.planning_time_s < 5.0
     assert 2 <= len(r.waypoints) < len(r.path)
     assert 0.5 < r.trajectory_speed_m_s <= 1.0  # slowed to 3 m/s² at most
+    assert r.trajectory_safe is True and r.to_dict()["trajectory_safe"] is True
 
 
 def test_path_cut_through_a_block_is_reported_as_colliding(crash: FlightResult) -> None:
@@ -85,6 +86,7 @@ def test_path_cut_through_a_block_is_reported_as_colliding(crash: FlightResult) 
     assert WORLD.distance_to_blocks(crash.first_collision_m) < 0.25
     assert _oracle_clearance(crash.data.position_m) < 0.25
     assert "COLLISION" in crash.verdict()
+    assert crash.trajectory_safe is None  # flown as given: no trajectory check was made
 
 
 def test_flights_are_deterministic(crash: FlightResult) -> None:

@@ -59,6 +59,10 @@ class FlightResult:
         The recorded flight.
     settings
         The settings it was flown and judged with.
+    trajectory_safe
+        Whether the desired trajectory kept the requested clearance from the blocks
+        before it was flown (:attr:`~quadnav.flight.SafeTrajectory.safe`); ``None``
+        for waypoints flown as given.
     """
 
     collided: bool
@@ -77,6 +81,7 @@ class FlightResult:
     waypoints: np.ndarray
     data: FlightData
     settings: FlightSettings
+    trajectory_safe: bool | None = None
 
     @property
     def success(self) -> bool:
@@ -95,7 +100,9 @@ class FlightResult:
                 f"distance {self.flight_distance_m:.2f} m, min clearance "
                 f"{self.min_clearance_m:.3f} m, mean speed {self.trajectory_speed_m_s:.2f} m/s, "
                 f"planning {self.planning_time_s * 1e3:.1f} ms, "
-                f"{len(self.waypoints)} waypoints, RotorPy exit {self.exit_status}")
+                f"{len(self.waypoints)} waypoints, RotorPy exit {self.exit_status}"
+                + ("" if self.trajectory_safe is not False
+                   else "; the desired trajectory itself came closer than the clearance"))
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready summary (no per-step data)."""
@@ -114,6 +121,7 @@ class FlightResult:
             "path_length_m": self.path_length_m,
             "min_clearance_m": self.min_clearance_m,
             "exit_status": self.exit_status,
+            "trajectory_safe": self.trajectory_safe,
             "num_waypoints": len(self.waypoints),
             "waypoints": self.waypoints.tolist(),
             "path": self.path.tolist(),
@@ -150,6 +158,7 @@ def judge(
     settings: FlightSettings,
     planning_time_s: float,
     trajectory_speed_m_s: float | None = None,
+    trajectory_safe: bool | None = None,
 ) -> FlightResult:
     """Judge a recorded flight in ``world`` (see the module docstring)."""
     positions = data.position_m
@@ -177,4 +186,5 @@ def judge(
         waypoints=np.asarray(waypoints, dtype=float),
         data=data,
         settings=settings,
+        trajectory_safe=trajectory_safe,
     )

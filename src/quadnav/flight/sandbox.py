@@ -84,7 +84,8 @@ def fly_path(
     planning_s = search_time_s + time.perf_counter() - began
     data = simulate_flight(world, safe.trajectory, settings, progress=progress)
     return judge(world, data, path=points, waypoints=safe.waypoints, settings=settings,
-                 planning_time_s=planning_s, trajectory_speed_m_s=safe.speed_m_s)
+                 planning_time_s=planning_s, trajectory_speed_m_s=safe.speed_m_s,
+                 trajectory_safe=safe.safe)
 
 
 def fly_waypoints(

@@ -72,6 +72,19 @@ def test_reproduce_writes_figures_and_tables_independent_of_jobs(tmp_path) -> No
     assert (serial.output_dir / "summary.md").read_text().startswith("| approach |")
 
 
+def test_ray_engine_gives_the_same_runs(tmp_path) -> None:
+    serial = reproduce(1, FAST, tmp_path / "serial", world=TINY)
+    on_ray = reproduce(1, FAST, tmp_path / "ray", world=TINY, jobs=2, engine="ray")
+    assert _scores(serial.output_dir / "runs.csv") == _scores(on_ray.output_dir / "runs.csv")
+    for a in ("standard", "persistent"):
+        for left, right in zip(serial.runs[a], on_ray.runs[a], strict=True):
+            assert all(x.same_outcome(y) for x, y in zip(left.records, right.records,
+                                                         strict=True))
+    assert (on_ray.output_dir / "overview.png").read_bytes()[:8] == PNG_MAGIC
+    with pytest.raises(QuadnavError, match="unknown engine 'dask'"):
+        reproduce(1, FAST, tmp_path / "x", world=TINY, engine="dask")  # type: ignore[arg-type]
+
+
 def test_reproduce_rejects_bad_input_before_running(tmp_path) -> None:
     with pytest.raises(QuadnavError, match="seeds"):
         reproduce(0, FAST, tmp_path / "a", world=TINY)

@@ -33,6 +33,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--jobs", type=positive_int, default=1,
                         help="runs trained at once in a process pool; results do not "
                              "depend on it (default: 1)")
+    parser.add_argument("--engine", choices=["process", "ray"], default="process",
+                        help="where the runs train: a local process pool of --jobs workers, "
+                             "or Ray tasks (a local cluster of --jobs CPUs, or the one "
+                             "RAY_ADDRESS names) for large sweeps (default: process)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
     parser.add_argument(
         "--preset", choices=PRESETS, default="paper",
@@ -57,7 +61,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     settings = {a: dataclass_from_args(LearnerSettings.preset(name), args)
                 for a, name in presets.items()}
     result = reproduce(args.seeds, settings, args.output_dir, world=world, jobs=args.jobs,
-                       progress=not args.no_progress, preset=presets)
+                       progress=not args.no_progress, preset=presets, engine=args.engine)
     print(summary_markdown(result.summaries, result.optimal.cost), end="")
     print(f"wrote {result.output_dir}/ (loss.png, success.png, best_paths.png, overview.png, "
           "summary.csv, summary.md, runs.csv and one folder per run)")

@@ -11,8 +11,9 @@ a summary table reports, per approach, mean ± standard deviation over seeds of:
 - the best path's cost ÷ the A* optimal cost between the same voxels,
 - the wall time of the training loop.
 
-Each run trains on one torch thread, whether the runs go one after another or
-in a process pool (``jobs``), so the results do not depend on ``jobs``.
+Each run trains on one torch thread, whether the runs go one after another, in
+a process pool (``jobs``) or on a Ray cluster (``engine="ray"``, for large
+sweeps; the optional ``ray`` extra), so the results depend on neither.
 """
 
 from __future__ import annotations
@@ -178,6 +179,26 @@ def _run_one(world: World, settings: LearnerSettings, seed: int, output_dir: Pat
         return train_run(world, settings, seed, output_dir, progress=progress, preset=preset)
 
 
+def _run_on_ray(calls: list[tuple], jobs: int) -> Iterator[RunResult]:
+    """Yield ``_run_one(*call)`` for each call, computed as Ray tasks, in order."""
+    try:
+        import ray
+    except ImportError:
+        raise QuadnavError("engine 'ray' needs Ray: pip install 'quadnav[ray]'") from None
+    started = not ray.is_initialized()
+    if started:
+        ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False,
+                 configure_logging=False)
+    try:
+        remote = ray.remote(num_cpus=1)(_run_one)
+        refs = [remote.remote(*call) for call in calls]
+        for ref in refs:
+            yield ray.get(ref)
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def reproduce(
     seeds: int,
     settings: LearnerSettings | Mapping[str, LearnerSettings],
@@ -187,6 +208,7 @@ def reproduce(
     jobs: int = 1,
     progress: bool = False,
     preset: str | Mapping[str, str] = "paper",
+    engine: Literal["process", "ray"] = "process",
 ) -> Reproduction:
     """Train both approaches for seeds ``0 .. seeds-1``; write figures and the summary.
 
@@ -204,7 +226,11 @@ def reproduce(
     world
         The world (default: the paper map).
     jobs
-        Runs trained at once in a process pool (1: one after another).
+        Runs trained at once (1 with the process engine: one after another).
+    engine
+        ``"process"``: a local process pool of ``jobs`` workers. ``"ray"``: Ray
+        tasks of one CPU each, on the cluster ``ray.init()`` finds (``RAY_ADDRESS``)
+        or on a local one of ``jobs`` CPUs, which is shut down afterwards.
     progress
         Progress bars on stderr.
     preset
@@ -219,6 +245,8 @@ def reproduce(
         raise QuadnavError(f"seeds must be an integer >= 1, got {seeds}")
     if jobs < 1:
         raise QuadnavError(f"jobs must be an integer >= 1, got {jobs}")
+    if engine not in ("process", "ray"):
+        raise QuadnavError(f"unknown engine {engine!r}; expected 'process' or 'ray'")
     world = paper_world() if world is None else world
     out = Path(output_dir)
     per_approach = {a: dataclasses.replace(
@@ -238,7 +266,13 @@ def reproduce(
     results: dict[tuple[str, int], RunResult] = {}
     bar = tqdm(total=len(plan), desc="reproduce", unit="run", disable=not progress)
     try:
-        if jobs == 1:
+        if engine == "ray":
+            for key, result in zip(plan, _run_on_ray(
+                    [(world, per_approach[a], seed, out, False, presets[a]) for a, seed in plan],
+                    jobs), strict=True):
+                results[key] = result
+                bar.update(1)
+        elif jobs == 1:
             for a, seed in plan:
                 results[a, seed] = _run_one(world, per_approach[a], seed, out, progress,
                                             presets[a])

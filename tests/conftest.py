@@ -10,9 +10,14 @@ from hypothesis import HealthCheck, settings
 
 matplotlib.use("Agg")
 
+# Derandomised: the same examples on every run, so a red CI is reproducible and a green
+# one is not luck. Set HYPOTHESIS_PROFILE=explore to search with fresh randomness.
 settings.register_profile(
-    "ci", max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    "ci", max_examples=200, deadline=None, derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
 )
+settings.register_profile("explore", max_examples=1000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("dev", max_examples=50, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 

@@ -262,6 +262,7 @@ def test_random_world_observations_stay_in_the_space(seed: int, kind: str) -> No
     while not (truncated or terminated):
         assert env.observation_space.contains(obs)
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        assert -100.0 <= float(reward) <= 100.0
+        # ρ(Dc − Dn)/Dc lies in [−ρ√3, ρ]: Dc ≥ 1 and a move changes the distance by ≤ √3.
+        assert -100.0 * np.sqrt(3.0) <= float(reward) <= 100.0
         assert info["action_mask"].dtype == np.int8
     assert env.observation_space.contains(obs)

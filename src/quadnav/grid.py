@@ -96,7 +96,8 @@ class VoxelGrid:
         )
         occupied = np.zeros(shape, dtype=bool)
         voxel_lo = [lower[k] + resolution * np.arange(shape[k]) for k in range(3)]
-        margin_sq = margin * margin
+        # A nanometre of tolerance keeps touching voxels occupied despite rounding.
+        margin_sq = (margin + 1e-9) ** 2
         for block in world.blocks:
             # Only the voxels of the block's box grown by the margin (and one voxel for
             # rounding) can be within the margin: work on that window alone.
@@ -111,9 +112,8 @@ class VoxelGrid:
                 for k in range(3)
             ]
             dist_sq = gaps[0][:, None, None] + gaps[1][None, :, None] + gaps[2][None, None, :]
-            # The tolerance keeps touching voxels occupied despite rounding of the gaps.
             occupied[first[0]:last[0], first[1]:last[1], first[2]:last[2]] |= (
-                dist_sq <= margin_sq + 1e-12
+                dist_sq <= margin_sq
             )
         return cls(occupied=occupied, origin=lower.copy(), resolution=float(resolution),
                    margin=float(margin))

@@ -72,7 +72,8 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         ``ρ·(Dc − Dn)/Dc`` with ρ = 100 and ``Dc``, ``Dn`` the straight-line
         distances to the goal in voxels before and after the move (SPEC §5); the
         move that reaches the goal earns ``100`` instead (the paper's terminal
-        target); a collision earns ``-100``.
+        target); a collision earns ``-100``. Rewards lie in [−ρ√3, ρ]: a move away
+        from the goal right beside it (``Dc = 1``, ``Dn = √6``) earns −145.
 
     Starting State
         The world's start voxel. With ``world="random"`` every reset draws a fresh

@@ -61,6 +61,13 @@ def _key_less(a1: float, a2: float, b1: float, b2: float) -> bool:
     return a1 < b1 or (a1 == b1 and a2 < b2)
 
 
+@numba.njit(cache=True, inline="always")
+def _swap(hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, a: int, b: int) -> None:
+    hk1[a], hk1[b] = hk1[b], hk1[a]
+    hk2[a], hk2[b] = hk2[b], hk2[a]
+    hn[a], hn[b] = hn[b], hn[a]
+
+
 @numba.njit(cache=True)
 def _sift_down(hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, size: int, i: int) -> None:
     while True:
@@ -72,9 +79,7 @@ def _sift_down(hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, size: int, i: i
             best = left + 1
         if not _key_less(hk1[best], hk2[best], hk1[i], hk2[i]):
             return
-        hk1[i], hk1[best] = hk1[best], hk1[i]
-        hk2[i], hk2[best] = hk2[best], hk2[i]
-        hn[i], hn[best] = hn[best], hn[i]
+        _swap(hk1, hk2, hn, i, best)
         i = best
 
 
@@ -120,9 +125,7 @@ def _heap_push(
         up = (i - 1) // 2
         if not _key_less(hk1[i], hk2[i], hk1[up], hk2[up]):
             break
-        hk1[i], hk1[up] = hk1[up], hk1[i]
-        hk2[i], hk2[up] = hk2[up], hk2[i]
-        hn[i], hn[up] = hn[up], hn[i]
+        _swap(hk1, hk2, hn, i, up)
         i = up
 
 

@@ -198,7 +198,7 @@ def search_occupancy(
     start: IndexLike,
     goal: IndexLike,
     heuristic_weight: float = 1.0,
-    heuristic: str = "euclidean",
+    heuristic: str = "octile",
 ) -> tuple[np.ndarray, float, int]:
     """Low-level search on a bool occupancy array without input checks.
 

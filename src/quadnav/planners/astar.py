@@ -28,7 +28,10 @@ from quadnav.errors import NoPathError, QuadnavError
 from quadnav.grid import ACTIONS, NULL_ACTION, IndexLike, VoxelGrid
 from quadnav.planners.result import PlanResult
 
-__all__ = ["HEURISTICS", "NEIGHBOR_OFFSETS", "astar", "dijkstra", "path_cost", "search_occupancy"]
+__all__ = [
+    "HEURISTICS", "NEIGHBOR_OFFSETS", "astar", "cost_to_go", "dijkstra", "path_cost",
+    "search_occupancy",
+]
 
 NEIGHBOR_OFFSETS: np.ndarray = np.ascontiguousarray(np.delete(ACTIONS, NULL_ACTION, axis=0))
 """The 26 moves of the grid graph (every action except the null move)."""
@@ -98,7 +101,29 @@ def _heuristic(dx: int, dy: int, dz: int, kind: int) -> float:
 
 
 @numba.njit(cache=True)
-def _search_kernel(
+def _pad_occupancy(occupied: np.ndarray) -> np.ndarray:
+    # A copy padded with one layer of occupied voxels: neighbours then need no bounds
+    # checks, and a move is one addition of a flat offset. One byte per voxel says
+    # BLOCKED or CLOSED, so the inner loop tests a neighbour with a single load.
+    nx, ny, nz = occupied.shape
+    py, pz = ny + 2, nz + 2
+    state = np.full((nx + 2) * py * pz, BLOCKED, dtype=np.uint8)
+    for i in range(nx):
+        for j in range(ny):
+            base = ((i + 1) * py + j + 1) * pz + 1
+            for k in range(nz):
+                state[base + k] = BLOCKED if occupied[i, j, k] else OPEN
+    return state
+
+
+@numba.njit(cache=True, inline="always")
+def _padded(node: int, ny: int, nz: int) -> int:
+    # Flat index of voxel ``node`` in the grid padded by one voxel on every side.
+    return ((node // (ny * nz) + 1) * (ny + 2) + (node // nz) % ny + 1) * (nz + 2) + node % nz + 1
+
+
+@numba.njit(cache=True)
+def _search(
     occupied: np.ndarray,
     start: int,
     goal: int,
@@ -106,28 +131,21 @@ def _search_kernel(
     heuristic_kind: int,
     offsets: np.ndarray,
     costs: np.ndarray,
-) -> tuple[np.ndarray, float, int]:
-    nx, ny, nz = occupied.shape
-    # Search on a copy padded with one layer of occupied voxels: neighbours then need
-    # no bounds checks, and a move is one addition of a flat offset. One byte per voxel
-    # says BLOCKED or CLOSED, so the inner loop tests a neighbour with a single load.
-    px, py, pz = nx + 2, ny + 2, nz + 2
-    state = np.full(px * py * pz, BLOCKED, dtype=np.uint8)
-    for i in range(nx):
-        for j in range(ny):
-            base = ((i + 1) * py + j + 1) * pz + 1
-            for k in range(nz):
-                state[base + k] = BLOCKED if occupied[i, j, k] else OPEN
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Best-first search on the padded grid from flat voxel ``start``; stops when
+    ``goal`` is expanded, or runs until the open list is empty when ``goal`` is -1.
+    Returns padded ``(state, g, parent, expanded)``."""
+    _, ny, nz = occupied.shape
+    py, pz = ny + 2, nz + 2
+    state = _pad_occupancy(occupied)
     n_off = offsets.shape[0]
     flat_offsets = np.empty(n_off, dtype=np.int32)
     for k in range(n_off):
         flat_offsets[k] = (offsets[k, 0] * py + offsets[k, 1]) * pz + offsets[k, 2]
 
-    def pad(node: int) -> int:
-        return ((node // (ny * nz) + 1) * py + (node // nz) % ny + 1) * pz + node % nz + 1
-
-    s, t = pad(start), pad(goal)
-    n = px * py * pz
+    s = _padded(start, ny, nz)
+    t = _padded(goal, ny, nz) if goal >= 0 else -1
+    n = state.shape[0]
     g = np.full(n, np.inf)
     parent = np.empty(n, dtype=np.int32)  # read only where g is finite
     gx, gy, gz = t // (py * pz), (t // pz) % py, t % pz
@@ -176,7 +194,24 @@ def _search_kernel(
                     keys, nodes = keys2, nodes2
                 _heap_push(keys, nodes, size, g_new + h - TIE_BREAK * g_new, nb)
                 size += 1
+    return state, g, parent, expanded
 
+
+@numba.njit(cache=True)
+def _search_kernel(
+    occupied: np.ndarray,
+    start: int,
+    goal: int,
+    heuristic_weight: float,
+    heuristic_kind: int,
+    offsets: np.ndarray,
+    costs: np.ndarray,
+) -> tuple[np.ndarray, float, int]:
+    state, g, parent, expanded = _search(
+        occupied, start, goal, heuristic_weight, heuristic_kind, offsets, costs)
+    _, ny, nz = occupied.shape
+    py, pz = ny + 2, nz + 2
+    s, t = _padded(start, ny, nz), _padded(goal, ny, nz)
     if state[t] != CLOSED:
         return np.empty(0, dtype=np.int64), np.inf, expanded
     length = 1
@@ -191,6 +226,29 @@ def _search_kernel(
         path[i] = (x * ny + y) * nz + z
         node = parent[node]
     return path, g[t], expanded
+
+
+@numba.njit(cache=True)
+def _cost_to_go_kernel(
+    occupied: np.ndarray, goal: int, offsets: np.ndarray, costs: np.ndarray
+) -> np.ndarray:
+    # The grid graph is undirected with symmetric step costs, so one Dijkstra from the
+    # goal gives every voxel's cost to it.
+    _, g, _, _ = _search(occupied, goal, -1, 0.0, 0, offsets, costs)
+    nx, ny, nz = occupied.shape
+    py, pz = ny + 2, nz + 2
+    out = np.empty((nx, ny, nz))
+    for i in range(nx):
+        for j in range(ny):
+            base = ((i + 1) * py + j + 1) * pz + 1
+            for k in range(nz):
+                out[i, j, k] = g[base + k]
+    return out
+
+
+def _check_size(shape: tuple[int, ...]) -> None:
+    if int(np.prod(np.array(shape) + 2)) >= 2**31:
+        raise QuadnavError(f"grid {list(shape)} is too large for the planner (2^31 voxels max)")
 
 
 def search_occupancy(
@@ -209,8 +267,7 @@ def search_occupancy(
     ``inf`` cost when the goal cannot be reached.
     """
     shape = occupied.shape
-    if int(np.prod(np.array(shape) + 2)) >= 2**31:
-        raise QuadnavError(f"grid {list(shape)} is too large for the planner (2^31 voxels max)")
+    _check_size(shape)
     s = int(np.ravel_multi_index(tuple(int(v) for v in start), shape))
     t = int(np.ravel_multi_index(tuple(int(v) for v in goal), shape))
     flat, cost, expanded = _search_kernel(
@@ -226,6 +283,51 @@ def _load_kernel() -> None:
     """Run the kernel once on a 1-voxel grid so that loading (or compiling) it is not
     counted in the first search's ``time_s``."""
     search_occupancy(np.zeros((1, 1, 1), dtype=bool), (0, 0, 0), (0, 0, 0))
+
+
+def cost_to_go(grid_or_occupancy: VoxelGrid | np.ndarray, goal: IndexLike) -> np.ndarray:
+    """Optimal 26-connected path cost in voxels from every voxel to ``goal``.
+
+    One Dijkstra search from ``goal`` over the whole grid, with A*'s step costs
+    1, √2 and √3; entry ``[i, j, k]`` equals ``astar(grid, (i, j, k), goal).cost``.
+
+    Parameters
+    ----------
+    grid_or_occupancy
+        A :class:`~quadnav.grid.VoxelGrid`, or an ``(nx, ny, nz)`` bool occupancy array.
+    goal
+        Voxel index ``(i, j, k)`` of a free voxel.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 array of the grid's shape; ``inf`` where the voxel is occupied or
+        cannot reach the goal, 0 at the goal.
+
+    Raises
+    ------
+    InvalidPointError
+        If ``goal`` lies outside the grid or in an occupied voxel.
+
+    >>> import numpy as np
+    >>> occupied = np.zeros((3, 2, 1), dtype=bool)
+    >>> occupied[1, 0, 0] = True
+    >>> cost_to_go(occupied, (0, 0, 0))[:, :, 0].round(3).tolist()
+    [[0.0, 1.0], [inf, 1.414], [2.828, 2.414]]
+    """
+    if isinstance(grid_or_occupancy, VoxelGrid):
+        grid = grid_or_occupancy
+    else:
+        occupancy = np.asarray(grid_or_occupancy)
+        if occupancy.ndim != 3 or occupancy.dtype != np.bool_:
+            raise QuadnavError(f"occupancy must be a 3-D bool array, got shape "
+                               f"{list(occupancy.shape)} of {occupancy.dtype}")
+        grid = VoxelGrid(occupancy, np.zeros(3), 1.0)
+    t = grid.check_free(goal, "goal")
+    _check_size(grid.shape)
+    flat = int(np.ravel_multi_index(t, grid.shape))
+    return _cost_to_go_kernel(np.ascontiguousarray(grid.occupied, dtype=np.bool_), flat,
+                              NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS)
 
 
 def path_cost(voxel_path: np.ndarray) -> float:

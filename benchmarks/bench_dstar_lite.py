@@ -1,6 +1,6 @@
 """Benchmark: D* Lite against re-running A* from scratch after every sensor update.
 
-On the large suite (``world_suite(n, "large", seed)``: 100×100×20 = 200k voxels),
+On the large suite (``world_suite(n, size="large", seed=seed)``: 100×100×20 = 200k voxels),
 for each world and sensor, in the same process, after a warm-up that compiles the
 numba kernels:
 
@@ -34,7 +34,8 @@ import numpy as np
 from quadnav.errors import NoPathError
 from quadnav.grid import VoxelGrid
 from quadnav.planners import SensorModel, dstar_lite, path_cost, search_occupancy
-from quadnav.worlds import World, paper_world, world_suite
+from quadnav.worldgen import world_suite
+from quadnav.worlds import World, paper_world
 
 TARGET_RATIO = 0.3
 Voxel = tuple[int, int, int]
@@ -162,7 +163,7 @@ def main() -> None:
     tic = time.perf_counter()
     warm_up()
     print(f"warm-up (numba compile or cache load, excluded): {time.perf_counter() - tic:.2f} s")
-    worlds = world_suite(args.worlds, "large", args.seed)
+    worlds = world_suite(args.worlds, size="large", seed=args.seed)
     shape = VoxelGrid.from_world(worlds[0]).shape
     print(f"large suite, seed {args.seed}: {len(worlds)} worlds of {shape} = "
           f"{int(np.prod(shape))} voxels; sensor range {args.sensor_range}; "

@@ -9,7 +9,7 @@
 2. **Paper map, A* path**: wall time of each stage (validate, prune, safe
    min-snap trajectory, RotorPy simulation, judge, plots, mp4), the flight
    figures, and the simulation's real-time factor (simulated ÷ wall seconds).
-3. **Suite**: A* paths of ``world_suite(n, size, seed)`` flown at the mean
+3. **Suite**: A* paths of ``world_suite(n, size=size, seed=seed)`` flown at the mean
    speed asked for: clean flights, collisions, misses, smallest clearance.
 
 Run: ``python benchmarks/bench_flight.py [--segments 2000] [--worlds 10]
@@ -38,7 +38,8 @@ from quadnav.flight import (
 from quadnav.flight.outputs import save_plots, write_animation, write_csv
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
-from quadnav.worlds import paper_world, world_suite
+from quadnav.worldgen import world_suite
+from quadnav.worlds import paper_world
 
 
 def _sampled_free(grid: VoxelGrid, a: np.ndarray, b: np.ndarray, step_m: float = 0.01) -> bool:
@@ -52,7 +53,7 @@ def _sampled_free(grid: VoxelGrid, a: np.ndarray, b: np.ndarray, step_m: float =
 
 def bench_line_of_sight(segments: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
-    worlds = [paper_world(), *world_suite(3, "medium", seed)]
+    worlds = [paper_world(), *world_suite(3, size="medium", seed=seed)]
     exact_s = sampled_s = 0.0
     free = missed = 0
     for k in range(segments):
@@ -118,7 +119,7 @@ def bench_suite(count: int, size: str, seed: int, speed: float) -> None:
     settings = FlightSettings(speed_m_s=speed)
     clean = collided = missed = 0
     clearances, wall = [], 0.0
-    for world in world_suite(count, size, seed):
+    for world in world_suite(count, size=size, seed=seed):
         grid = VoxelGrid.from_world(world)
         plan = astar(grid, grid.point_to_index(world.start), grid.point_to_index(world.goal),
                      start_point=world.start, goal_point=world.goal)

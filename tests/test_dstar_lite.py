@@ -23,7 +23,8 @@ from quadnav.planners import (
     path_cost,
     search_occupancy,
 )
-from quadnav.worlds import paper_world, world_suite
+from quadnav.worldgen import world_suite
+from quadnav.worlds import paper_world
 
 SQRT2 = math.sqrt(2.0)
 
@@ -94,7 +95,9 @@ def test_walled_in_goal_is_reported_unreachable(sensor):
 
 
 # ------------------------------------------------------ optimality, full knowledge
-WORLDS = [paper_world(), *world_suite(4, "paper", seed=11), *world_suite(1, "medium", seed=2)]
+WORLDS = [
+    paper_world(), *world_suite(4, size="paper", seed=11), *world_suite(1, size="medium", seed=2)
+]
 
 
 @pytest.mark.parametrize("heuristic", ["euclidean", "octile"])
@@ -188,7 +191,7 @@ def test_random_grids_reach_every_reachable_goal(case, sensor, sensor_range, heu
 
 @pytest.mark.parametrize("sensor", ["rays14", "sphere"])
 def test_suite_worlds_never_enter_an_occupied_voxel(sensor):
-    for world in [*world_suite(3, "paper", seed=5), *world_suite(1, "medium", seed=7)]:
+    for world in [*world_suite(3, size="paper", seed=5), *world_suite(1, size="medium", seed=7)]:
         grid = VoxelGrid.from_world(world)
         start = grid.check_free_point(world.start, "start")
         goal = grid.check_free_point(world.goal, "goal")
@@ -198,7 +201,7 @@ def test_suite_worlds_never_enter_an_occupied_voxel(sensor):
 
 
 def test_same_inputs_same_run():
-    world = world_suite(1, "medium", seed=3)[0]
+    world = world_suite(1, size="medium", seed=3)[0]
     grid = VoxelGrid.from_world(world)
     start = grid.check_free_point(world.start, "start")
     goal = grid.check_free_point(world.goal, "goal")
@@ -318,7 +321,7 @@ def test_exact_heuristic_ties_do_not_stop_the_search_early():
     # With the octile heuristic, k1 of every vertex on a shortest path equals
     # k1(s_start) in exact arithmetic; before h was scaled below 1, an ulp of rounding
     # stopped ComputeShortestPath with a stale rhs(s_start) on this 200k-voxel world.
-    world = world_suite(1, "large", seed=0)[0]
+    world = world_suite(1, size="large", seed=0)[0]
     grid = VoxelGrid.from_world(world)
     start = grid.check_free_point(world.start, "start")
     goal = grid.check_free_point(world.goal, "goal")

@@ -7,7 +7,7 @@ import pytest
 
 from quadnav.envs import EnvArgumentError, QuadnavEnv, QuadnavVectorEnv
 from quadnav.grid import NULL_ACTION
-from quadnav.worlds import SIZES, random_block
+from quadnav.worldgen import SIZES, random_block
 
 
 def run_both(num_envs: int, steps: int, seed: int, **kwargs) -> None:

@@ -10,7 +10,8 @@ import pytest
 
 from quadnav.cli import main
 from quadnav.io import write_json
-from quadnav.worlds import paper_world, random_block
+from quadnav.worldgen import random_block
+from quadnav.worlds import paper_world
 
 
 @pytest.fixture(scope="module")

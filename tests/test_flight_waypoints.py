@@ -13,7 +13,8 @@ from quadnav.flight import InvalidPathError, prune_waypoints, segment_is_free, v
 from quadnav.flight.waypoints import segment_voxels
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
-from quadnav.worlds import paper_world, random_block
+from quadnav.worldgen import random_block
+from quadnav.worlds import paper_world
 
 
 def _grid(occupied: list[tuple[int, int, int]], shape: tuple[int, int, int] = (3, 3, 1)):

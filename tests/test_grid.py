@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from oracles import naive_occupancy
 from quadnav.errors import InvalidPointError
 from quadnav.grid import ACTION_COSTS, ACTIONS, NULL_ACTION, VoxelGrid, action_set
-from quadnav.worlds import Block, World, random_block
+from quadnav.worldgen import random_block
+from quadnav.worlds import Block, World
 
 
 def test_paper_map_is_20_16_8(paper):

@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 from quadnav.errors import InfeasibleWorldError, QuadnavError, WorldFormatError
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
-from quadnav.worlds import SIZES, Block, World, paper_world, random_block, world_suite
+from quadnav.worldgen import SIZES, random_block, world_suite
+from quadnav.worlds import Block, World, paper_world
 
 
 def test_paper_world_matches_spec(paper):
@@ -153,9 +154,9 @@ def test_world_with_no_room_for_a_path_raises_instead_of_looping():
 
 @pytest.mark.parametrize("size", sorted(SIZES))
 def test_suite_is_deterministic_and_sized(size):
-    suite = world_suite(3, size, seed=11)
-    assert suite == world_suite(3, size, seed=11)
-    assert suite[:2] == world_suite(2, size, seed=11)
+    suite = world_suite(3, size=size, seed=11)
+    assert suite == world_suite(3, size=size, seed=11)
+    assert suite[:2] == world_suite(2, size=size, seed=11)
     assert len({w.start for w in suite}) == 3
     spec = SIZES[size]
     for world in suite:
@@ -164,7 +165,7 @@ def test_suite_is_deterministic_and_sized(size):
 
 
 def test_suite_sizes_have_the_grids_the_docs_promise():
-    shapes = {name: VoxelGrid.from_world(world_suite(1, name)[0]).shape for name in SIZES}
+    shapes = {name: VoxelGrid.from_world(world_suite(1, size=name)[0]).shape for name in SIZES}
     assert shapes == {"paper": (20, 16, 8), "medium": (40, 32, 12), "large": (100, 100, 20)}
 
 

@@ -8,7 +8,8 @@ from pathlib import Path
 from quadnav.cli.options import finite_float, positive_int
 from quadnav.errors import QuadnavError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.worlds import SIZES, World, paper_world, random_block
+from quadnav.worldgen import SIZES, random_block
+from quadnav.worlds import World, paper_world
 
 __all__ = ["load_world", "register"]
 

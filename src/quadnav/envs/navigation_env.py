@@ -18,7 +18,8 @@ from quadnav.envs.tables import (
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid, action_set
 from quadnav.navigation import PAPER_RHO, NavigationTask
 from quadnav.sensing import PAPER_RAY_RANGE
-from quadnav.worlds import SIZES, World, paper_world, random_block
+from quadnav.worldgen import SIZES, random_block
+from quadnav.worlds import World, paper_world
 
 __all__ = ["COLLISION_REWARD", "GOAL_REWARD", "QuadnavEnv", "WorldArg", "load_fixed_world"]
 
@@ -77,7 +78,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
 
     Starting State
         The world's start voxel. With ``world="random"`` every reset draws a fresh
-        world from :func:`quadnav.worlds.random_block` with the arguments of
+        world from :func:`quadnav.worldgen.random_block` with the arguments of
         ``SIZES[size]``, seeded from ``self.np_random``.
 
     Episode End

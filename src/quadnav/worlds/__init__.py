@@ -1,19 +1,11 @@
-"""Worlds: the paper map, the RotorPy / flightsim JSON format, the random generator, suites.
+"""Worlds: axis-aligned boxes in bounds, the RotorPy / flightsim JSON format, the paper map.
 
 :mod:`quadnav.worlds.world` holds :class:`World`, :class:`Block` and the paper's
-map; :mod:`quadnav.worlds.generator` the paper's ``random_block`` generator and
-the deterministic suites of three sizes.
+map. This package imports neither the grid nor the planners; the generators
+(the paper's random blocks, the procedural families, suites) live in
+:mod:`quadnav.worldgen`, above them.
 """
 
-from quadnav.worlds.generator import SIZES, WorldSize, random_block, world_suite
-from quadnav.worlds.world import Block, World, paper_world
+from quadnav.worlds.world import Block, Extents, Point, World, paper_world
 
-__all__ = [
-    "SIZES",
-    "Block",
-    "World",
-    "WorldSize",
-    "paper_world",
-    "random_block",
-    "world_suite",
-]
+__all__ = ["Block", "Extents", "Point", "World", "paper_world"]

@@ -64,6 +64,8 @@ class World:
     start: Point = (0.0, 0.0, 0.0)
     goal: Point = (0.0, 0.0, 0.0)
     name: str = field(default="world", compare=False)
+    family: str | None = None
+    """The generator family that made this world (``"walls"``, ...), kept in the JSON."""
 
     def __post_init__(self) -> None:
         _check_extents(self.bounds, "bounds")
@@ -128,6 +130,7 @@ class World:
             ],
             "start": list(self.start),
             "goal": list(self.goal),
+            **({} if self.family is None else {"family": self.family}),
         }
 
     @classmethod
@@ -155,12 +158,16 @@ class World:
                     color=_as_color(color, f"block {index} color"),
                 )
             )
+        family = data.get("family")
+        if family is not None and not isinstance(family, str):
+            raise WorldFormatError(f"world 'family' must be a string, got {family!r}")
         return cls(
             bounds=_as_extents(bounds["extents"], "bounds"),
             blocks=tuple(blocks),
             start=_as_point(data["start"], "start"),
             goal=_as_point(data["goal"], "goal"),
             name=name,
+            family=family,
         )
 
     @classmethod

@@ -1,21 +1,22 @@
-"""Random block worlds (the paper's ``World.random_block``) and deterministic suites.
+"""The paper's random block worlds (its ``World.random_block``): the family ``random``.
 
 >>> w = random_block(seed=0)
 >>> len(w.blocks), w == random_block(seed=0)
 (4, True)
->>> [len(w.blocks) for w in world_suite(2, "medium", seed=1)]
-[12, 12]
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import replace
 
 import numpy as np
 
 from quadnav.errors import InfeasibleWorldError, QuadnavError
+from quadnav.grid import VoxelGrid
+from quadnav.planners import astar
+from quadnav.worldgen.sizes import WorldSize
 from quadnav.worlds.world import (
     Block,
     Extents,
@@ -26,7 +27,7 @@ from quadnav.worlds.world import (
     _check_positive,
 )
 
-__all__ = ["SIZES", "WorldSize", "random_block", "world_suite"]
+__all__ = ["random_block", "random_family"]
 
 PAPER_DIAGONAL_M = math.sqrt(5.0**2 + 4.0**2 + 2.0**2)
 PAPER_MIN_START_GOAL_M = 3.0
@@ -49,9 +50,9 @@ def random_block(
 ) -> World:
     """A random world of ``num_blocks`` square pillars with a start and a goal.
 
-    Arguments follow the paper's ``World.random_block`` (SPEC §1; defaults are its
-    values). Pillars are ``block_width`` × ``block_width`` × ``block_height`` m
-    standing on the floor, fully inside the bounds, with centres at least
+    Arguments follow the paper's ``World.random_block`` (defaults are its values).
+    Pillars are ``block_width`` × ``block_width`` × ``block_height`` m standing on
+    the floor, fully inside the bounds, with centres at least
     ``2·sqrt(2·w²) + 2r + 2m`` apart. Start and goal keep ``r + m`` from every
     block and from the bounds, lie more than ``min_start_goal_m`` apart
     (default: the paper's 3 m scaled by the world's diagonal), sit in free voxels
@@ -131,7 +132,7 @@ def random_block(
             rng, world, clearance, min_start_goal_m, resolution, margin, max_tries
         )
         if endpoints is not None:
-            return world.with_endpoints(*endpoints)
+            return replace(world.with_endpoints(*endpoints), family="random")
     raise InfeasibleWorldError(
         f"could not place {num_blocks} blocks of width {block_width} m (centres "
         f"{separation:.3g} m apart) with a connected start and goal in bounds {list(bounds)} "
@@ -178,10 +179,7 @@ def _place_endpoints(
     margin: float,
     max_tries: int,
 ) -> tuple[Point, Point] | None:
-    """Sample a start and goal meeting every constraint of SPEC §1, or ``None``."""
-    from quadnav.grid import VoxelGrid
-    from quadnav.planners import astar
-
+    """Sample a start and goal meeting every constraint of the paper's generator, or ``None``."""
     grid = VoxelGrid.from_world(world, resolution=resolution, margin=margin)
     low, high = world.lower + clearance, world.upper - clearance
 
@@ -206,51 +204,11 @@ def _place_endpoints(
     return None
 
 
-@dataclass(frozen=True)
-class WorldSize:
-    """Arguments of :func:`random_block` for one size of the suite."""
-
-    name: str
-    lower: Point
-    upper: Point
-    num_blocks: int
-    block_width: float = 0.5
-    block_height: float = 1.5
-
-
-SIZES: dict[str, WorldSize] = {
-    "paper": WorldSize("paper", (-2.0, -2.0, 0.0), (3.0, 2.0, 2.0), num_blocks=4),
-    "medium": WorldSize(
-        "medium", (0.0, 0.0, 0.0), (10.0, 8.0, 3.0), num_blocks=12, block_height=2.5
-    ),
-    "large": WorldSize(
-        "large", (0.0, 0.0, 0.0), (25.0, 25.0, 5.0), num_blocks=60, block_height=4.0
-    ),
-}
-"""The suite's sizes: the paper's 5×4×2 m, a medium 10×8×3 m, a large 25×25×5 m."""
-
-
-def world_suite(count: int, size: str = "paper", seed: int = 0) -> list[World]:
-    """``count`` random worlds of one size, the same for the same ``seed``.
-
-    World ``i`` comes from its own child of ``numpy.random.SeedSequence(seed)``, so
-    the first worlds of a longer suite equal those of a shorter one.
-
-    >>> [w.start for w in world_suite(2, seed=1)] == [w.start for w in world_suite(3, seed=1)[:2]]
-    True
-    """
-    if size not in SIZES:
-        raise QuadnavError(f"unknown world size {size!r}; expected one of {sorted(SIZES)}")
-    if count < 0:
-        raise QuadnavError(f"suite size must be >= 0, got {count!r}")
-    spec = SIZES[size]
-    children = np.random.SeedSequence(seed).spawn(count)
-    return [
-        random_block(
-            spec.lower, spec.upper, spec.block_width, spec.block_height, spec.num_blocks,
-            seed=np.random.default_rng(child), name=f"{size}-{seed}-{i}",
-        )
-        for i, child in enumerate(children)
-    ]
-
-
+def random_family(
+    size: WorldSize, rng: np.random.Generator, *, max_tries: int = 1000
+) -> World:
+    """The family ``random``: :func:`random_block` with the arguments of ``size``."""
+    return random_block(
+        size.lower, size.upper, size.block_width, size.block_height, size.num_blocks,
+        seed=rng, max_tries=max_tries, name=f"random-{size.name}",
+    )

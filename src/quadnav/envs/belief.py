@@ -1,0 +1,289 @@
+"""What a drone with the paper's 14 rays can know, kept per robot, in numba kernels.
+
+The generalist's observation (``docs/design.md``, perception and memory) is built
+only from what the robot has sensed: a **belief map** of the voxels its rays
+have crossed (unknown, free, occupied), the **visit count** of each voxel, the
+14 current ray readings and the goal's relative direction and distance. The true
+occupancy is read only by the sensor itself (marching the 14 rays, as
+:func:`quadnav.sensing.ray_table` defines them) and by the move rule.
+
+Each robot owns one row of a ``uint8`` buffer, one byte per voxel of its world:
+bits 0–1 hold the belief (:data:`UNKNOWN`, :data:`FREE`, :data:`OCCUPIED`),
+bits 2–7 the visit count (saturating at 63).
+
+Observation layout (:data:`OBS_SIZE` = 512 float32):
+
+========  =====  =====================================================
+offset    size   content
+========  =====  =====================================================
+0         245    belief in the egocentric window (7 × 7 × 5 voxels around
+                 the robot, x-major): +1 free, −1 occupied or outside the
+                 grid, 0 unknown
+245       245    visit count in the same window, ``min(visits, 7) / 7``
+490       14     ray clearances ``r / (R + 1)``, 1 when nothing is in range
+504       3      unit vector towards the goal
+507       3      ``clip((goal − position) / 10, −1, 1)``
+510       1      ``d / (d + 10)``, ``d`` the distance to the goal in voxels
+511       1      visits of the current voxel, ``min(visits, 16) / 16``
+========  =====  =====================================================
+
+The move rule (next voxel, collision, goal, reward) is
+:func:`quadnav.envs.belief.move`, the rule of
+:meth:`quadnav.navigation.NavigationTask.step` compiled for a batch; the tests
+hold it step for step against :class:`~quadnav.envs.QuadnavEnv`.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from quadnav.grid import ACTIONS, action_set
+from quadnav.navigation import PAPER_COLLISION_REWARD, PAPER_GOAL_REWARD
+from quadnav.sensing import RAY_DIRECTIONS
+
+__all__ = [
+    "FREE",
+    "MOVES",
+    "NUM_ACTIONS",
+    "OBS_SIZE",
+    "OCCUPIED",
+    "UNKNOWN",
+    "WINDOW",
+    "BatchState",
+    "PoolArrays",
+    "move",
+]
+
+UNKNOWN, FREE, OCCUPIED = 0, 1, 2
+WINDOW = (7, 7, 5)
+"""The egocentric window of the belief map, voxels per axis (odd: the robot at its centre)."""
+_CELLS = WINDOW[0] * WINDOW[1] * WINDOW[2]
+OBS_SIZE = 2 * _CELLS + 14 + 3 + 3 + 1 + 1
+MOVES: np.ndarray = np.ascontiguousarray(ACTIONS[action_set(include_null=False)])
+"""The 26 moves of the generalist's env (the paper's actions without the null move)."""
+NUM_ACTIONS = len(MOVES)
+_COSTS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
+_RAYS = np.ascontiguousarray(RAY_DIRECTIONS)
+_GOAL_REWARD, _COLLISION_REWARD = PAPER_GOAL_REWARD, PAPER_COLLISION_REWARD
+
+
+class PoolArrays(NamedTuple):
+    """A pool of voxelised worlds, concatenated (C order) so one kernel reads them all."""
+
+    occupied: np.ndarray  # (total voxels,) uint8, 1 = inflated obstacle
+    offset: np.ndarray  # (worlds + 1,) int64, first voxel of each world
+    shape: np.ndarray  # (worlds, 3) int64
+    start: np.ndarray  # (worlds, 3) int64
+    goal: np.ndarray  # (worlds, 3) int64
+    cost_to_go: np.ndarray  # (total voxels,) float32 teacher values, or (0,) without a teacher
+
+
+class BatchState(NamedTuple):
+    """The robots' state: world, voxel, goal, steps taken, belief rows."""
+
+    world: np.ndarray  # (n,) int64
+    pos: np.ndarray  # (n, 3) int64
+    goal: np.ndarray  # (n, 3) int64
+    steps: np.ndarray  # (n,) int64
+    belief: np.ndarray  # (n, max voxels) uint8
+
+
+# ------------------------------------------------------------------ the rules
+@numba.njit(cache=True, inline="always")
+def _flat(shape: np.ndarray, i: int, j: int, k: int) -> int:
+    return (i * shape[1] + j) * shape[2] + k
+
+
+@numba.njit(cache=True, inline="always")
+def _blocked(pool: PoolArrays, w: int, i: int, j: int, k: int) -> bool:
+    s = pool.shape[w]
+    if i < 0 or j < 0 or k < 0 or i >= s[0] or j >= s[1] or k >= s[2]:
+        return True
+    return pool.occupied[pool.offset[w] + _flat(s, i, j, k)] != 0
+
+
+@numba.njit(cache=True)
+def move(pool: PoolArrays, w: int, here: np.ndarray, goal: np.ndarray, a: int,
+         rho: float) -> tuple[int, int, int, bool, bool, float]:
+    """One move of the paper's rule: ``(i, j, k, collided, reached, reward)``.
+
+    A move into an occupied or out-of-grid voxel collides, leaves the robot in
+    place and earns −100; reaching the goal earns +100; any other move earns the
+    progress reward ``ρ·(Dc − Dn)/Dc`` (distances to the goal in voxels).
+    """
+    i, j, k = here[0] + MOVES[a, 0], here[1] + MOVES[a, 1], here[2] + MOVES[a, 2]
+    if _blocked(pool, w, i, j, k):
+        return here[0], here[1], here[2], True, False, _COLLISION_REWARD
+    if i == goal[0] and j == goal[1] and k == goal[2]:
+        return i, j, k, False, True, _GOAL_REWARD
+    dc = np.sqrt(float((here[0] - goal[0]) ** 2 + (here[1] - goal[1]) ** 2
+                       + (here[2] - goal[2]) ** 2))
+    dn = np.sqrt(float((i - goal[0]) ** 2 + (j - goal[1]) ** 2 + (k - goal[2]) ** 2))
+    reward = rho * (dc - dn) / dc if dc > 0.0 else 0.0
+    return i, j, k, False, False, reward
+
+
+# --------------------------------------------------------------- perception
+@numba.njit(cache=True)
+def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
+          rays_out: np.ndarray) -> None:
+    """March the 14 rays from robot ``e``'s voxel: record what they cross in its belief
+    row and their readings (0 = nothing within range) in ``rays_out``; count a visit."""
+    w = state.world[e]
+    s = pool.shape[w]
+    row = state.belief[e]
+    p = state.pos[e]
+    for d in range(14):
+        reading = 0
+        for step in range(1, ray_range + 1):
+            i = p[0] + step * _RAYS[d, 0]
+            j = p[1] + step * _RAYS[d, 1]
+            k = p[2] + step * _RAYS[d, 2]
+            inside = 0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]
+            if not inside:
+                reading = step
+                break
+            v = _flat(s, i, j, k)
+            if pool.occupied[pool.offset[w] + v]:
+                row[v] = (row[v] & 0xFC) | OCCUPIED
+                reading = step
+                break
+            row[v] = (row[v] & 0xFC) | FREE
+        rays_out[d] = reading
+    v = _flat(s, p[0], p[1], p[2])
+    row[v] = (row[v] & 0xFC) | FREE
+    if row[v] < 0xFC:
+        row[v] += 4
+
+
+@numba.njit(cache=True)
+def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_range: int,
+            obs: np.ndarray, mask: np.ndarray) -> None:
+    """Write robot ``e``'s observation (see the module docstring) and its action mask
+    (1 unless the belief knows the move's target is occupied or outside the grid)."""
+    w = state.world[e]
+    s = pool.shape[w]
+    row = state.belief[e]
+    p = state.pos[e]
+    hx, hy, hz = WINDOW[0] // 2, WINDOW[1] // 2, WINDOW[2] // 2
+    c = 0
+    for di in range(-hx, hx + 1):
+        for dj in range(-hy, hy + 1):
+            for dk in range(-hz, hz + 1):
+                i, j, k = p[0] + di, p[1] + dj, p[2] + dk
+                if 0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]:
+                    b = row[_flat(s, i, j, k)]
+                    kind = b & 3
+                    obs[c] = 1.0 if kind == FREE else (-1.0 if kind == OCCUPIED else 0.0)
+                    obs[_CELLS + c] = min(b >> 2, 7) / 7.0
+                else:
+                    obs[c] = -1.0
+                    obs[_CELLS + c] = 0.0
+                c += 1
+    c = 2 * _CELLS
+    for d in range(14):
+        obs[c + d] = 1.0 if rays[d] == 0 else rays[d] / (ray_range + 1.0)
+    c += 14
+    g = state.goal[e]
+    dx, dy, dz = float(g[0] - p[0]), float(g[1] - p[1]), float(g[2] - p[2])
+    dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+    inv = 1.0 / dist if dist > 0.0 else 0.0
+    obs[c], obs[c + 1], obs[c + 2] = dx * inv, dy * inv, dz * inv
+    obs[c + 3] = min(max(dx / 10.0, -1.0), 1.0)
+    obs[c + 4] = min(max(dy / 10.0, -1.0), 1.0)
+    obs[c + 5] = min(max(dz / 10.0, -1.0), 1.0)
+    obs[c + 6] = dist / (dist + 10.0)
+    obs[c + 7] = min(row[_flat(s, p[0], p[1], p[2])] >> 2, 16) / 16.0
+    for a in range(NUM_ACTIONS):
+        i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
+        if not (0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]):
+            mask[a] = 0
+        else:
+            mask[a] = 0 if (row[_flat(s, i, j, k)] & 3) == OCCUPIED else 1
+
+
+# ----------------------------------------------------------------- batches
+@numba.njit(cache=True)
+def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.ndarray,
+              goal: np.ndarray, ray_range: int, obs: np.ndarray, mask: np.ndarray) -> None:
+    """Put robot ``e`` at ``start`` of world ``w`` with goal ``goal`` and an empty belief."""
+    state.world[e] = w
+    state.pos[e, :] = start
+    state.goal[e, :] = goal
+    state.steps[e] = 0
+    state.belief[e, : pool.offset[w + 1] - pool.offset[w]] = 0
+    rays = np.empty(14, dtype=np.int64)
+    sense(pool, state, e, ray_range, rays)
+    observe(pool, state, e, rays, ray_range, obs, mask)
+
+
+@numba.njit(cache=True, parallel=True)
+def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
+               ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
+               mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+               reached: np.ndarray, truncated: np.ndarray) -> None:
+    """Step every robot once (in parallel): move, sense, observe; flags per robot.
+
+    Terminated robots are not reset here: the env resets them (drawing their next
+    world from its own random generator) and overwrites their rows.
+    """
+    for e in numba.prange(len(actions)):
+        w = state.world[e]
+        p = state.pos[e]
+        i, j, k, hit, done, r = move(pool, w, p, state.goal[e], actions[e], rho)
+        reward[e], collided[e], reached[e] = r, hit, done
+        state.steps[e] += 1
+        rays = np.empty(14, dtype=np.int64)
+        if hit:
+            # A bump is sensed too: the target is known to be occupied (when inside).
+            s = pool.shape[w]
+            ti, tj, tk = p[0] + MOVES[actions[e], 0], p[1] + MOVES[actions[e], 1], \
+                p[2] + MOVES[actions[e], 2]
+            if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
+                v = _flat(s, ti, tj, tk)
+                state.belief[e, v] = (state.belief[e, v] & 0xFC) | OCCUPIED
+        p[0], p[1], p[2] = i, j, k
+        sense(pool, state, e, ray_range, rays)
+        observe(pool, state, e, rays, ray_range, obs[e], mask[e])
+        ended = done or (hit and not stay_on_collision)
+        truncated[e] = (not ended) and state.steps[e] >= max_steps
+
+
+@numba.njit(cache=True, parallel=True)
+def teacher_q(pool: PoolArrays, state: BatchState, blocked_q: float, floor_q: float,
+              out: np.ndarray) -> None:
+    """The privileged teacher's action values at each robot's voxel (full map).
+
+    ``out[e, a] = C(s) − (c(a) + C(s'))``, the optimal Q shifted by the state's
+    cost-to-go ``C(s)`` so that optimal moves score 0 (same argmax as
+    ``Q*(s, a) = −(c(a) + C(s'))``), clipped below at ``floor_q``; blocked moves
+    and moves into voxels with no path to the goal score ``blocked_q``.
+    """
+    for e in numba.prange(out.shape[0]):
+        w = state.world[e]
+        s = pool.shape[w]
+        base = pool.offset[w]
+        p = state.pos[e]
+        here = pool.cost_to_go[base + _flat(s, p[0], p[1], p[2])]
+        for a in range(NUM_ACTIONS):
+            i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
+            if _blocked(pool, w, i, j, k):
+                out[e, a] = blocked_q
+                continue
+            there = pool.cost_to_go[base + _flat(s, i, j, k)]
+            if not np.isfinite(there):
+                out[e, a] = blocked_q
+            else:
+                out[e, a] = max(here - (_COSTS[a] + there), floor_q)
+
+
+@numba.njit(cache=True, parallel=True)
+def reset_batch(pool: PoolArrays, state: BatchState, robots: np.ndarray, worlds: np.ndarray,
+                ray_range: int, obs: np.ndarray, mask: np.ndarray) -> None:
+    """Reset each robot ``robots[m]`` at the start of world ``worlds[m]`` (its own goal)."""
+    for m in numba.prange(len(robots)):
+        e, w = robots[m], worlds[m]
+        reset_one(pool, state, e, w, pool.start[w], pool.goal[w], ray_range, obs[e], mask[e])

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["ENV_IDS", "register_envs"]
+__all__ = ["ENV_IDS", "MULTIWORLD_IDS", "register_envs"]
 
 _ENTRY_POINT = "quadnav.envs.navigation_env:QuadnavEnv"
 _VECTOR_ENTRY_POINT = "quadnav.envs.batched:QuadnavVectorEnv"
@@ -50,3 +50,24 @@ def register_envs() -> None:
             vector_entry_point=None if kwargs["world"] == "random" else _VECTOR_ENTRY_POINT,
             kwargs=dict(kwargs),
         )
+    _register_multiworld(gymnasium)
+
+
+MULTIWORLD_IDS: dict[str, dict[str, Any]] = {
+    "quadnav/MultiWorld-v0": {"collision": "end"},
+    "quadnav/MultiWorldPersistent-v0": {"collision": "stay"},
+}
+"""The generalist's env over a pool of worlds (:mod:`quadnav.envs.multiworld`): single
+and batched entry points, belief-map observation, 500 steps."""
+
+
+def _register_multiworld(gymnasium: Any) -> None:
+    for env_id, kwargs in MULTIWORLD_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(
+                id=env_id,
+                entry_point="quadnav.envs.multiworld:MultiWorldEnv",
+                vector_entry_point="quadnav.envs.multiworld:MultiWorldVectorEnv",
+                max_episode_steps=500,
+                kwargs=dict(kwargs),
+            )

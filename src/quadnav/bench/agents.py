@@ -1,0 +1,160 @@
+"""Trained agents as benchmark methods: Stable-Baselines3 policies and any object with
+``run_episode(task, max_steps)`` (the generalist of :mod:`quadnav.agents.generalist`)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import time
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadnav.bench.problem import Episode, Problem
+from quadnav.bench.suites import BenchError
+from quadnav.grid import ACTIONS
+
+__all__ = ["AgentMethod", "SB3Method", "generalist_method"]
+
+
+def _sb3_class(path: Path) -> Any:
+    """The SB3 algorithm class of a saved model, from its policy class's module."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+        module = str(data["policy_class"]["__module__"])
+    except (OSError, KeyError, TypeError, ValueError, zipfile.BadZipFile):
+        raise BenchError(f"--agent {str(path)!r} is not a Stable-Baselines3 model zip") from None
+    if "maskable" in module:
+        try:
+            from sb3_contrib import MaskablePPO
+        except ImportError:
+            raise BenchError(f"--agent {str(path)!r} is a MaskablePPO model: "
+                             "pip install sb3-contrib") from None
+        return MaskablePPO
+    import stable_baselines3
+
+    if ".dqn." in module:
+        return stable_baselines3.DQN
+    if ".common." in module:
+        return stable_baselines3.PPO
+    raise BenchError(f"--agent {str(path)!r}: unsupported policy module {module!r}; "
+                     "expected DQN, PPO or MaskablePPO")
+
+
+@dataclass
+class SB3Method:
+    """A Stable-Baselines3 policy rolled out in :class:`~quadnav.envs.QuadnavEnv`."""
+
+    path: str
+    name: str = "sb3"
+    _model: Any = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not Path(self.path).is_file():
+            raise BenchError(f"method {self.name!r}: --agent file not found: {self.path!r}")
+        _sb3_class(Path(self.path))  # fail at once on a file that is not a model
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"path": self.path, "name": self.name, "_model": None}
+
+    def settings(self) -> str:
+        return f"agent={Path(self.path).name}"
+
+    def _load(self) -> Any:
+        if self._model is None:
+            self._model = _sb3_class(Path(self.path)).load(self.path, device="cpu")
+        return self._model
+
+    def run(self, problem: Problem, seed: int) -> Episode:
+        from quadnav.envs import QuadnavEnv
+
+        model = self._load()
+        space = model.observation_space
+        observation = "egocentric" if float(np.min(space.low)) < 0 else "paper"
+        env = QuadnavEnv(problem.world, observation=observation, collision="stay",
+                         include_null_action=int(model.action_space.n) == len(ACTIONS),
+                         max_steps=problem.max_steps, resolution=problem.grid.resolution,
+                         margin=problem.grid.margin)
+        masked = hasattr(model, "action_masks") or "Maskable" in type(model).__name__
+        obs, info = env.reset(seed=seed)
+        steps = collisions = 0
+        deciding = 0.0
+        reached = False
+        while True:
+            tic = time.perf_counter()
+            if masked:
+                action, _ = model.predict(obs, deterministic=True,
+                                          action_masks=info["action_mask"].astype(bool))
+            else:
+                action, _ = model.predict(obs, deterministic=True)
+            deciding += time.perf_counter() - tic
+            obs, _, terminated, truncated, info = env.step(int(action))
+            steps += 1
+            collisions += int(info["collided"])
+            reached = bool(info["is_success"])
+            if terminated or truncated:
+                break
+        path = env.path
+        keep = np.ones(len(path), dtype=bool)
+        keep[1:] = np.any(path[1:] != path[:-1], axis=1)  # collisions and null moves stay put
+        return Episode(path[keep], steps, collisions, reached, deciding,
+                       "" if reached else "budget")
+
+
+@dataclass
+class AgentMethod:
+    """Any agent with ``run_episode(task, max_steps) -> episode`` as a method.
+
+    ``agent`` is the object itself, or ``loader`` builds it on first use (in
+    the worker that runs the row, so that it need not be pickled).
+    """
+
+    name: str
+    agent: Any = None
+    loader: Callable[[], Any] | None = None
+    description: str = ""
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        if self.loader is not None:
+            state["agent"] = None
+        return state
+
+    def settings(self) -> str:
+        return self.description
+
+    def run(self, problem: Problem, seed: int) -> Episode:
+        if self.agent is None:
+            if self.loader is None:
+                raise BenchError(f"method {self.name!r} has neither an agent nor a loader")
+            self.agent = self.loader()
+        return Episode.from_agent(self.agent.run_episode(problem.task, problem.max_steps))
+
+
+def generalist_method(agent: str | None = None) -> AgentMethod:
+    """The generalist of issue 10 (``load_generalist(agent or "default")``) as a method."""
+    try:
+        module = importlib.import_module("quadnav.agents.generalist")
+    except ImportError:
+        module = None
+    if not hasattr(module, "load_generalist"):
+        raise BenchError("method 'generalist' needs quadnav.agents.generalist.load_generalist "
+                         "(issue 10), which this quadnav does not have")
+    source = agent or "default"
+    if source != "default" and not Path(source).exists():
+        raise BenchError(f"method 'generalist': --agent file not found: {source!r}")
+    return AgentMethod("generalist", loader=_GeneralistLoader(source),
+                       description=f"agent={Path(source).name}")
+
+
+@dataclass(frozen=True)
+class _GeneralistLoader:
+    source: str
+
+    def __call__(self) -> Any:
+        return importlib.import_module("quadnav.agents.generalist").load_generalist(self.source)

@@ -1,0 +1,115 @@
+"""Benchmark figures: cost-ratio distributions, success rates, and a gallery of paths."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from quadnav.bench.runner import BenchRow
+from quadnav.plots import draw_world, new_figure
+from quadnav.worlds import World
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["cost_ratio_figure", "gallery_figure", "success_figure"]
+
+_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+           "tab:pink", "tab:olive", "tab:cyan", "tab:gray"]
+
+
+def _order(rows: Sequence[BenchRow]) -> tuple[list[str], list[str]]:
+    families = list(dict.fromkeys(r.family for r in rows))
+    methods = list(dict.fromkeys(r.method for r in rows))
+    return families, methods
+
+
+def _color(methods: Sequence[str], method: str) -> str:
+    return _COLORS[methods.index(method) % len(_COLORS)]
+
+
+def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
+    """Per family, a box per method of the successful rows' cost ÷ A* optimum
+    (every row drawn as a point over it)."""
+    families, methods = _order(rows)
+    fig, axes = new_figure(1, len(families), figsize=(max(4.0, 3.2 * len(families)), 4.2),
+                           squeeze=False, sharey=True)
+    rng = np.random.default_rng(0)  # jitter of the points only
+    for ax, family in zip(axes[0], families, strict=True):
+        for x, method in enumerate(methods):
+            ratios = [r.cost_ratio for r in rows if r.family == family and r.method == method
+                      and r.success and math.isfinite(r.cost_ratio)]
+            if not ratios:
+                ax.text(x, 1.0, "no\nsuccess", ha="center", va="bottom", fontsize=7,
+                        color="0.4")
+                continue
+            color = _color(methods, method)
+            ax.boxplot([ratios], positions=[x], widths=0.55, showfliers=False,
+                       medianprops={"color": "k"}, boxprops={"color": color},
+                       whiskerprops={"color": color}, capprops={"color": color})
+            ax.scatter(x + rng.uniform(-0.18, 0.18, len(ratios)), ratios, s=6, color=color,
+                       alpha=0.45, zorder=3)
+        ax.axhline(1.0, color="0.6", lw=0.8, ls="--")
+        ax.set_xticks(range(len(methods)), methods, rotation=35, ha="right", fontsize=8)
+        ax.set_title(family)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].set_ylabel("travelled cost ÷ A* optimum (successful rows)")
+    fig.suptitle("Cost ratio per family and method")
+    fig.tight_layout()
+    return fig
+
+
+def success_figure(rows: Sequence[BenchRow]) -> Figure:
+    """Per family, a bar per method: success (light) and strict success (dark)."""
+    families, methods = _order(rows)
+    fig, ax = new_figure(figsize=(max(5.0, 1.1 * len(families) * len(methods) ** 0.5 + 3), 4.2))
+    width = 0.8 / max(len(methods), 1)
+    for i, method in enumerate(methods):
+        color = _color(methods, method)
+        xs, success, strict = [], [], []
+        for f, family in enumerate(families):
+            group = [r for r in rows if r.family == family and r.method == method]
+            if not group:
+                continue
+            xs.append(f - 0.4 + width * (i + 0.5))
+            success.append(100 * np.mean([r.success for r in group]))
+            strict.append(100 * np.mean([r.success_strict for r in group]))
+        ax.bar(xs, success, width * 0.92, color=color, alpha=0.4)
+        ax.bar(xs, strict, width * 0.92, color=color, label=method)
+    ax.set_xticks(range(len(families)), families)
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("episodes reaching the goal (%)")
+    ax.set_title("Success per family and method (dark: with no collision)")
+    ax.legend(fontsize=8, ncols=min(len(methods), 4), loc="lower right")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def gallery_figure(worlds: Sequence[tuple[str, World]],
+                   paths: Mapping[str, Mapping[str, np.ndarray]],
+                   methods: Sequence[str], columns: int = 3) -> Figure:
+    """One 3D panel per world with every method's path (m); ``paths[world][method]``."""
+    count = max(len(worlds), 1)
+    cols = min(columns, count)
+    nrows = math.ceil(count / cols)
+    fig, _ = new_figure(figsize=(5.2 * cols, 4.4 * nrows))
+    fig.clf()
+    for index, (label, world) in enumerate(worlds):
+        ax = fig.add_subplot(nrows, cols, index + 1, projection="3d")
+        draw_world(ax, world, block_alpha=0.18)
+        for method in methods:
+            path = paths.get(label, {}).get(method)
+            if path is None or len(path) == 0:
+                continue
+            ax.plot(*np.asarray(path).T, "-", color=_color(methods, method), lw=1.8,
+                    label=method)
+        ax.set_title(label, fontsize=9)
+        ax.view_init(elev=50, azim=-70)
+        ax.legend(loc="upper left", fontsize=6)
+    fig.suptitle("Travelled paths (seed 0)")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,295 @@
+"""The methods a benchmark compares, each a small adapter behind one interface.
+
+A method is anything with a ``name``, a ``settings()`` string (recorded in each
+row: the preset, the sensor...) and ``run(problem, seed) -> Episode``. Every
+method gets the same :class:`Problem`: the world, its grid at the benchmark's
+resolution and margin, the start and goal voxels, the full-map optimum and the
+step budget; it returns what the robot did as an :class:`Episode`.
+
+Built in (:data:`METHODS`; ``make_method("NAME[:OPTION]")``):
+
+``astar``, ``dijkstra``
+    Full knowledge of the map: the optimum, planned once.
+``dstar-lite``, ``dstar-lite-sphere``
+    D* Lite with limited perception, sensing the learner's 14 rays (``OPTION``:
+    the range R in voxels, default 20) or every voxel within R.
+``paper-standard``, ``paper-persistent``
+    The paper's protocol: the paper's learner trained on that world for its
+    100-episode budget (seeded by the row's seed), then one greedy rollout.
+    ``OPTION`` is the learner preset: by default ``original-code`` for the
+    standard approach (the original's A* warm-up rows, without which it never
+    reaches the goal; note that they come from an A* path on the full map) and
+    ``paper`` for the persistent one. The rollout follows the approach's rule:
+    standard ends at the first collision, persistent bans the action at that
+    voxel and goes on; both stop when the policy loops (a null move or a
+    revisited voxel: a deterministic policy would repeat it until the budget).
+``sb3``
+    A Stable-Baselines3 policy zip (``--agent PATH``; DQN, PPO or sb3-contrib's
+    MaskablePPO, told apart by the zip's policy class) rolled out
+    deterministically in :class:`~quadnav.envs.QuadnavEnv` on that world with the
+    observation it was trained on (``paper`` or ``egocentric``, read from its
+    observation space) and ``collision="stay"``.
+``generalist``
+    The generalist agent of :mod:`quadnav.agents.generalist`
+    (``load_generalist(--agent or "default")``), through :class:`AgentMethod`.
+
+New agents plug in with :func:`register_method`; any object with
+``run_episode(task, max_steps)`` returning an episode-like object
+(``voxel_path``, ``steps``, ``collisions``, ``reached_goal``,
+``decision_seconds``) becomes a method through :class:`AgentMethod`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from quadnav.bench.agents import AgentMethod, SB3Method, generalist_method
+from quadnav.bench.problem import Episode, Method, Problem
+from quadnav.bench.suites import BenchError
+from quadnav.errors import NoPathError
+from quadnav.grid import ACTIONS, action_set
+from quadnav.planners import PlanResult, astar, dijkstra, dstar_lite
+from quadnav.sensing import PAPER_RAY_RANGE
+
+__all__ = [
+    "DEFAULT_PRESETS",
+    "METHODS",
+    "AgentMethod",
+    "DStarLiteMethod",
+    "FullMapPlanner",
+    "MethodFactory",
+    "PaperLearnerMethod",
+    "SB3Method",
+    "greedy_rollout",
+    "make_method",
+    "register_method",
+]
+
+Index = tuple[int, int, int]
+
+
+def _stopped(problem: Problem) -> Episode:
+    return Episode(np.array([problem.start], dtype=np.int64), 0, 0, False, 0.0, "no path")
+
+
+# ---------------------------------------------------------------------- planners
+@dataclass(frozen=True)
+class FullMapPlanner:
+    """A planner with full knowledge of the map (A*, Dijkstra): one search, then the path."""
+
+    name: str
+    planner: Callable[..., PlanResult]
+
+    def settings(self) -> str:
+        return "full map"
+
+    def run(self, problem: Problem, seed: int) -> Episode:
+        try:
+            plan = self.planner(problem.grid, problem.start, problem.goal)
+        except NoPathError:
+            return _stopped(problem)
+        if plan.num_steps > problem.max_steps:
+            return Episode(plan.voxel_path[:problem.max_steps + 1], problem.max_steps, 0, False,
+                           plan.time_s, "budget")
+        return Episode(plan.voxel_path, plan.num_steps, 0, True, plan.time_s)
+
+
+@dataclass(frozen=True)
+class DStarLiteMethod:
+    """D* Lite navigating the unknown world with a limited sensor."""
+
+    name: str
+    sensor: str = "rays14"
+    sensor_range: int = PAPER_RAY_RANGE
+
+    def settings(self) -> str:
+        return f"sensor={self.sensor} R={self.sensor_range}"
+
+    def run(self, problem: Problem, seed: int) -> Episode:
+        try:
+            result = dstar_lite(problem.grid, problem.start, problem.goal, sensor=self.sensor,
+                                sensor_range=self.sensor_range, max_steps=problem.max_steps)
+        except NoPathError:
+            # The robot proved the goal unreachable; the run's path is not returned.
+            return _stopped(problem)
+        return Episode(result.voxel_path, result.num_steps + result.collisions,
+                       result.collisions, result.reached_goal, result.time_s,
+                       "" if result.reached_goal else "budget")
+
+
+# ---------------------------------------------------------------------- the paper's learner
+def greedy_rollout(learner: Any, max_steps: int) -> Episode:
+    """One greedy rollout of a trained :class:`~quadnav.agents.QLearner` from the start.
+
+    The rule of :meth:`QLearner.greedy_path` (tested to give the same path), with
+    the collisions counted and the decision time measured.
+    """
+    task = learner.task
+    persistent = learner.settings.approach == "persistent"
+    allowed = np.zeros(len(ACTIONS), dtype=bool)
+    allowed[action_set(learner.settings.include_null_action)] = True
+    here: Index = task.start
+    path, seen = [here], {here}
+    banned = np.zeros(len(ACTIONS), dtype=bool)
+    steps = collisions = 0
+    deciding = 0.0
+    failure = "budget"
+    while steps < max_steps:
+        choices = np.flatnonzero(allowed & ~banned)
+        if choices.size == 0:
+            failure = "boxed in"
+            break
+        tic = time.perf_counter()
+        action = int(choices[np.argmax(learner.q_values(here)[choices])])
+        deciding += time.perf_counter() - tic
+        outcome = task.step(here, action)
+        steps += 1
+        if outcome.collided:
+            collisions += 1
+            if not persistent:
+                failure = "collision"
+                break
+            banned[action] = True
+            continue
+        if outcome.next_index == here or outcome.next_index in seen:
+            failure = "loop"
+            break
+        here = outcome.next_index
+        path.append(here)
+        seen.add(here)
+        banned[:] = False
+        if outcome.reached_goal:
+            failure = ""
+            break
+    return Episode(np.asarray(path, dtype=np.int64).reshape(-1, 3), steps, collisions,
+                   not failure, deciding, failure)
+
+
+DEFAULT_PRESETS = {"standard": "original-code", "persistent": "paper"}
+"""The learner preset of each approach by default: those of the paper's results."""
+
+
+@dataclass(frozen=True)
+class PaperLearnerMethod:
+    """The paper's learner: trained on the world for its episode budget, then one
+    greedy rollout (the paper's protocol)."""
+
+    name: str
+    approach: str
+    preset: str
+
+    def settings(self) -> str:
+        return f"preset={self.preset}"
+
+    def run(self, problem: Problem, seed: int) -> Episode:
+        import torch
+
+        from quadnav.agents import LearnerSettings, QLearner
+
+        settings = LearnerSettings.preset(self.preset, approach=self.approach,
+                                          resolution=problem.grid.resolution,
+                                          margin=problem.grid.margin)
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # one row, one core: jobs and engine do not change results
+        try:
+            began = time.perf_counter()
+            learner = QLearner(settings.make_task(problem.world), settings, seed=seed)
+            learner.train()
+            trained = time.perf_counter() - began
+            episode = greedy_rollout(learner, problem.max_steps)
+        finally:
+            torch.set_num_threads(threads)
+        return Episode(episode.voxel_path, episode.steps, episode.collisions,
+                       episode.reached_goal, episode.decision_seconds, episode.failure,
+                       trained)
+
+
+# ---------------------------------------------------------------------- trained agents
+MethodFactory = Callable[[str | None, str | None], Method]
+"""``factory(option, agent_path) -> Method``: ``option`` is the text after ``NAME:``."""
+
+
+def _no_option(name: str, option: str | None) -> None:
+    if option is not None:
+        raise BenchError(f"method {name!r} takes no option, got {name}:{option}")
+
+
+def _planner(name: str, planner: Callable[..., PlanResult]) -> MethodFactory:
+    def make(option: str | None, agent: str | None) -> Method:
+        _no_option(name, option)
+        return FullMapPlanner(name, planner)
+    return make
+
+
+def _dstar(sensor: str) -> MethodFactory:
+    name = "dstar-lite" if sensor == "rays14" else f"dstar-lite-{sensor}"
+
+    def make(option: str | None, agent: str | None) -> Method:
+        if option is None:
+            return DStarLiteMethod(name, sensor)
+        if not option.isdigit() or not 1 <= int(option) <= 255:
+            raise BenchError(f"method {name!r}: the option is the sensor range in voxels "
+                             f"(1..255), got {option!r}")
+        return DStarLiteMethod(f"{name}:{option}", sensor, int(option))
+    return make
+
+
+def _learner(approach: str) -> MethodFactory:
+    def make(option: str | None, agent: str | None) -> Method:
+        from quadnav.agents import PRESETS
+
+        name = f"paper-{approach}"
+        preset = DEFAULT_PRESETS[approach] if option is None else option
+        if preset not in PRESETS:
+            raise BenchError(f"method {name!r}: unknown learner preset {preset!r}; "
+                             f"expected one of {list(PRESETS)}")
+        return PaperLearnerMethod(name if option is None else f"{name}:{option}", approach,
+                                  preset)
+    return make
+
+
+def _generalist(option: str | None, agent: str | None) -> Method:
+    _no_option("generalist", option)
+    return generalist_method(agent)
+
+
+def _sb3(option: str | None, agent: str | None) -> Method:
+    _no_option("sb3", option)
+    if agent is None:
+        raise BenchError("method 'sb3' needs --agent PATH (a Stable-Baselines3 model zip)")
+    return SB3Method(agent)
+
+
+METHODS: dict[str, MethodFactory] = {
+    "astar": _planner("astar", astar),
+    "dijkstra": _planner("dijkstra", dijkstra),
+    "dstar-lite": _dstar("rays14"),
+    "dstar-lite-sphere": _dstar("sphere"),
+    "paper-standard": _learner("standard"),
+    "paper-persistent": _learner("persistent"),
+    "sb3": _sb3,
+    "generalist": _generalist,
+}
+"""Method factories by name (see the module docstring)."""
+
+
+def register_method(name: str, factory: MethodFactory, *, replace: bool = False) -> None:
+    """Add a method: ``factory(option, agent_path)`` builds it for ``NAME[:OPTION]``."""
+    if not name or ":" in name or "," in name:
+        raise BenchError(f"a method name must be non-empty without ':' or ',', got {name!r}")
+    if name in METHODS and not replace:
+        raise BenchError(f"method {name!r} is already registered")
+    METHODS[name] = factory
+
+
+def make_method(spec: str, agent: str | None = None) -> Method:
+    """The method ``NAME`` or ``NAME:OPTION`` names (``agent``: the ``--agent`` path)."""
+    name, _, option = spec.strip().partition(":")
+    if name not in METHODS:
+        raise BenchError(f"unknown method {name!r}; expected one of {sorted(METHODS)}")
+    return METHODS[name](option or None, agent)

@@ -1,0 +1,56 @@
+"""The benchmark's report: ``summary.md``, ``summary.csv`` and the figures, from the rows."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from quadnav.bench.figures import cost_ratio_figure, gallery_figure, success_figure
+from quadnav.bench.runner import BenchRow, _safe, path_file
+from quadnav.bench.summary import summarize, summary_csv_text, summary_markdown
+from quadnav.io import atomic_write_text
+from quadnav.worlds import World
+
+__all__ = ["GALLERY_WORLDS", "REPORT_FILES", "write_report"]
+
+GALLERY_WORLDS = 6
+"""Worlds in the gallery: the first of each family, then the next ones, up to this many."""
+REPORT_FILES = ("summary.md", "summary.csv", "cost_ratio.png", "success.png", "gallery.png")
+
+
+def _gallery_worlds(rows: Sequence[BenchRow]) -> list[str]:
+    worlds = list(dict.fromkeys(r.world for r in rows))
+    first = list(dict.fromkeys({r.family: r.world for r in reversed(rows)}.values()))
+    first = sorted(first, key=worlds.index)
+    rest = [w for w in worlds if w not in first]
+    return (first + rest)[:GALLERY_WORLDS]
+
+
+def write_report(output_dir: str | Path, rows: Sequence[BenchRow]) -> list[Path]:
+    """Write the summary tables and figures of ``rows`` into ``output_dir``."""
+    from quadnav.plots import save_figure
+
+    out = Path(output_dir)
+    summaries = summarize(rows)
+    atomic_write_text(out / "summary.md", summary_markdown(summaries))
+    atomic_write_text(out / "summary.csv", summary_csv_text(summaries))
+    save_figure(cost_ratio_figure(rows), out / "cost_ratio.png")
+    save_figure(success_figure(rows), out / "success.png")
+    methods = list(dict.fromkeys(r.method for r in rows))
+    panels: list[tuple[str, World]] = []
+    paths: dict[str, dict[str, np.ndarray]] = {}
+    for name in _gallery_worlds(rows):
+        world_file = out / "worlds" / f"{_safe(name)}.json"
+        if not world_file.is_file():
+            continue
+        panels.append((name, World.from_file(world_file)))
+        paths[name] = {}
+        for method in methods:
+            source = path_file(out, (name, method, 0))
+            if source.is_file():
+                paths[name][method] = np.asarray(json.loads(source.read_text())["path"])
+    save_figure(gallery_figure(panels, paths, methods), out / "gallery.png")
+    return [out / name for name in REPORT_FILES]

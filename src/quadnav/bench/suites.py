@@ -1,0 +1,247 @@
+"""The worlds of a benchmark: a directory of world JSON files, or named generated suites.
+
+``--worlds`` takes either a directory or one or more suite names joined by commas,
+each ``FAMILY:SIZE:N`` or ``FAMILY:SIZE:N:SEED`` (``N`` worlds of one family and
+size generated from base seed ``SEED``, default 0), e.g. ``random:paper:200``.
+
+Every world is a :class:`BenchWorld`: a name unique in the benchmark (the file
+name, or ``FAMILY-SIZE-SEED-I``), a family, and a :class:`~quadnav.worlds.World`
+with a start and a goal. ``family`` is the JSON document's ``"family"`` key when
+it has one, else the file name without a trailing ``_NN`` (``maze_03.json`` is
+of family ``maze``).
+
+A world file without ``start`` / ``goal`` (RotorPy's own worlds leave them out)
+gets seeded endpoints (:func:`draw_endpoints`): two free voxel centres of the
+inflated grid, joined by a path, at least half the bounds' diagonal apart when
+possible (else the farthest pair of the tries), drawn from a generator seeded
+by the file name, so that every run and every method sees the same ones.
+``start`` / ``goal`` arguments override the file's endpoints.
+
+>>> [w.name for w in parse_worlds("random:paper:2")]
+['random-paper-0-0', 'random-paper-0-1']
+>>> parse_worlds("random:paper:x")
+Traceback (most recent call last):
+...
+quadnav.bench.suites.BenchError: --worlds suite 'random:paper:x': N must be an integer >= 1, got 'x'
+"""
+
+from __future__ import annotations
+
+import re
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadnav.errors import QuadnavError
+from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.io import read_json
+from quadnav.worlds import World
+
+__all__ = [
+    "BenchError",
+    "BenchWorld",
+    "draw_endpoints",
+    "families",
+    "generate_suite",
+    "load_world_dir",
+    "parse_worlds",
+]
+
+ENDPOINT_TRIES = 200
+"""Endpoint pairs tried for a world without start and goal."""
+_TRAILING_NUMBER = re.compile(r"_\d+$")
+
+
+class BenchError(QuadnavError, ValueError):
+    """A benchmark argument that cannot be used: a bad suite, directory, method or agent."""
+
+
+@dataclass(frozen=True)
+class BenchWorld:
+    """One world of a benchmark: its unique name, its family and the world itself."""
+
+    name: str
+    family: str
+    world: World
+    source: str = ""
+    """The file it came from, or the suite name."""
+
+
+# ------------------------------------------------------------------ generated suites
+def families() -> list[str]:
+    """Names accepted as ``FAMILY`` in a suite (:data:`quadnav.worldgen.FAMILIES`)."""
+    from quadnav.worldgen import FAMILIES
+
+    return sorted(FAMILIES)
+
+
+def generate_suite(family: str, size: str, count: int, seed: int = 0) -> list[World]:
+    """``count`` worlds of ``family`` and ``size`` from base seed ``seed``."""
+    from quadnav.worldgen import world_suite
+
+    return world_suite(count, family=family, size=size, seed=seed)
+
+
+def _parse_suite(spec: str) -> list[BenchWorld]:
+    parts = spec.split(":")
+    where = f"--worlds suite {spec!r}"
+    if len(parts) not in (3, 4):
+        raise BenchError(f"{where}: expected FAMILY:SIZE:N or FAMILY:SIZE:N:SEED "
+                         "(e.g. random:paper:200), or a directory of world JSON files")
+    family, size, count_text = parts[:3]
+    if family not in families():
+        raise BenchError(f"{where}: unknown family {family!r}; expected one of {families()}")
+    try:
+        from quadnav.worldgen import resolve_size
+
+        resolve_size(size)
+    except QuadnavError as exc:
+        raise BenchError(f"{where}: {exc}") from None
+    count = _int(count_text, 1, f"{where}: N")
+    seed = _int(parts[3], 0, f"{where}: SEED") if len(parts) == 4 else 0
+    worlds = generate_suite(family, size, count, seed)
+    return [BenchWorld(f"{family}-{size}-{seed}-{i}", world.family or family, world, spec)
+            for i, world in enumerate(worlds)]
+
+
+def _int(text: str, minimum: int, what: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise BenchError(f"{what} must be an integer >= {minimum}, got {text!r}") from None
+    if value < minimum:
+        raise BenchError(f"{what} must be an integer >= {minimum}, got {value}")
+    return value
+
+
+# ------------------------------------------------------------------ directories
+def draw_endpoints(world: World, seed: int | np.random.Generator,
+                   resolution: float = PAPER_RESOLUTION_M,
+                   margin: float = PAPER_MARGIN_M) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A seeded start and goal (voxel centres, m) for a world that has none.
+
+    Both lie in free voxels of the grid at ``resolution`` and ``margin``, are
+    joined by a path (A*), and lie at least half the bounds' diagonal apart; when
+    :data:`ENDPOINT_TRIES` pairs give no such pair, the farthest connected pair
+    found is taken. Raises :class:`BenchError` when no connected pair exists.
+    """
+    from quadnav.planners import astar
+
+    rng = np.random.default_rng(seed)
+    grid = VoxelGrid.from_world(world, resolution, margin)
+    free = np.argwhere(~grid.occupied)
+    if len(free) < 2:
+        raise BenchError(f"world {world.name!r} has fewer than 2 free voxels at resolution "
+                         f"{resolution} m and margin {margin} m: no start and goal to draw")
+    wanted = 0.5 * float(np.linalg.norm(world.upper - world.lower))
+    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    for _ in range(ENDPOINT_TRIES):
+        a, b = free[rng.choice(len(free), size=2, replace=False)]
+        distance = float(np.linalg.norm((a - b) * grid.resolution))
+        if best is not None and distance <= best[0]:
+            continue
+        try:
+            astar(grid, a, b)
+        except QuadnavError:
+            continue
+        best = (distance, a, b)
+        if distance >= wanted:
+            break
+    if best is None:
+        raise BenchError(f"world {world.name!r}: no connected start and goal found in "
+                         f"{ENDPOINT_TRIES} tries; give them with --start/--goal")
+    start, goal = (tuple(float(v) for v in grid.index_to_point(p)) for p in best[1:])
+    return start, goal
+
+
+def _name_seed(name: str) -> int:
+    return zlib.crc32(name.encode())
+
+
+def _world_from_document(path: Path, resolution: float, margin: float,
+                         start: Sequence[float] | None,
+                         goal: Sequence[float] | None) -> BenchWorld:
+    data = read_json(path)
+    if not isinstance(data, dict):
+        raise BenchError(f"{str(path)!r}: a world must be a JSON object")
+    missing = [k for k in ("start", "goal") if data.get(k) is None]
+    document = dict(data)
+    bounds = data.get("bounds", {})
+    extents = bounds.get("extents") if isinstance(bounds, dict) else None
+    if missing and isinstance(extents, list) and len(extents) == 6:
+        # A placeholder inside the bounds so that the world loads; replaced below.
+        corner = [extents[0], extents[2], extents[4]]
+        document.update({k: corner for k in missing})
+    world = _from_dict(document, path) if missing else World.from_file(path)
+    if missing and (start is None or goal is None):
+        drawn = dict(zip(("start", "goal"),
+                         draw_endpoints(world, _name_seed(path.stem), resolution, margin),
+                         strict=True))
+        # Only the missing endpoints are drawn; one the file gives is kept.
+        start = start if start is not None else (drawn["start"] if "start" in missing
+                                                 else world.start)
+        goal = goal if goal is not None else (drawn["goal"] if "goal" in missing
+                                              else world.goal)
+    if start is not None or goal is not None:
+        world = world.with_endpoints(world.start if start is None else start,
+                                     world.goal if goal is None else goal)
+    family = data.get("family")
+    if not isinstance(family, str) or not family:
+        family = _TRAILING_NUMBER.sub("", path.stem)
+    return BenchWorld(path.stem, family, world, str(path))
+
+
+def _from_dict(document: dict[str, Any], path: Path) -> World:
+    from quadnav.errors import WorldFormatError
+
+    try:
+        return World.from_dict(document, name=path.stem)
+    except WorldFormatError as exc:
+        raise WorldFormatError(f"{str(path)!r}: {exc}") from None
+
+
+def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTION_M,
+                   margin: float = PAPER_MARGIN_M, start: Sequence[float] | None = None,
+                   goal: Sequence[float] | None = None) -> list[BenchWorld]:
+    """Every ``*.json`` world of ``directory`` (sorted by name), with endpoints drawn
+    for those that have none and ``start`` / ``goal`` overriding the files'."""
+    folder = Path(directory)
+    files = sorted(folder.glob("*.json"))
+    if not files:
+        raise BenchError(f"--worlds directory {str(folder)!r} holds no *.json world files")
+    return [_world_from_document(f, resolution, margin, start, goal) for f in files]
+
+
+def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
+                 margin: float = PAPER_MARGIN_M, start: Sequence[float] | None = None,
+                 goal: Sequence[float] | None = None) -> list[BenchWorld]:
+    """The worlds ``--worlds`` names: a directory, or suites joined by commas.
+
+    Raises :class:`BenchError` (one line) on an unknown family or size, a bad
+    count or seed, a missing or empty directory, or two worlds of one name.
+    """
+    text = spec.strip()
+    if not text:
+        raise BenchError("--worlds is empty; expected a directory or FAMILY:SIZE:N")
+    if Path(text).is_dir():
+        worlds = load_world_dir(text, resolution=resolution, margin=margin,
+                                start=start, goal=goal)
+    elif ":" not in text:
+        raise BenchError(f"--worlds {text!r} is neither a directory nor a suite "
+                         "FAMILY:SIZE:N (e.g. random:paper:200)")
+    else:
+        worlds = [w for part in text.split(",") for w in _parse_suite(part.strip())]
+        if start is not None or goal is not None:
+            worlds = [BenchWorld(w.name, w.family, w.world.with_endpoints(
+                w.world.start if start is None else start,
+                w.world.goal if goal is None else goal), w.source) for w in worlds]
+    names = [w.name for w in worlds]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise BenchError(f"--worlds {text!r} names these worlds more than once: {repeated}")
+    return worlds
+

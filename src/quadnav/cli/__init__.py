@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "train",
     "reproduce",
     "fly",
+    "bench",
 )
 """Modules of :mod:`quadnav.cli` that register a command, in ``--help`` order."""
 

@@ -7,8 +7,12 @@ Every planner runs in the same process on the same occupancy grids (64×64×16 a
 time is the median of several runs after a warm-up (numba compilation and
 graph construction are excluded and reported apart). The script prints each
 peer's time, the ratio peer ÷ quadnav, and whether its path cost equals the
-optimum; then it times building the grid and the ray table of a 128×128×32
-world.
+optimum. A second table measures the open list: quadnav's search against the
+same search with the hand-written binary heap it used before (kept in this file
+as the baseline) and with numba's ``heapq`` on tuples (A*'s open list; Dijkstra
+uses one FIFO queue per step length instead), and quadnav's Dijkstra against
+dijkstra3d's C++ Dijkstra on the same graph. Then it times building the grid
+and the ray table of a 128×128×32 world.
 
 Run: ``python benchmarks/bench_planners.py [--repeats 5] [--skip-slow]``.
 """
@@ -22,10 +26,23 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from quadnav.grid import VoxelGrid
-from quadnav.planners import astar, dijkstra, path_cost
+from quadnav.planners import astar, cost_to_go, dijkstra, path_cost
+from quadnav.planners.astar import (
+    _NEIGHBOR_COSTS,
+    CLOSED,
+    HEURISTICS,
+    NEIGHBOR_OFFSETS,
+    OPEN,
+    TIE_BREAK,
+    _heuristic,
+    _pad_occupancy,
+    _padded,
+    _search,
+)
 from quadnav.sensing import RaySensor
 from quadnav.worlds import Block, World
 
@@ -59,6 +76,154 @@ def block_world(shape: tuple[int, int, int], num_blocks: int, seed: int) -> Worl
     keep = [b for b in world.blocks
             if b.distance_to_point(start) > 0.6 and b.distance_to_point(goal) > 0.6]
     return World(world.bounds, tuple(keep), world.start, world.goal, name=world.name)
+
+
+# The hand-written binary heap quadnav used before this benchmark measured it (kept
+# here only as the baseline): two arrays, keys and voxels, sifted by a moving hole.
+@numba.njit(cache=True)
+def _heap_push(keys: np.ndarray, nodes: np.ndarray, size: int, key: float, node: int) -> None:
+    i = size
+    while i > 0:
+        up = (i - 1) >> 1
+        if keys[up] <= key:
+            break
+        keys[i] = keys[up]
+        nodes[i] = nodes[up]
+        i = up
+    keys[i] = key
+    nodes[i] = node
+
+
+@numba.njit(cache=True)
+def _heap_pop_last_into_root(keys: np.ndarray, nodes: np.ndarray, size: int) -> None:
+    key, node = keys[size], nodes[size]
+    i = 0
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        if child + 1 < size and keys[child + 1] < keys[child]:
+            child += 1
+        if keys[child] >= key:
+            break
+        keys[i] = keys[child]
+        nodes[i] = nodes[child]
+        i = child
+    keys[i] = key
+    nodes[i] = node
+
+
+@numba.njit(cache=True)
+def hand_heap_search(
+    occupied: np.ndarray, start: int, goal: int, heuristic_weight: float, heuristic_kind: int,
+    offsets: np.ndarray, costs: np.ndarray,
+) -> tuple[float, int]:
+    """quadnav's search with the hand-written heap as its open list: ``(cost, expanded)``."""
+    _, ny, nz = occupied.shape
+    py, pz = ny + 2, nz + 2
+    state = _pad_occupancy(occupied)
+    flat = np.empty(offsets.shape[0], dtype=np.int32)
+    for k in range(offsets.shape[0]):
+        flat[k] = (offsets[k, 0] * py + offsets[k, 1]) * pz + offsets[k, 2]
+    s, t = _padded(start, ny, nz), _padded(goal, ny, nz)
+    g = np.full(state.shape[0], np.inf)
+    gx, gy, gz = t // (py * pz), (t // pz) % py, t % pz
+    capacity = 1024
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, dtype=np.int32)
+    g[s] = 0.0
+    keys[0], nodes[0], size = 0.0, s, 1
+    expanded = 0
+    while size > 0:
+        node = nodes[0]
+        size -= 1
+        _heap_pop_last_into_root(keys, nodes, size)
+        if state[node] == CLOSED:
+            continue
+        state[node] = CLOSED
+        expanded += 1
+        if node == t:
+            break
+        x, y, z = node // (py * pz), (node // pz) % py, node % pz
+        for k in range(offsets.shape[0]):
+            nb = node + flat[k]
+            if state[nb] != OPEN:
+                continue
+            g_new = g[node] + costs[k]
+            if g_new < g[nb]:
+                g[nb] = g_new
+                h = heuristic_weight * _heuristic(
+                    x + offsets[k, 0] - gx, y + offsets[k, 1] - gy, z + offsets[k, 2] - gz,
+                    heuristic_kind)
+                if size == capacity:
+                    capacity *= 2
+                    keys2 = np.empty(capacity)
+                    nodes2 = np.empty(capacity, dtype=np.int32)
+                    keys2[:size] = keys[:size]
+                    nodes2[:size] = nodes[:size]
+                    keys, nodes = keys2, nodes2
+                _heap_push(keys, nodes, size, g_new + h - TIE_BREAK * g_new, nb)
+                size += 1
+    return g[t], expanded
+
+
+def _time_heaps(occupied: np.ndarray, s: int, t: int, weight: float, kind: int,
+                repeats: int) -> dict[bool, tuple[float, tuple[float, int]]]:
+    """``{hand_heap: (median s, (cost, expanded))}`` of the two heap searches."""
+    goal_padded = _padded(t, *occupied.shape[1:])
+
+    def hand() -> tuple[float, int]:
+        return hand_heap_search(occupied, s, t, weight, kind, NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS)
+
+    def tuples() -> tuple[float, int]:  # quadnav's kernel, the heapq open list even for Dijkstra
+        _, g, _, expanded = _search(occupied, s, t, weight, kind, NEIGHBOR_OFFSETS,
+                                    _NEIGHBOR_COSTS, False)
+        return g[goal_padded], expanded
+
+    timed = {}
+    for hand_heap, search in ((True, hand), (False, tuples)):
+        search()  # compile or load
+        timed[hand_heap] = median_time(search, repeats)
+    return timed  # type: ignore[return-value]
+
+
+def compare_open_lists(grid: VoxelGrid, start: tuple[int, int, int],
+                       goal: tuple[int, int, int], repeats: int) -> None:
+    """Time quadnav's search against the two heaps, and its Dijkstra against dijkstra3d."""
+    import dijkstra3d
+
+    occupied = np.ascontiguousarray(grid.occupied)
+    s = int(np.ravel_multi_index(start, grid.shape))
+    t = int(np.ravel_multi_index(goal, grid.shape))
+    print(f"{'search':22s} {'quadnav':>10s} {'hand heap':>10s} {'heapq':>10s} "
+          f"{'hand/quadnav':>13s} {'heapq/quadnav':>14s}  same cost and expansions?")
+    for name, weight, heuristic, run in (
+        ("dijkstra", 0.0, "euclidean", lambda: dijkstra(grid, start, goal)),
+        ("astar (octile)", 1.0, "octile", lambda: astar(grid, start, goal)),
+        ("astar (euclidean)", 1.0, "euclidean",
+         lambda: astar(grid, start, goal, heuristic="euclidean")),
+    ):
+        t_ours, plan = median_time(run, repeats)
+        timed = _time_heaps(occupied, s, t, weight, HEURISTICS[heuristic], repeats)
+        same = all(abs(r[0] - plan.cost) < 1e-9  # type: ignore[attr-defined]
+                   and r[1] == plan.nodes_expanded  # type: ignore[attr-defined]
+                   for _, r in timed.values())
+        print(f"{name:22s} {t_ours * 1e3:8.1f}ms {timed[True][0] * 1e3:8.1f}ms "
+              f"{timed[False][0] * 1e3:8.1f}ms {timed[True][0] / t_ours:12.2f}x "
+              f"{timed[False][0] / t_ours:13.2f}x  {'yes' if same else 'NO'}")
+        if weight == 0.0:
+            t_dij = t_ours
+
+    field = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
+    t_d3d, _ = median_time(lambda: dijkstra3d.dijkstra(
+        field, start, goal, connectivity=26, anisotropy=(1, 1, 1)), repeats)
+    t_ctg, _ = median_time(lambda: cost_to_go(grid, goal), repeats)
+    t_field, _ = median_time(lambda: dijkstra3d.distance_field(
+        field, goal, connectivity=26), repeats)
+    print(f"dijkstra3d.dijkstra {t_d3d * 1e3:.1f} ms / quadnav dijkstra {t_dij * 1e3:.1f} ms = "
+          f"{t_d3d / t_dij:.2f}x (target >= 1: no slower than the C++ Dijkstra); "
+          f"dijkstra3d.distance_field {t_field * 1e3:.1f} ms / quadnav cost_to_go "
+          f"{t_ctg * 1e3:.1f} ms = {t_field / t_ctg:.2f}x")
 
 
 def median_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
@@ -160,6 +325,8 @@ def run_case(shape: tuple[int, int, int], num_blocks: int, repeats: int, skip_sl
     print(f"target: MCP_Geometric / astar >= 10x -> {t_mcp / t_astar:.1f}x "
           f"(paper's euclidean heuristic: {t_mcp / t_euc:.1f}x); networkx / astar >= 50x -> "
           f"{t_nx / t_astar:.1f}x (euclidean: {t_nx / t_euc:.1f}x)")
+    print()
+    compare_open_lists(grid, start, goal, repeats)
 
 
 def time_grid_and_rays(repeats: int) -> None:

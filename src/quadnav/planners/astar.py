@@ -4,8 +4,9 @@ A* (Hart, Nilsson & Raphael 1968) with a consistent heuristic for step costs 1,
 √2 and √3, so the first expansion of the goal is optimal: the 3D octile distance
 by default, or the paper's Euclidean distance. Dijkstra is the same search with a
 zero heuristic. The search runs in a numba-compiled kernel over flat voxel indices
-with a binary heap and lazy deletion; ties in ``f`` go to the larger ``g`` (deeper
-node), which expands fewer voxels on open maps.
+with lazy deletion: A*'s open list is a binary heap (numba's ``heapq``), Dijkstra's
+one FIFO queue per step length. Ties in ``f`` go to the larger ``g`` (deeper node),
+which expands fewer voxels on open maps.
 
 >>> from quadnav.grid import VoxelGrid
 >>> from quadnav.worlds import paper_world
@@ -17,6 +18,7 @@ node), which expands fewer voxels on open maps.
 from __future__ import annotations
 
 import functools
+import heapq
 import math
 import time
 from collections.abc import Sequence
@@ -42,40 +44,6 @@ _NEIGHBOR_COSTS = np.linalg.norm(NEIGHBOR_OFFSETS, axis=1)
 # Ties in f go to the larger g: the heap key is f − TIE_BREAK·g, a shift far below
 # the smallest difference between two distinct path costs on the grid.
 TIE_BREAK = 1e-9
-
-
-@numba.njit(cache=True)
-def _heap_push(keys: np.ndarray, nodes: np.ndarray, size: int, key: float, node: int) -> None:
-    i = size
-    while i > 0:  # sift the hole up
-        up = (i - 1) >> 1
-        if keys[up] <= key:
-            break
-        keys[i] = keys[up]
-        nodes[i] = nodes[up]
-        i = up
-    keys[i] = key
-    nodes[i] = node
-
-
-@numba.njit(cache=True)
-def _heap_pop_last_into_root(keys: np.ndarray, nodes: np.ndarray, size: int) -> None:
-    """Remove the root of a heap of ``size + 1`` entries, leaving ``size``."""
-    key, node = keys[size], nodes[size]
-    i = 0
-    while True:  # sift the hole down
-        child = 2 * i + 1
-        if child >= size:
-            break
-        if child + 1 < size and keys[child + 1] < keys[child]:
-            child += 1
-        if keys[child] >= key:
-            break
-        keys[i] = keys[child]
-        nodes[i] = nodes[child]
-        i = child
-    keys[i] = key
-    nodes[i] = node
 
 
 OPEN, BLOCKED, CLOSED = 0, 1, 2
@@ -131,10 +99,12 @@ def _search(
     heuristic_kind: int,
     offsets: np.ndarray,
     costs: np.ndarray,
+    fifo_queues: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Best-first search on the padded grid from flat voxel ``start``; stops when
     ``goal`` is expanded, or runs until the open list is empty when ``goal`` is -1.
-    Returns padded ``(state, g, parent, expanded)``."""
+    Dijkstra (``heuristic_weight`` 0) uses the FIFO queues unless ``fifo_queues`` is
+    False (the benchmark's heap baseline). Returns padded ``(state, g, parent, expanded)``."""
     _, ny, nz = occupied.shape
     py, pz = ny + 2, nz + 2
     state = _pad_occupancy(occupied)
@@ -150,21 +120,44 @@ def _search(
     parent = np.empty(n, dtype=np.int32)  # read only where g is finite
     gx, gy, gz = t // (py * pz), (t // pz) % py, t % pz
 
-    capacity = 1024
-    keys = np.empty(capacity)
-    nodes = np.empty(capacity, dtype=np.int32)
-
     g[s] = 0.0
     sx, sy, sz = s // (py * pz), (s // pz) % py, s % pz
-    keys[0] = heuristic_weight * _heuristic(sx - gx, sy - gy, sz - gz, heuristic_kind)
-    nodes[0] = s
-    size = 1
+    # A*'s open list: numba's heapq on (key, voxel) tuples, ~3x faster than a
+    # hand-written heap of two arrays (benchmarks/bench_planners.py measures both).
+    open_list = [(heuristic_weight * _heuristic(sx - gx, sy - gy, sz - gz, heuristic_kind), s)]
+    # Dijkstra's open list: one FIFO queue per step length (1, √2, √3). Voxels leave
+    # in order of g, so each queue receives its keys g + step in order and stays
+    # sorted; the next voxel is the least of the three heads. A voxel enters a queue
+    # at most once (a later entry in the same queue could not lower its g), so n
+    # slots per queue suffice.
+    uniform = heuristic_weight == 0.0 and fifo_queues
+    slots = n if uniform else 0
+    fifo_keys = np.empty((3, slots))
+    fifo_nodes = np.empty((3, slots), dtype=np.int32)
+    head = np.zeros(3, dtype=np.int64)
+    tail = np.zeros(3, dtype=np.int64)
+    step_class = np.empty(n_off, dtype=np.int64)
+    for k in range(n_off):
+        step_class[k] = abs(offsets[k, 0]) + abs(offsets[k, 1]) + abs(offsets[k, 2]) - 1
+    if uniform:
+        open_list.clear()
+        fifo_keys[0, 0], fifo_nodes[0, 0], tail[0] = 0.0, s, 1
     expanded = 0
 
-    while size > 0:
-        node = nodes[0]
-        size -= 1
-        _heap_pop_last_into_root(keys, nodes, size)
+    while True:
+        if uniform:
+            queue, least = -1, np.inf
+            for q in range(3):
+                if head[q] < tail[q] and fifo_keys[q, head[q]] < least:
+                    queue, least = q, fifo_keys[q, head[q]]
+            if queue < 0:
+                break
+            node = fifo_nodes[queue, head[queue]]
+            head[queue] += 1
+        else:
+            if len(open_list) == 0:
+                break
+            _, node = heapq.heappop(open_list)
         if state[node] == CLOSED:
             continue  # a stale entry (lazy deletion)
         state[node] = CLOSED
@@ -181,19 +174,16 @@ def _search(
             if g_new < g[nb]:
                 g[nb] = g_new
                 parent[nb] = node
+                if uniform:
+                    q = step_class[k]
+                    fifo_keys[q, tail[q]], fifo_nodes[q, tail[q]] = g_new, nb
+                    tail[q] += 1
+                    continue
                 h = heuristic_weight * _heuristic(
                     x + offsets[k, 0] - gx, y + offsets[k, 1] - gy, z + offsets[k, 2] - gz,
                     heuristic_kind,
                 )
-                if size == capacity:
-                    capacity *= 2
-                    keys2 = np.empty(capacity)
-                    nodes2 = np.empty(capacity, dtype=np.int32)
-                    keys2[:size] = keys[:size]
-                    nodes2[:size] = nodes[:size]
-                    keys, nodes = keys2, nodes2
-                _heap_push(keys, nodes, size, g_new + h - TIE_BREAK * g_new, nb)
-                size += 1
+                heapq.heappush(open_list, (g_new + h - TIE_BREAK * g_new, nb))
     return state, g, parent, expanded
 
 

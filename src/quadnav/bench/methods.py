@@ -123,51 +123,54 @@ class DStarLiteMethod:
 
 
 # ---------------------------------------------------------------------- the paper's learner
+def _includes_null(settings: Any) -> bool:
+    navigation = getattr(settings, "navigation", settings)
+    return bool(getattr(navigation, "include_null_action", True))
+
+
 def greedy_rollout(learner: Any, max_steps: int) -> Episode:
     """One greedy rollout of a trained :class:`~quadnav.agents.QLearner` from the start.
 
-    The rule of :meth:`QLearner.greedy_path` (tested to give the same path), with
-    the collisions counted and the decision time measured.
+    The path is :meth:`QLearner.greedy_path`'s (the learner owns the rule); the
+    collisions along it are counted by replaying its choices: at each voxel the
+    allowed actions ranked by value, every one ranked above the move taken hit
+    an obstacle (the persistent approach banned it and tried the next; the
+    standard approach stops at the first).
     """
+    began = time.perf_counter()
+    path = np.asarray(learner.greedy_path(max_steps), dtype=np.int64).reshape(-1, 3)
+    deciding = time.perf_counter() - began
     task = learner.task
+    grid = task.grid
     persistent = learner.settings.approach == "persistent"
-    allowed = np.zeros(len(ACTIONS), dtype=bool)
-    allowed[action_set(learner.settings.include_null_action)] = True
-    here: Index = task.start
-    path, seen = [here], {here}
-    banned = np.zeros(len(ACTIONS), dtype=bool)
-    steps = collisions = 0
-    deciding = 0.0
-    failure = "budget"
-    while steps < max_steps:
-        choices = np.flatnonzero(allowed & ~banned)
-        if choices.size == 0:
-            failure = "boxed in"
-            break
-        tic = time.perf_counter()
-        action = int(choices[np.argmax(learner.q_values(here)[choices])])
-        deciding += time.perf_counter() - tic
-        outcome = task.step(here, action)
-        steps += 1
-        if outcome.collided:
+    allowed = action_set(_includes_null(learner.settings))
+    reached = tuple(int(v) for v in path[-1]) == tuple(task.goal)
+    collisions = 0
+    stopped_by_collision = False
+    for i, here in enumerate(path[: len(path) if not reached else len(path) - 1]):
+        q = learner.q_values(tuple(int(v) for v in here))
+        ranked = allowed[np.lexsort((allowed, -q[allowed]))]  # argmax order, first on ties
+        after = path[i + 1] if i + 1 < len(path) else None
+        for action in ranked:
+            target = here + ACTIONS[action]
+            if grid.is_free(target):
+                break  # the move taken (or, at the last voxel, the loop that ended it)
             collisions += 1
             if not persistent:
-                failure = "collision"
+                stopped_by_collision = after is None
                 break
-            banned[action] = True
-            continue
-        if outcome.next_index == here or outcome.next_index in seen:
-            failure = "loop"
+        if collisions + i + 1 > max_steps:
             break
-        here = outcome.next_index
-        path.append(here)
-        seen.add(here)
-        banned[:] = False
-        if outcome.reached_goal:
-            failure = ""
-            break
-    return Episode(np.asarray(path, dtype=np.int64).reshape(-1, 3), steps, collisions,
-                   not failure, deciding, failure)
+    steps = min(len(path) - 1 + collisions, max_steps)
+    if reached:
+        failure = ""
+    elif stopped_by_collision:
+        failure = "collision"
+    elif steps >= max_steps:
+        failure = "budget"
+    else:
+        failure = "loop"
+    return Episode(path, steps, collisions, reached, deciding, failure)
 
 
 DEFAULT_PRESETS = {"standard": "original-code", "persistent": "paper"}
@@ -182,18 +185,20 @@ class PaperLearnerMethod:
     name: str
     approach: str
     preset: str
+    overrides: tuple[tuple[str, Any], ...] = ()
+    """Learner settings changed on top of the preset, e.g. ``(("episodes", 20),)``."""
 
     def settings(self) -> str:
-        return f"preset={self.preset}"
+        return " ".join([f"preset={self.preset}", *(f"{k}={v}" for k, v in self.overrides)])
 
     def run(self, problem: Problem, seed: int) -> Episode:
         import torch
 
         from quadnav.agents import LearnerSettings, QLearner
 
-        settings = LearnerSettings.preset(self.preset, approach=self.approach,
-                                          resolution=problem.grid.resolution,
-                                          margin=problem.grid.margin)
+        settings = LearnerSettings.preset(self.preset, **{
+            "approach": self.approach, "resolution": problem.grid.resolution,
+            "margin": problem.grid.margin, **dict(self.overrides)})
         threads = torch.get_num_threads()
         torch.set_num_threads(1)  # one row, one core: jobs and engine do not change results
         try:

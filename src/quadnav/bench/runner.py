@@ -37,7 +37,6 @@ from quadnav.bench.problem import Episode, Method, Problem
 from quadnav.bench.suites import BenchError, BenchWorld
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M
 from quadnav.io import atomic_write_text, read_json, write_json
-from quadnav.planners import path_cost
 
 __all__ = [
     "FLIGHT_COLUMNS",
@@ -112,6 +111,19 @@ _TYPES = {f.name: f.type for f in dataclasses.fields(BenchRow)}
 
 
 # ---------------------------------------------------------------------- one row
+def voxel_length(voxel_path: np.ndarray) -> float:
+    """Length of a 26-connected voxel path in voxels, summed per kind of step
+    (``n1 + n2·√2 + n3·√3``): equal for every path with the same steps, in any
+    order, so an optimal path's ratio to the optimum is exactly 1.
+
+    >>> voxel_length(np.array([[0, 0, 0], [1, 1, 0], [1, 1, 1], [2, 2, 2]])) == 1 + 2**0.5 + 3**0.5
+    True
+    """
+    steps = np.abs(np.diff(np.asarray(voxel_path).reshape(-1, 3), axis=0)).sum(axis=1)
+    n1, n2, n3 = (int(np.count_nonzero(steps == k)) for k in (1, 2, 3))
+    return n1 + n2 * math.sqrt(2.0) + n3 * math.sqrt(3.0)
+
+
 _PROBLEMS: dict[tuple[str, float, float, int | None], Problem] = {}
 _PROBLEM_CACHE_SIZE = 4
 
@@ -137,8 +149,8 @@ def run_row(world: BenchWorld, method: Method, seed: int, *, resolution: float =
     wall = time.perf_counter() - began
     path = problem.metric_path(episode.voxel_path, episode.reached_goal)
     optimal = problem.optimal
-    optimal_cost = math.inf if optimal is None else optimal.cost
-    cost = path_cost(episode.voxel_path)
+    optimal_cost = math.inf if optimal is None else voxel_length(optimal.voxel_path)
+    cost = voxel_length(episode.voxel_path)
     if not episode.reached_goal:
         ratio = math.nan
     else:

@@ -1,0 +1,356 @@
+"""`quadnav bench`: rows on tiny hand-made worlds, a walled-off goal, resume, engines, errors."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from quadnav.bench import (
+    BenchError,
+    BenchWorld,
+    Problem,
+    make_method,
+    parse_worlds,
+    read_rows,
+    run_bench,
+    write_report,
+)
+from quadnav.bench.agents import AgentMethod
+from quadnav.bench.methods import PaperLearnerMethod, greedy_rollout
+from quadnav.bench.runner import TIMING_COLUMNS
+from quadnav.cli import main
+from quadnav.worlds import Block, World
+
+PLANNERS = ("astar", "dijkstra", "dstar-lite", "dstar-lite-sphere")
+TINY_LEARNER = (("episodes", 4), ("max_epochs", 20), ("max_steps", 60))
+
+
+def corridor(name: str = "corridor", gap: bool = True) -> World:
+    """A 3 x 1 x 1 m box with a wall across it at x = 1.5; ``gap`` leaves a 0.75 m
+    opening at the top, else the wall seals the goal off."""
+    top = 0.25 if gap else 1.0
+    return World(bounds=(0.0, 3.0, 0.0, 1.0, 0.0, 1.0),
+                 blocks=(Block((1.4, 1.6, 0.0, 1.0, 0.0, top)),),
+                 start=(0.375, 0.375, 0.375), goal=(2.625, 0.625, 0.375), name=name)
+
+
+def pillars(name: str = "pillars") -> World:
+    return World(bounds=(0.0, 2.0, 0.0, 2.0, 0.0, 1.0),
+                 blocks=(Block((0.75, 1.25, 0.75, 1.25, 0.0, 1.0)),),
+                 start=(0.125, 0.125, 0.375), goal=(1.875, 1.875, 0.625), name=name)
+
+
+def tiny_learner(approach: str) -> PaperLearnerMethod:
+    return PaperLearnerMethod(f"paper-{approach}", approach, "paper", TINY_LEARNER)
+
+
+@dataclass(frozen=True)
+class _FakeEpisode:
+    voxel_path: np.ndarray
+    steps: int
+    collisions: int
+    reached_goal: bool
+    decision_seconds: float
+
+
+class StraightAgent:
+    """A stand-in for the generalist: walks one straight line towards the goal, blind."""
+
+    def run_episode(self, task, max_steps):
+        here = np.array(task.start)
+        goal = np.array(task.goal)
+        path, collisions, steps = [here.copy()], 0, 0
+        while steps < max_steps and not np.array_equal(here, goal):
+            steps += 1
+            target = here + np.sign(goal - here)
+            if not task.grid.is_free(target):
+                collisions += 1
+                continue
+            here = target
+            path.append(here.copy())
+        return _FakeEpisode(np.array(path), steps, collisions,
+                            bool(np.array_equal(here, goal)), 0.0)
+
+
+def bench_worlds(*worlds: World) -> list[BenchWorld]:
+    return [BenchWorld(w.name, w.name, w) for w in worlds]
+
+
+# ------------------------------------------------------------------------- rows
+def test_full_map_planners_have_cost_ratio_one(tmp_path):
+    worlds = bench_worlds(corridor(), pillars())
+    result = run_bench(worlds, [make_method(m) for m in ("astar", "dijkstra")], tmp_path)
+    assert len(result.rows) == 4
+    for row in result.rows:
+        assert (row.success, row.success_strict, row.collisions) == (1, 1, 0)
+        assert row.cost_ratio == 1.0 and row.cost == row.optimal_cost
+        assert row.steps == row.optimal_steps and row.max_steps == 500
+        assert row.failure == ""
+    # The corridor: up and over the wall, the optimum on this grid.
+    by_world = {r.world: r for r in result.rows if r.method == "astar"}
+    assert by_world["corridor"].optimal_steps == 9
+
+
+def test_walled_off_goal_fails_every_method_without_a_crash(tmp_path):
+    methods = [*(make_method(m) for m in PLANNERS), tiny_learner("standard"),
+               tiny_learner("persistent"), AgentMethod("straight", StraightAgent())]
+    result = run_bench(bench_worlds(corridor("sealed", gap=False)), methods, tmp_path,
+                       max_steps=80)
+    assert [r.method for r in result.rows] == [m.name for m in methods]
+    for row in result.rows:
+        assert (row.success, row.success_strict) == (0, 0), row.method
+        assert math.isinf(row.optimal_cost) and row.optimal_steps == -1
+        assert math.isnan(row.cost_ratio) and row.failure, row.method
+        assert row.steps <= 80
+    failures = {r.method: r.failure for r in result.rows}
+    assert failures["astar"] == failures["dstar-lite"] == "no path"
+    assert failures["straight"] == "budget"
+    written = {(r["method"], r["success"], r["cost_ratio"])
+               for r in csv.DictReader((tmp_path / "results.csv").open())}
+    assert written == {(m.name, "0", "") for m in methods}
+    files = write_report(tmp_path, result.rows)  # figures of an all-failed benchmark
+    assert all(f.stat().st_size > 0 for f in files)
+    assert "| sealed | astar | full map | 1 | 1 | 0 % | 0 % | — |" in (
+        tmp_path / "summary.md").read_text()
+
+
+def test_dstar_lite_collides_and_counts_steps(tmp_path):
+    row = run_bench(bench_worlds(corridor()), [make_method("dstar-lite")], tmp_path).rows[0]
+    assert row.success == 1 and row.cost_ratio >= 1.0
+    assert row.steps >= row.optimal_steps and row.collisions >= 0
+    assert row.success_strict == int(row.collisions == 0)
+
+
+def test_step_budget_stops_a_method(tmp_path):
+    row = run_bench(bench_worlds(pillars()), [make_method("astar")], tmp_path,
+                    max_steps=3).rows[0]
+    assert (row.success, row.steps, row.max_steps, row.failure) == (0, 3, 3, "budget")
+
+
+def test_greedy_rollout_follows_the_learners_greedy_path():
+    from quadnav.agents import LearnerSettings, QLearner
+
+    for approach in ("standard", "persistent"):
+        settings = LearnerSettings.paper(approach=approach, **dict(TINY_LEARNER))
+        learner = QLearner(settings.make_task(pillars()), settings, seed=1)
+        learner.train()
+        episode = greedy_rollout(learner, 40)
+        np.testing.assert_array_equal(episode.voxel_path, learner.greedy_path(40))
+        assert episode.reached_goal == (tuple(episode.voxel_path[-1]) == learner.task.goal)
+        assert episode.steps == min(len(episode.voxel_path) - 1 + episode.collisions, 40)
+        if approach == "standard":  # its greedy rollout ends at the first collision
+            assert episode.collisions <= 1
+            assert (episode.failure == "collision") == (episode.collisions == 1)
+
+
+def test_same_seed_same_rows(tmp_path):
+    methods = [tiny_learner("persistent"), make_method("dstar-lite")]
+    worlds = bench_worlds(pillars())
+    first = run_bench(worlds, methods, tmp_path / "a", seeds=2).rows
+    second = run_bench(worlds, methods, tmp_path / "b", seeds=2).rows
+    assert [r.outcome() for r in first] == [r.outcome() for r in second]
+    assert [r.seed for r in first] == [0, 1, 0, 1]
+    assert first[0].train_s > 0 and "episodes=4" in first[0].settings
+
+
+# ------------------------------------------------------------------------- resume
+class CountingMethod:
+    def __init__(self, inner):
+        self.inner, self.calls = inner, []
+
+    @property
+    def name(self):
+        return self.inner.name
+
+    def settings(self):
+        return self.inner.settings()
+
+    def run(self, problem, seed):
+        self.calls.append((problem.world.name, seed))
+        return self.inner.run(problem, seed)
+
+
+def test_resume_keeps_finished_rows(tmp_path):
+    worlds = bench_worlds(corridor(), pillars())
+    astar = CountingMethod(make_method("astar"))
+    first = run_bench(worlds, [astar], tmp_path)
+    assert (first.computed, first.kept, len(astar.calls)) == (2, 0, 2)
+    again = CountingMethod(make_method("astar"))
+    dstar = CountingMethod(make_method("dstar-lite"))
+    second = run_bench(worlds, [again, dstar], tmp_path)
+    assert (second.computed, second.kept) == (2, 2)
+    assert again.calls == [] and len(dstar.calls) == 2
+    # Finished rows come back as written, wall-clock columns included.
+    assert [r for r in second.rows if r.method == "astar"] == list(first.rows)
+    assert [r.method for r in read_rows(tmp_path / "results.csv")] == [
+        "astar", "dstar-lite", "astar", "dstar-lite"]
+    # Other settings in the same folder would mix rows that do not compare.
+    with pytest.raises(BenchError, match="other settings"):
+        run_bench(worlds, [make_method("astar")], tmp_path, max_steps=50)
+
+
+@pytest.mark.slow
+def test_process_pool_and_ray_agree(tmp_path):
+    pytest.importorskip("ray")
+    worlds = parse_worlds("random:paper:3")
+    methods = [make_method(m) for m in ("astar", "dstar-lite", "dstar-lite-sphere")]
+    pool = run_bench(worlds, methods, tmp_path / "pool", jobs=2)
+    ray = run_bench(worlds, methods, tmp_path / "ray", jobs=2, engine="ray")
+    serial = run_bench(worlds, methods, tmp_path / "serial")
+    assert [r.outcome() for r in pool.rows] == [r.outcome() for r in ray.rows]
+    assert [r.outcome() for r in pool.rows] == [r.outcome() for r in serial.rows]
+    assert len(pool.rows) == 9 and all(r.success for r in pool.rows)
+    assert set(TIMING_COLUMNS) <= set(pool.rows[0].__dataclass_fields__)
+
+
+# ------------------------------------------------------------------------- worlds
+def test_directory_worlds_family_and_drawn_endpoints(tmp_path):
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    corridor().to_file(folder / "corridor_01.json")
+    document = pillars().to_dict()
+    del document["start"], document["goal"]
+    document["family"] = "columns"
+    import json
+
+    (folder / "rotorpy_style.json").write_text(json.dumps(document))
+    worlds = parse_worlds(str(folder))
+    assert [(w.name, w.family) for w in worlds] == [("corridor_01", "corridor"),
+                                                    ("rotorpy_style", "columns")]
+    drawn = worlds[1].world
+    assert drawn.start != drawn.goal
+    problem = Problem.from_world(drawn, 0.25, 0.2)  # free, connected voxels
+    assert problem.optimal is not None and problem.optimal.num_steps >= 4
+    assert parse_worlds(str(folder))[1].world == drawn  # seeded by the file name
+    given = parse_worlds(str(folder), start=(0.125, 0.125, 0.125), goal=(1.875, 0.875, 0.875))
+    assert given[1].world.start == (0.125, 0.125, 0.125)
+    assert given[0].world.goal == (1.875, 0.875, 0.875)
+
+
+def test_suites_are_deterministic_and_named():
+    a = parse_worlds("random:paper:2,random:medium:1:4")
+    b = parse_worlds("random:paper:2,random:medium:1:4")
+    assert [w.name for w in a] == ["random-paper-0-0", "random-paper-0-1", "random-medium-4-0"]
+    assert [w.world for w in a] == [w.world for w in b]
+    assert {w.family for w in a} == {"random"}
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ("nope:paper:3", "unknown family 'nope'"),
+    ("random:huge:3", "huge"),
+    ("random:paper:0", "N must be an integer >= 1, got 0"),
+    ("random:paper:two", "N must be an integer >= 1, got 'two'"),
+    ("random:paper", "expected FAMILY:SIZE:N"),
+    ("random:paper:2:-3", "SEED must be an integer >= 0"),
+    ("no/such/dir", "neither a directory nor a suite"),
+    ("random:paper:1,random:paper:1", "more than once"),
+])
+def test_bad_suites_are_one_line_exit_2(tmp_path, capsys, spec, message):
+    code = main(["bench", "--worlds", spec, "--output-dir", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("quadnav bench: error: ") and message in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_empty_directory_and_bad_methods_are_errors(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    out = str(tmp_path / "out")
+    for argv, message in [
+        (["--worlds", str(tmp_path / "empty")], "holds no *.json"),
+        (["--worlds", "random:paper:1", "--methods", "astar,teleport"], "unknown method"),
+        (["--worlds", "random:paper:1", "--methods", "astar,astar"], "distinct"),
+        (["--worlds", "random:paper:1", "--methods", "sb3"], "needs --agent"),
+        (["--worlds", "random:paper:1", "--methods", "paper-standard:fancy"], "preset"),
+        (["--worlds", "random:paper:1", "--methods", "dstar-lite:0"], "sensor range"),
+    ]:
+        assert main(["bench", *argv, "--output-dir", out]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err, err
+
+
+@pytest.mark.skipif(importlib.util.find_spec("quadnav.agents.generalist") is not None,
+                    reason="the generalist module exists")
+def test_generalist_missing_is_one_line(tmp_path, capsys):
+    assert main(["bench", "--worlds", "random:paper:1", "--methods", "generalist",
+                 "--output-dir", str(tmp_path)]) == 2
+    assert "quadnav.agents.generalist" in capsys.readouterr().err
+
+
+def test_plugged_agent_through_the_adapter(tmp_path):
+    from quadnav.bench import register_method
+    from quadnav.bench.methods import METHODS
+
+    register_method("straight", lambda option, agent: AgentMethod("straight", StraightAgent(),
+                                                                   description="test"))
+    try:
+        rows = run_bench(bench_worlds(pillars()), [make_method("straight")], tmp_path).rows
+    finally:
+        del METHODS["straight"]
+    # The straight diagonal runs into the central pillar and stays there until the budget.
+    assert rows[0].success == 0 and rows[0].collisions == rows[0].steps - 1  # one move
+    assert rows[0].settings == "test" and rows[0].steps == 500
+
+
+# ------------------------------------------------------------------------- CLI and agents
+def test_cli_writes_results_summary_and_figures(tmp_path, capsys):
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    corridor().to_file(folder / "corridor.json")
+    pillars().to_file(folder / "pillars.json")
+    out = tmp_path / "out"
+    argv = ["bench", "--worlds", str(folder), "--methods", "astar,dstar-lite",
+            "--output-dir", str(out), "--no-progress"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert ("| corridor | astar | full map | 1 | 1 | 100 % | 100 % | 1.000 | 1.000 | 1.000 "
+            in printed)
+    assert "4 rows computed, 0 kept" in printed
+    for name in ("results.csv", "summary.md", "summary.csv", "cost_ratio.png", "success.png",
+                 "gallery.png", "bench.json", "worlds/corridor.json",
+                 "paths/pillars/dstar-lite_s0.json"):
+        assert (out / name).is_file(), name
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    for column in ("world", "family", "method", "seed", "success", "success_strict",
+                   "collisions", "steps", "cost", "optimal_cost", "cost_ratio", "decision_ms",
+                   "wall_s"):
+        assert column in header
+    assert main(argv) == 0
+    assert "0 rows computed, 4 kept" in capsys.readouterr().out
+
+
+def test_sb3_policy_rolls_out_in_the_env(tmp_path):
+    stable_baselines3 = pytest.importorskip("stable_baselines3")
+    from quadnav.envs import QuadnavEnv
+
+    env = QuadnavEnv(pillars(), observation="egocentric", collision="stay")
+    model = stable_baselines3.DQN("MlpPolicy", env, seed=0, learning_starts=0, device="cpu")
+    model.save(tmp_path / "dqn.zip")
+    method = make_method("sb3", agent=str(tmp_path / "dqn.zip"))
+    rows = run_bench(bench_worlds(pillars(), corridor("sealed", gap=False)), [method],
+                     tmp_path / "out", max_steps=50).rows
+    assert [r.method for r in rows] == ["sb3", "sb3"]
+    assert rows[1].success == 0 and rows[0].steps <= 50
+    assert rows[0].settings == "agent=dqn.zip"
+    again = run_bench(bench_worlds(pillars()), [method], tmp_path / "again", max_steps=50).rows
+    assert again[0].outcome() == rows[0].outcome()
+    with pytest.raises(BenchError, match="not a Stable-Baselines3 model"):
+        (tmp_path / "junk.zip").write_bytes(b"not a zip")
+        make_method("sb3", agent=str(tmp_path / "junk.zip"))
+
+
+def test_fly_adds_flight_verdicts(tmp_path):
+    rows = run_bench(bench_worlds(pillars(), corridor("sealed", gap=False)),
+                     [make_method("astar")], tmp_path, fly=True).rows
+    flown, sealed = rows
+    assert flown.flight_success in (0, 1) and flown.flight_time_s > 0
+    assert flown.flight_collided == 0 and flown.flight_min_clearance_m > 0
+    assert sealed.flight_success is None
+    header = (tmp_path / "results.csv").read_text().splitlines()[0]
+    assert "flight_success" in header and "flight_min_clearance_m" in header
+    assert read_rows(tmp_path / "results.csv") == list(rows)

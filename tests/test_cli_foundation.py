@@ -75,11 +75,12 @@ def _unreachable():
 BAD_INPUTS = [
     ("missing file", lambda d: ["plan", str(d / "nope.json")], "world file not found"),
     ("malformed JSON", lambda d: ["plan", _write(d, "{oops")], "not valid JSON"),
-    ("missing key", lambda d: ["plan", _write(d, '{"bounds": {"extents": [0,1,0,1,0,1]}}')],
-     "missing the key 'start'"),
+    ("missing key", lambda d: ["plan", _write(d, '{"blocks": []}')], "missing the key 'bounds'"),
+    ("no start", lambda d: ["plan", _write(d, '{"bounds": {"extents": [0,1,0,1,0,1]}}')],
+     "has no start; give --start X Y Z"),
     ("NaN", lambda d: ["plan", _write(d, _doc(start=[float("nan"), 0, 1]))], "finite"),
-    ("block outside bounds", lambda d: ["plan", _write(d, _doc(
-        blocks=[{"extents": [2.5, 3.5, 0, 1, 0, 1], "color": [1, 0, 0]}]))], "outside the bounds"),
+    ("goal outside bounds", lambda d: ["plan", "fixed", "--goal", "9", "0", "1"],
+     "goal [9.0, 0.0, 1.0] lies outside the bounds"),
     ("start in obstacle", lambda d: ["plan", _write(d, _doc(start=[-1.25, -0.75, 1.0]))],
      "start [-1.25, -0.75, 1.0] m lies inside an obstacle"),
     ("unreachable goal", lambda d: ["plan", _write(d, _unreachable())], "no collision-free path"),

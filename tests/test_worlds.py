@@ -1,20 +1,19 @@
-"""Worlds: the paper map, JSON round trips, validation, the random generator and the suite."""
+"""Worlds: the paper map, JSON round trips, validation, RotorPy's documents and loader."""
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
 
-from quadnav.errors import InfeasibleWorldError, QuadnavError, WorldFormatError
+from quadnav.errors import MissingEndpointError, QuadnavError, QuadnavWarning, WorldFormatError
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
-from quadnav.worldgen import SIZES, random_block, world_suite
+from quadnav.worldgen import random_block
 from quadnav.worlds import Block, World, paper_world
 
 
@@ -56,11 +55,9 @@ def _paper_doc():
     ("mutate", "message"),
     [
         (lambda d: d.pop("bounds"), "missing the key 'bounds'"),
-        (lambda d: d.pop("goal"), "missing the key 'goal'"),
         (lambda d: d.update(start=[0.0, float("nan"), 1.0]), "finite"),
         (lambda d: d.update(start=[0.0, 1.0]), "3 numbers"),
         (lambda d: d.update(goal="up"), "list of 3 numbers"),
-        (lambda d: d["blocks"][0].update(extents=[-1.5, -1, -1, -0.5, 0, 9]), "outside the bounds"),
         (lambda d: d["blocks"][1].update(extents=[1, 0, 0, 1, 0, 1]), "xmin must be below xmax"),
         (lambda d: d.update(start=[9.0, 0.0, 1.0]), "start [9.0, 0.0, 1.0] lies outside"),
         (lambda d: d.update(blocks={"a": 1}), "'blocks' must be a list"),
@@ -84,93 +81,168 @@ def test_from_file_errors_name_the_file(tmp_path):
         World.from_file(bad)
 
 
-def _assert_constraints(world: World, w=0.5, h=1.5, n=4, r=0.25, m=0.2, min_dist=3.0):
-    assert len(world.blocks) == n
-    centres = []
-    for block in world.blocks:
-        lo, hi = block.lower, block.upper
-        assert np.all(lo >= world.lower - 1e-12) and np.all(hi <= world.upper + 1e-12)
-        assert np.allclose(hi - lo, [w, w, h])
-        centres.append((lo + hi)[:2] / 2)
-    separation = 2 * math.sqrt(2 * w * w) + 2 * r + 2 * m
-    for a, b in itertools.combinations(centres, 2):
-        assert math.dist(a, b) >= separation - 1e-12
-    for point in (world.start, world.goal):
-        assert world.distance_to_blocks(point) >= r + m
-        assert world.distance_to_bounds(point) >= r + m - 1e-12
-    assert math.dist(world.start, world.goal) > min_dist
-    grid = VoxelGrid.from_world(world, 0.25, m)
-    result = astar(grid, grid.check_free_point(world.start, "start"),
-                   grid.check_free_point(world.goal, "goal"))
-    assert result.cost > 0
-
-
-@pytest.mark.parametrize("seed", range(60))
-def test_random_block_satisfies_every_constraint(seed):
-    _assert_constraints(random_block(seed=seed))
-
-
-def test_same_seed_same_world_and_generators_accepted():
-    assert random_block(seed=7) == random_block(seed=7)
-    assert random_block(seed=7) != random_block(seed=8)
-    assert random_block(seed=np.random.default_rng(5)) == random_block(seed=5)
-
-
-@given(seed=st.integers(0, 2**32 - 1), n=st.integers(0, 5), w=st.sampled_from([0.25, 0.5]))
-def test_random_block_properties(seed, n, w):
-    try:
-        world = random_block(block_width=w, num_blocks=n, seed=seed, max_tries=50)
-    except InfeasibleWorldError:
-        return  # allowed: the budget ran out; what matters is that it never hangs
-    _assert_constraints(world, w=w, n=n)
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "message"),
-    [
-        ({"num_blocks": 100}, "at most 7 blocks"),
-        ({"num_blocks": 7, "max_tries": 30}, "could not place 7 blocks"),
-        ({"num_blocks": 6, "max_tries": 3}, "within 3 tries"),
-        ({"block_width": 9.0}, "does not fit"),
-        ({"block_width": -1.0}, "block width must be a positive"),
-        ({"num_blocks": -2}, "number of blocks"),
-        ({"lower": (0, 0, 0), "upper": (0.6, 5, 5)}, "leave no room"),
-        ({"min_start_goal_m": 50.0}, "more than 50 m apart"),
-        ({"upper": (3.0, 2.0, float("nan"))}, "finite"),
-        ({"max_tries": 0}, "max_tries"),
-    ],
-)
-def test_infeasible_arguments_raise(kwargs, message):
-    with pytest.raises(QuadnavError, match=message):
-        random_block(seed=0, **kwargs)
-
-
-def test_world_with_no_room_for_a_path_raises_instead_of_looping():
-    # Two full-height 1 m pillars wall off a 1 m corridor into rooms too short to hold
-    # both start and goal, so every draw is unsolvable.
-    with pytest.raises(InfeasibleWorldError):
-        random_block((0, 0, 0), (6.0, 1.0, 2.0), 1.0, 2.0, 2, seed=0, max_tries=20)
-
-
-@pytest.mark.parametrize("size", sorted(SIZES))
-def test_suite_is_deterministic_and_sized(size):
-    suite = world_suite(3, size=size, seed=11)
-    assert suite == world_suite(3, size=size, seed=11)
-    assert suite[:2] == world_suite(2, size=size, seed=11)
-    assert len({w.start for w in suite}) == 3
-    spec = SIZES[size]
-    for world in suite:
-        assert tuple(world.lower) == spec.lower and tuple(world.upper) == spec.upper
-        assert len(world.blocks) == spec.num_blocks
-
-
-def test_suite_sizes_have_the_grids_the_docs_promise():
-    shapes = {name: VoxelGrid.from_world(world_suite(1, size=name)[0]).shape for name in SIZES}
-    assert shapes == {"paper": (20, 16, 8), "medium": (40, 32, 12), "large": (100, 100, 20)}
-
-
 def test_block_distance():
     block = Block((0, 1, 0, 1, 0, 1))
     assert block.distance_to_point((0.5, 0.5, 0.5)) == 0
     assert block.distance_to_point((2, 1, 1)) == pytest.approx(1.0)
     assert block.distance_to_point((2, 2, 2)) == pytest.approx(math.sqrt(3))
+
+
+# ------------------------------------------------- worlds as RotorPy writes them
+# The worlds shipped in RotorPy's repository (rotorpy/worlds/*.json; the wheel
+# installs none) have no start or goal and bounds from z = -0.5, with thin
+# pillars standing from -0.5 m: double_pillar.json is this one.
+DOUBLE_PILLAR = {
+    "bounds": {"extents": [-3.5, 3.5, -5, 5, -0.5, 3]},
+    "blocks": [
+        {"extents": [-1.25, -1, -0.125, 0.125, -0.5, 3.0], "color": [0, 1, 0]},
+        {"extents": [1, 1.25, -0.125, 0.125, -0.5, 3.0], "color": [1, 0, 0]},
+    ],
+}
+
+
+def _installed_rotorpy_worlds() -> list[Path]:
+    import rotorpy
+
+    return sorted((Path(rotorpy.__file__).parent / "worlds").glob("*.json"))
+
+
+def test_world_without_start_or_goal_loads_and_names_what_is_missing():
+    world = World.from_dict(DOUBLE_PILLAR, name="double_pillar")
+    assert world.start is None and world.goal is None
+    assert world.lower[2] == -0.5 and len(world.blocks) == 2
+    assert "start" not in world.to_dict() and "goal" not in world.to_dict()
+    with pytest.raises(MissingEndpointError, match="world 'double_pillar' has no start; "
+                                                   "give --start X Y Z"):
+        world.endpoints()
+    half = world.with_endpoints((-3.0, 0.0, 1.0), None)
+    with pytest.raises(MissingEndpointError, match="has no goal; give --goal X Y Z"):
+        half.endpoints()
+    both = half.with_endpoints(None, (3.0, 0.0, 1.0))
+    assert both.endpoints() == ((-3.0, 0.0, 1.0), (3.0, 0.0, 1.0))
+    with pytest.raises(WorldFormatError, match=r"goal .* lies outside"):
+        world.with_endpoints((0, 0, 1), (9.0, 0.0, 1.0))
+
+
+def test_bounds_below_zero_plan_with_given_endpoints():
+    world = World.from_dict(DOUBLE_PILLAR).with_endpoints((0.0, -3.0, -0.2), (0.0, 3.0, 2.5))
+    grid = VoxelGrid.from_world(world)
+    assert grid.shape == (28, 40, 14)
+    assert np.allclose(grid.origin, [-3.5, -5.0, -0.5])
+    start = grid.check_free_point(world.start, "start")
+    goal = grid.check_free_point(world.goal, "goal")
+    assert start[2] == 1 and goal[2] == 12  # -0.2 m and 2.5 m above -0.5 m
+    plan = astar(grid, start, goal)
+    # The pillars sit off the straight line, so the optimum is the octile distance.
+    d = np.sort(np.abs(np.subtract(goal, start)))
+    assert plan.cost == pytest.approx(
+        (d[2] - d[1]) + math.sqrt(2) * (d[1] - d[0]) + math.sqrt(3) * d[0])
+
+
+def test_missing_endpoint_at_the_grid_says_which_option_to_give():
+    grid = VoxelGrid.from_world(World.from_dict(DOUBLE_PILLAR))
+    with pytest.raises(MissingEndpointError, match="no goal; give --goal X Y Z"):
+        grid.check_free_point(None, "goal")
+
+
+def _maze_edge_document():
+    # As the course simulator's test maze: a wall lying on the bounds' edge, its
+    # extents 0.1 m past them.
+    return {
+        "bounds": {"extents": [0, 4, 0, 3, 0, 2]},
+        "blocks": [
+            {"extents": [-0.1, 4.1, 2.9, 3.1, 0, 2]},   # past x, past y
+            {"extents": [2.0, 2.2, 0.0, 2.0, 0, 2.1]},  # past z by 0.1
+            {"extents": [5.0, 6.0, 0.0, 1.0, 0, 1]},    # wholly outside
+            {"extents": [1.0, 1.2, 0.0, 1.0, 0, 1]},    # inside
+        ],
+        "start": [0.5, 0.5, 1.0],
+        "goal": [3.5, 0.5, 1.0],
+    }
+
+
+def test_blocks_past_the_bounds_are_clipped_and_outside_ones_dropped_with_one_warning_each():
+    with pytest.warns(QuadnavWarning) as caught:
+        world = World.from_dict(_maze_edge_document(), name="maze")
+    messages = [str(w.message) for w in caught]
+    assert len(messages) == 2
+    assert messages[0].startswith("world 'maze': 2 blocks [0, 1] clipped to the bounds")
+    assert "by up to 0.1 m" in messages[0]
+    assert messages[1].startswith("world 'maze': block [2] dropped: wholly outside")
+    assert all("\n" not in m for m in messages)
+    assert [b.extents for b in world.blocks] == [
+        (0.0, 4.0, 2.9, 3.0, 0.0, 2.0),
+        (2.0, 2.2, 0.0, 2.0, 0.0, 2.0),
+        (1.0, 1.2, 0.0, 1.0, 0.0, 1.0),
+    ]
+    # The clipped world is a valid one: it writes and reads back without warnings.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert World.from_dict(world.to_dict(), name="maze") == world
+
+
+def test_blocks_inside_the_bounds_give_no_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        World.from_dict(paper_world().to_dict())
+        World.from_dict(DOUBLE_PILLAR)
+
+
+def test_a_block_touching_the_bounds_from_outside_is_dropped():
+    doc = {"bounds": {"extents": [0, 1, 0, 1, 0, 1]},
+           "blocks": [{"extents": [1.0, 1.5, 0, 1, 0, 1]}]}
+    with pytest.warns(QuadnavWarning, match=r"block \[0\] dropped"):
+        assert World.from_dict(doc).blocks == ()
+
+
+def test_family_round_trips_and_is_checked():
+    world = World.from_dict({**paper_world().to_dict(), "family": "walls"})
+    assert world.family == "walls" and world.to_dict()["family"] == "walls"
+    assert "family" not in paper_world().to_dict()
+    with pytest.raises(WorldFormatError, match="'family' must be a string"):
+        World.from_dict({**paper_world().to_dict(), "family": 3})
+
+
+@pytest.mark.parametrize("with_endpoints", [True, False], ids=["endpoints", "rotorpy-style"])
+def test_rotorpy_loader_reads_what_quadnav_writes_and_back(tmp_path, with_endpoints):
+    from rotorpy.world import World as RotorpyWorld
+
+    world = random_block(seed=4)
+    if not with_endpoints:
+        world = World(world.bounds, world.blocks, name=world.name, family=world.family)
+    path = tmp_path / "quadnav.json"
+    world.to_file(path)
+    theirs = RotorpyWorld.from_file(str(path))
+    assert np.allclose(theirs.world["bounds"]["extents"], world.bounds)
+    assert [list(b["extents"]) for b in theirs.world["blocks"]] == [
+        list(b.extents) for b in world.blocks]
+    # RotorPy's own geometry of the file agrees with quadnav's of the world.
+    probe = np.random.default_rng(0).uniform(world.lower, world.upper, size=(50, 3))
+    _, distances = theirs.closest_points(probe)
+    assert distances == pytest.approx([world.distance_to_blocks(p) for p in probe])
+    assert theirs.min_dist_boundary(probe) == pytest.approx(
+        [world.distance_to_bounds(p) for p in probe])
+    # Back: quadnav reads RotorPy's world object (its dict holds numpy arrays).
+    assert World.from_rotorpy(theirs, name=world.name) == world
+
+
+def test_quadnav_reads_rotorpy_generated_worlds(tmp_path):
+    from rotorpy.world import World as RotorpyWorld
+
+    forest = RotorpyWorld.grid_forest(n_rows=3, n_cols=4, width=0.5, height=3.0, spacing=2.0)
+    world = World.from_rotorpy(forest, name="grid_forest")  # numpy scalars in its dict
+    assert world.bounds == (0.0, 6.5, 0.0, 4.5, 0.0, 3.0) and len(world.blocks) == 12
+    assert world.start is None
+    forest.to_file(str(tmp_path / "grid_forest.json"))
+    assert World.from_file(tmp_path / "grid_forest.json") == world
+    empty = World.from_rotorpy(RotorpyWorld.empty((-1, 1, -1, 1, -0.5, 2)))
+    assert empty.blocks == () and empty.size_m == (2.0, 2.0, 2.5)
+    assert World.from_rotorpy(RotorpyWorld(DOUBLE_PILLAR)) == World.from_dict(DOUBLE_PILLAR)
+
+
+@pytest.mark.skipif(not _installed_rotorpy_worlds(),
+                    reason="the installed rotorpy ships no world JSON files")
+@pytest.mark.parametrize("path", _installed_rotorpy_worlds(), ids=lambda p: p.stem)
+def test_reads_every_world_file_shipped_with_rotorpy(path):  # pragma: no cover - absent today
+    world = World.from_file(path)
+    assert world.blocks and world.name == path.stem

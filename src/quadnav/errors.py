@@ -7,8 +7,10 @@ line and exits with code 2.
 __all__ = [
     "InfeasibleWorldError",
     "InvalidPointError",
+    "MissingEndpointError",
     "NoPathError",
     "QuadnavError",
+    "QuadnavWarning",
     "WorldFormatError",
 ]
 
@@ -31,3 +33,11 @@ class InvalidPointError(QuadnavError, ValueError):
 
 class NoPathError(QuadnavError):
     """No collision-free path connects the start to the goal."""
+
+
+class MissingEndpointError(QuadnavError, ValueError):
+    """A world without a start or goal (RotorPy's worlds have none) met a task that needs it."""
+
+
+class QuadnavWarning(UserWarning):
+    """Input quadnav repaired on its own (a block clipped to the bounds); printed as one line."""

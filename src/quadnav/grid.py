@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadnav.errors import InvalidPointError
+from quadnav.errors import InvalidPointError, MissingEndpointError
 from quadnav.worlds import World
 
 __all__ = [
@@ -172,8 +172,16 @@ class VoxelGrid:
             )
         return t
 
-    def check_free_point(self, point: Sequence[float], what: str) -> tuple[int, int, int]:
-        """Voxel of a metric point, raising :class:`InvalidPointError` as :meth:`check_free`."""
+    def check_free_point(
+        self, point: Sequence[float] | None, what: str
+    ) -> tuple[int, int, int]:
+        """Voxel of a metric point, raising :class:`InvalidPointError` as :meth:`check_free`.
+
+        ``None`` (a world without a start or goal, as RotorPy's) raises
+        :class:`~quadnav.errors.MissingEndpointError` naming the option to give.
+        """
+        if point is None:
+            raise MissingEndpointError(f"the world has no {what}; give --{what} X Y Z")
         idx = self.point_to_index(point)
         shown = np.round(np.asarray(point, dtype=float), 3).tolist()
         if not self.in_bounds(idx):

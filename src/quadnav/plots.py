@@ -77,10 +77,12 @@ def draw_world(
         margin = centres[~inside]
         ax.scatter(*margin.T, s=4, c="0.55", alpha=0.35, depthshade=False,
                    label=f"inflated voxels (margin {grid.margin} m)")
-    ax.scatter(*world.start, s=70, c="tab:green", marker="o", label="start",
-               depthshade=False, edgecolors="k")
-    ax.scatter(*world.goal, s=110, c="gold", marker="*", label="goal",
-               depthshade=False, edgecolors="k")
+    if world.start is not None:  # RotorPy's worlds have no start or goal
+        ax.scatter(*world.start, s=70, c="tab:green", marker="o", label="start",
+                   depthshade=False, edgecolors="k")
+    if world.goal is not None:
+        ax.scatter(*world.goal, s=110, c="gold", marker="*", label="goal",
+                   depthshade=False, edgecolors="k")
     lo, hi = world.lower, world.upper
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])

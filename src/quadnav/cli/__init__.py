@@ -12,10 +12,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
+from typing import TextIO
 
 from quadnav import __version__
-from quadnav.errors import QuadnavError
+from quadnav.errors import QuadnavError, QuadnavWarning
 
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
@@ -26,6 +28,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "reproduce",
     "fly",
     "bench",
+    "generalist",
+    "navigate",
 )
 """Modules of :mod:`quadnav.cli` that register a command, in ``--help`` order."""
 
@@ -55,7 +59,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        code: int = args.handler(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning(args.command)
+            code: int = args.handler(args)
     except QuadnavError as exc:
         print(f"quadnav {args.command}: error: {exc}", file=sys.stderr)
         return 2
@@ -67,6 +73,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"quadnav {args.command}: interrupted", file=sys.stderr)
         return 130
     return code
+
+
+def _one_line_warning(command: str) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints a :class:`QuadnavWarning` as one line."""
+    default = warnings.showwarning
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: TextIO | None = None, line: str | None = None) -> None:
+        if issubclass(category, QuadnavWarning):
+            print(f"quadnav {command}: warning: {message}", file=sys.stderr)
+        else:
+            default(message, category, filename, lineno, file, line)
+
+    return show
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,7 +11,13 @@ from typing import Any
 import numpy as np
 
 from quadnav import __version__
-from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args, finite_float
+from quadnav.cli.options import (
+    add_dataclass_arguments,
+    add_endpoint_options,
+    apply_endpoints,
+    dataclass_from_args,
+    finite_float,
+)
 from quadnav.cli.world import load_world
 from quadnav.errors import QuadnavError
 from quadnav.flight import FlightSettings, fly_path
@@ -55,6 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="obstacle inflation, m (default: the path file's, else 0.2)")
     fly.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_dataclass_arguments(fly, FlightSettings, exclude=("speed_m_s",))
+    add_endpoint_options(fly)
     fly.set_defaults(handler=_fly)
 
 
@@ -68,9 +75,9 @@ def load_path_document(path: str | Path, world: World) -> dict[str, Any]:
         planned_for = World.from_dict(document["world"])
         if planned_for != world:
             raise QuadnavError(
-                f"{str(path)!r} was planned for another world (start {list(planned_for.start)},"
-                f" goal {list(planned_for.goal)}, {len(planned_for.blocks)} blocks) than the "
-                f"one given (start {list(world.start)}, goal {list(world.goal)}, "
+                f"{str(path)!r} was planned for another world (start {planned_for.start},"
+                f" goal {planned_for.goal}, {len(planned_for.blocks)} blocks) than the "
+                f"one given (start {world.start}, goal {world.goal}, "
                 f"{len(world.blocks)} blocks)")
     return document
 
@@ -101,7 +108,7 @@ def _plan_now(planner: str, world: World, grid: VoxelGrid) -> tuple[np.ndarray, 
 
 
 def _fly(args: argparse.Namespace) -> int:
-    world = load_world(args.world)
+    world = apply_endpoints(load_world(args.world), args)
     settings = dataclass_from_args(FlightSettings(speed_m_s=args.speed), args)
     if args.max_frames < 2:
         raise QuadnavError(f"--max-frames must be >= 2, got {args.max_frames}")

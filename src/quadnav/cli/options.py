@@ -12,12 +12,17 @@ import dataclasses
 import math
 import types
 import typing
-from typing import Any, TypeVar, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Any, TypeVar, Union, get_args, get_origin
 
 from quadnav.errors import QuadnavError
 
+if TYPE_CHECKING:
+    from quadnav.worlds import World
+
 __all__ = [
     "add_dataclass_arguments",
+    "add_endpoint_options",
+    "apply_endpoints",
     "dataclass_from_args",
     "finite_float",
     "nonnegative_int",
@@ -56,6 +61,30 @@ def positive_int(text: str) -> int:
 def nonnegative_int(text: str) -> int:
     """argparse type: an integer >= 0."""
     return _int_at_least(text, 0)
+
+
+def add_endpoint_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--start X Y Z`` and ``--goal X Y Z`` (metres), which override the world's."""
+    group = parser.add_argument_group(
+        "endpoints", "start and goal in m; they override the world file's, and are needed "
+                     "for worlds without them (RotorPy's)")
+    for name in ("start", "goal"):
+        group.add_argument(f"--{name}", nargs=3, type=finite_float, default=None,
+                           metavar=("X", "Y", "Z"),
+                           help=f"{name} point, m (default: the world's {name})")
+
+
+def apply_endpoints(world: World, args: argparse.Namespace, *, required: bool = True) -> World:
+    """``world`` with the ``--start`` / ``--goal`` the user gave.
+
+    With ``required`` (the default) a world left without a start or goal raises
+    :class:`~quadnav.errors.MissingEndpointError` ("world 'pillar' has no start;
+    give --start X Y Z"), which the CLI prints as one line with exit code 2.
+    """
+    world = world.with_endpoints(getattr(args, "start", None), getattr(args, "goal", None))
+    if required:
+        world.endpoints()
+    return world
 
 
 def _bool(text: str) -> bool:

@@ -7,7 +7,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 from quadnav import __version__
-from quadnav.cli.options import finite_float, positive_int
+from quadnav.cli.options import (
+    add_endpoint_options,
+    apply_endpoints,
+    finite_float,
+    positive_int,
+)
 from quadnav.cli.world import load_world
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import write_json
@@ -45,11 +50,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                            "the range (default: rays14)")
     plan.add_argument("--sensor-range", type=positive_int, default=PAPER_RAY_RANGE,
                       help="dstar-lite sensor range, voxels (default: 20, the paper's)")
+    add_endpoint_options(plan)
     plan.set_defaults(handler=_plan)
 
 
 def _plan(args: argparse.Namespace) -> int:
-    world = load_world(args.world)
+    world = apply_endpoints(load_world(args.world), args)
     grid = VoxelGrid.from_world(world, args.resolution, args.margin)
     start = grid.check_free_point(world.start, "start")
     goal = grid.check_free_point(world.goal, "goal")

@@ -6,7 +6,13 @@ import argparse
 import math
 import sys
 
-from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args, nonnegative_int
+from quadnav.cli.options import (
+    add_dataclass_arguments,
+    add_endpoint_options,
+    apply_endpoints,
+    dataclass_from_args,
+    nonnegative_int,
+)
 from quadnav.cli.world import load_world
 from quadnav.experiments.runs import RunResult, execute_run, prepare_run
 
@@ -34,6 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="learner preset that the setting options below override (default: paper, "
              "the paper's constants; see LearnerSettings.preset)")
     add_dataclass_arguments(train, LearnerSettings)
+    add_endpoint_options(train)
     train.set_defaults(handler=_train)
 
 
@@ -61,7 +68,7 @@ def summary_lines(result: RunResult) -> list[str]:
 def _train(args: argparse.Namespace) -> int:
     from quadnav.agents import LearnerSettings
 
-    world = load_world(args.world)
+    world = apply_endpoints(load_world(args.world), args)
     settings = dataclass_from_args(LearnerSettings.preset(args.preset), args)
     run = prepare_run(world, settings, args.seed, args.output_dir, preset=args.preset)
     try:

@@ -5,10 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from quadnav.cli.options import finite_float, positive_int
+from quadnav.cli.options import (
+    add_endpoint_options,
+    apply_endpoints,
+    finite_float,
+    positive_int,
+)
 from quadnav.errors import QuadnavError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.worldgen import SIZES, random_block
+from quadnav.worldgen import FAMILIES, SIZES, generate_world, random_block, resolve_size
 from quadnav.worlds import World, paper_world
 
 __all__ = ["load_world", "register"]
@@ -28,21 +33,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sub = world.add_subparsers(dest="world_command", metavar="ACTION")
     sub.required = True
 
-    new = sub.add_parser("new", help="write a world JSON (RotorPy format)")
-    new.add_argument("--kind", choices=["fixed", "random"], default="fixed",
-                     help="the paper's fixed map or a random block map (default: fixed)")
-    new.add_argument("--size", choices=sorted(SIZES), default="paper",
-                     help="size preset of a random world (default: paper, 5x4x2 m)")
+    new = sub.add_parser(
+        "new", help="write a world JSON (RotorPy format)",
+        description="Write a world JSON: the paper's fixed map, or one world of a generator "
+                    "family (seeded; start and goal joined by a path on the 0.25 m grid).")
+    new.add_argument("--kind", choices=["fixed", *FAMILIES], default="fixed",
+                     help="the paper's fixed map or a world family (default: fixed)")
+    new.add_argument("--size", default="paper", metavar="SIZE",
+                     help=f"one of {', '.join(SIZES)} or WxDxH in m, e.g. 12x8x3 "
+                          f"(default: paper, 5x4x2 m)")
     new.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    new.add_argument("--blocks", type=int, default=None, help="number of blocks (size preset)")
-    new.add_argument("--block-width", type=finite_float, default=None, help="block width, m")
-    new.add_argument("--block-height", type=finite_float, default=None, help="block height, m")
-    new.add_argument("--robot-radius", type=finite_float, default=0.25,
-                     help="robot radius, m (default: 0.25)")
-    new.add_argument("--margin", type=finite_float, default=PAPER_MARGIN_M,
-                     help="safety margin, m (default: 0.2)")
     new.add_argument("--max-tries", type=positive_int, default=1000,
                      help="generator budget of tries (default: 1000)")
+    paper = new.add_argument_group("--kind random only (the paper's generator)")
+    paper.add_argument("--blocks", type=int, default=None, help="number of blocks (size preset)")
+    paper.add_argument("--block-width", type=finite_float, default=None, help="block width, m")
+    paper.add_argument("--block-height", type=finite_float, default=None,
+                       help="block height, m")
+    paper.add_argument("--robot-radius", type=finite_float, default=None,
+                       help="robot radius, m (default: 0.25)")
+    paper.add_argument("--margin", type=finite_float, default=None,
+                       help="safety margin, m (default: 0.2)")
     new.add_argument("-o", "--output", required=True, help="output world JSON")
     new.set_defaults(handler=_new)
 
@@ -54,32 +65,44 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="voxel size for --inflated, m (default: 0.25)")
     show.add_argument("--margin", type=finite_float, default=PAPER_MARGIN_M,
                       help="inflation margin for --inflated, m (default: 0.2)")
+    add_endpoint_options(show)
     show.set_defaults(handler=_show)
+
+
+_PAPER_ONLY = ("blocks", "block_width", "block_height", "robot_radius", "margin")
 
 
 def _new(args: argparse.Namespace) -> int:
     if args.kind == "fixed":
         world = paper_world()
-    else:
-        size = SIZES[args.size]
+    elif args.kind == "random" and any(getattr(args, k) is not None for k in _PAPER_ONLY):
+        size = resolve_size(args.size)
         world = random_block(
             size.lower, size.upper,
             size.block_width if args.block_width is None else args.block_width,
             size.block_height if args.block_height is None else args.block_height,
             size.num_blocks if args.blocks is None else args.blocks,
-            args.robot_radius, args.margin,
-            seed=args.seed, max_tries=args.max_tries, name=f"{args.size}-{args.seed}",
+            0.25 if args.robot_radius is None else args.robot_radius,
+            PAPER_MARGIN_M if args.margin is None else args.margin,
+            seed=args.seed, max_tries=args.max_tries, name=f"random-{size.name}-{args.seed}",
         )
+    else:
+        given = [f"--{k.replace('_', '-')}" for k in _PAPER_ONLY if getattr(args, k) is not None]
+        if given:
+            raise QuadnavError(f"{', '.join(given)} apply to --kind random only, "
+                               f"not to --kind {args.kind}")
+        world = generate_world(args.kind, args.size, args.seed, max_tries=args.max_tries)
     world.to_file(args.output)
-    print(f"wrote {args.output}: {len(world.blocks)} blocks in {list(world.size_m)} m, "
-          f"start {list(world.start)}, goal {list(world.goal)}")
+    start, goal = world.endpoints()
+    print(f"wrote {args.output}: {args.kind}, {len(world.blocks)} blocks in "
+          f"{list(world.size_m)} m, start {list(start)}, goal {list(goal)}")
     return 0
 
 
 def _show(args: argparse.Namespace) -> int:
     from quadnav.plots import plot_world, save_figure
 
-    world = load_world(args.world)
+    world = apply_endpoints(load_world(args.world), args, required=False)
     grid = VoxelGrid.from_world(world, args.resolution, args.margin) if args.inflated else None
     output = args.output or f"{Path(args.world).stem}.png"
     save_figure(plot_world(world, grid=grid, show_inflated=args.inflated), output)

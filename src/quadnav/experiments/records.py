@@ -143,10 +143,11 @@ def best_path_document(
     voxels = np.asarray(voxel_path, dtype=np.int64).reshape(-1, 3)
     metric = grid.index_to_point(voxels).astype(float)
     if len(voxels):
-        metric[0] = world.start
-        goal_voxel = grid.point_to_index(world.goal)
+        start, goal = world.endpoints()
+        metric[0] = start
+        goal_voxel = grid.point_to_index(goal)
         if np.array_equal(voxels[-1], goal_voxel):
-            metric[-1] = world.goal
+            metric[-1] = goal
     cost_m = float(np.linalg.norm(np.diff(metric, axis=0), axis=1).sum()) if len(metric) else 0.0
     return {
         "quadnav_version": __version__,

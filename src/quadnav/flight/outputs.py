@@ -117,8 +117,9 @@ def _draw_top_view(ax: Any, world: World, result: FlightResult, *, flown: bool =
             mec="k", mew=0.5, label="waypoints")
     if flown:
         ax.plot(*result.data.position_m[:, :2].T, color="tab:blue", lw=2, label="flown")
-    ax.plot(*world.start[:2], "o", color="tab:green", mec="k", ms=8, label="start")
-    ax.plot(*world.goal[:2], "*", color="gold", mec="k", ms=12, label="goal")
+    start, goal = world.endpoints()
+    ax.plot(*start[:2], "o", color="tab:green", mec="k", ms=8, label="start")
+    ax.plot(*goal[:2], "*", color="gold", mec="k", ms=12, label="goal")
     if flown and result.first_collision_m is not None:
         ax.plot(*result.first_collision_m[:2], "X", color="red", ms=10, label="first collision")
     lo, hi = world.lower, world.upper

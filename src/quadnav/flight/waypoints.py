@@ -194,7 +194,8 @@ def validate_path(grid: VoxelGrid, world: World, path: Any) -> np.ndarray:
             raise InvalidPathError(
                 f"path point {i} {_fmt(p)} m leaves the world bounds {list(world.bounds)}"
             )
-    for label, point, end in (("starts", world.start, 0), ("ends", world.goal, -1)):
+    start, goal = world.endpoints()
+    for label, point, end in (("starts", start, 0), ("ends", goal, -1)):
         here = grid.point_to_index(points[end])
         if np.any(here != grid.point_to_index(point)):
             raise InvalidPathError(
@@ -202,7 +203,7 @@ def validate_path(grid: VoxelGrid, world: World, path: Any) -> np.ndarray:
                 f"{'start' if end == 0 else 'goal'} is {list(point)} m "
                 f"(was it planned for another world?)"
             )
-    points = np.vstack([world.start, points, world.goal])
+    points = np.vstack([start, points, goal])
     distinct = np.ones(len(points), dtype=bool)
     distinct[1:] = np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-9
     points = points[distinct]

@@ -2,8 +2,12 @@
 
 A world document is ``{"bounds": {"extents": [xmin, xmax, ymin, ymax, zmin, zmax]},
 "blocks": [{"extents": [...], "color": [r, g, b]}, ...], "start": [x, y, z],
-"goal": [x, y, z]}`` in metres (SPEC §1), so that files are interchangeable with
-RotorPy's ``World.from_file``.
+"goal": [x, y, z]}`` in metres, so that files are interchangeable with RotorPy's
+``World.from_file``. As in RotorPy, ``start`` and ``goal`` are optional (its own
+worlds have none; commands take ``--start X Y Z --goal X Y Z``), and an optional
+``family`` names the generator of the world. Reading a document is lenient where
+flightsim and RotorPy are: a block that sticks out of the bounds is clipped to
+them and one wholly outside is dropped, each with a :class:`QuadnavWarning`.
 
 >>> world = paper_world()
 >>> world.size_m
@@ -16,13 +20,19 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from quadnav.errors import InfeasibleWorldError, WorldFormatError
+from quadnav.errors import (
+    InfeasibleWorldError,
+    MissingEndpointError,
+    QuadnavWarning,
+    WorldFormatError,
+)
 from quadnav.io import read_json, write_json
 
 __all__ = ["Block", "Extents", "Point", "World", "paper_world"]
@@ -57,12 +67,17 @@ class Block:
 
 @dataclass(frozen=True)
 class World:
-    """A bounded world of box obstacles with a start and a goal (all in metres)."""
+    """A bounded world of box obstacles, with an optional start and goal (all in metres).
+
+    Blocks must lie inside the bounds (:meth:`from_dict` clips those of documents
+    read in the wild); ``start`` and ``goal`` are ``None`` when the document has
+    none (:meth:`endpoints` then names the missing one).
+    """
 
     bounds: Extents
     blocks: tuple[Block, ...] = ()
-    start: Point = (0.0, 0.0, 0.0)
-    goal: Point = (0.0, 0.0, 0.0)
+    start: Point | None = None
+    goal: Point | None = None
     name: str = field(default="world", compare=False)
     family: str | None = None
     """The generator family that made this world (``"walls"``, ...), kept in the JSON."""
@@ -79,6 +94,8 @@ class World:
                     f"{where} extents {list(e)} lie outside the bounds {list(b)}"
                 )
         for label, point in (("start", self.start), ("goal", self.goal)):
+            if point is None:
+                continue
             _check_point(point, label)
             if not self.contains(point):
                 raise WorldFormatError(
@@ -116,34 +133,65 @@ class World:
         p = np.asarray(point, dtype=float)
         return float(np.min(np.minimum(p - self.lower, self.upper - p)))
 
-    def with_endpoints(self, start: Sequence[float], goal: Sequence[float]) -> World:
-        """A copy with another start and goal."""
-        return replace(self, start=_as_point(start), goal=_as_point(goal))
+    def with_endpoints(
+        self, start: Sequence[float] | None, goal: Sequence[float] | None
+    ) -> World:
+        """A copy with another start and goal (``None`` keeps the world's own)."""
+        return replace(
+            self,
+            start=self.start if start is None else _as_point(start, "start"),
+            goal=self.goal if goal is None else _as_point(goal, "goal"),
+        )
+
+    def endpoints(self) -> tuple[Point, Point]:
+        """``(start, goal)``, raising :class:`MissingEndpointError` if either is missing.
+
+        >>> World((0, 1, 0, 1, 0, 1)).endpoints()
+        Traceback (most recent call last):
+        ...
+        quadnav.errors.MissingEndpointError: world 'world' has no start; give --start X Y Z
+        """
+        for label, point in (("start", self.start), ("goal", self.goal)):
+            if point is None:
+                raise MissingEndpointError(
+                    f"world {self.name!r} has no {label}; give --{label} X Y Z"
+                )
+        assert self.start is not None and self.goal is not None
+        return self.start, self.goal
 
     # ---------------------------------------------------------------- JSON I/O
     def to_dict(self) -> dict[str, Any]:
         """The flightsim / RotorPy document of this world."""
-        return {
+        document: dict[str, Any] = {
             "bounds": {"extents": list(self.bounds)},
             "blocks": [
                 {"extents": list(b.extents), "color": list(b.color)} for b in self.blocks
             ],
-            "start": list(self.start),
-            "goal": list(self.goal),
-            **({} if self.family is None else {"family": self.family}),
         }
+        for key, value in (("start", self.start), ("goal", self.goal)):
+            if value is not None:
+                document[key] = list(value)
+        if self.family is not None:
+            document["family"] = self.family
+        return document
 
     @classmethod
     def from_dict(cls, data: Any, name: str = "world") -> World:
-        """Build a world from a flightsim document, raising :class:`WorldFormatError`."""
+        """Build a world from a flightsim / RotorPy document (lists or numpy arrays).
+
+        Raises :class:`WorldFormatError` on a malformed document. Blocks past the
+        bounds are clipped to them, blocks wholly outside dropped, with one
+        :class:`QuadnavWarning` each for the clipped and the dropped ones.
+        """
         if not isinstance(data, dict):
             raise WorldFormatError(f"a world must be a JSON object, got {type(data).__name__}")
-        for key in ("bounds", "start", "goal"):
-            if key not in data:
-                raise WorldFormatError(f"world is missing the key {key!r}")
+        if "bounds" not in data:
+            raise WorldFormatError("world is missing the key 'bounds'")
         bounds = data["bounds"]
         if not isinstance(bounds, dict) or "extents" not in bounds:
             raise WorldFormatError("world 'bounds' must be an object with key 'extents'")
+        box = _as_extents(bounds["extents"], "bounds")
+        _check_extents(box, "bounds")
         blocks_data = data.get("blocks", [])
         if not isinstance(blocks_data, list):
             raise WorldFormatError("world 'blocks' must be a list")
@@ -161,14 +209,22 @@ class World:
         family = data.get("family")
         if family is not None and not isinstance(family, str):
             raise WorldFormatError(f"world 'family' must be a string, got {family!r}")
+        for index, block in enumerate(blocks):
+            _check_extents(block.extents, f"block {index}")
         return cls(
-            bounds=_as_extents(bounds["extents"], "bounds"),
-            blocks=tuple(blocks),
-            start=_as_point(data["start"], "start"),
-            goal=_as_point(data["goal"], "goal"),
+            bounds=box,
+            blocks=_clip_to_bounds(box, blocks, name),
+            start=None if data.get("start") is None else _as_point(data["start"], "start"),
+            goal=None if data.get("goal") is None else _as_point(data["goal"], "goal"),
             name=name,
             family=family,
         )
+
+    @classmethod
+    def from_rotorpy(cls, world: Any, name: str = "world") -> World:
+        """A world from a ``rotorpy.world.World`` (its ``world`` dict) or such a dict."""
+        data = getattr(world, "world", world)
+        return cls.from_dict(data, name=name)
 
     @classmethod
     def from_file(cls, path: str | os.PathLike[str]) -> World:
@@ -199,6 +255,36 @@ def paper_world() -> World:
         goal=(2.0, 0.0, 1.5),
         name="paper",
     )
+
+
+def _clip_to_bounds(bounds: Extents, blocks: Sequence[Block], name: str) -> tuple[Block, ...]:
+    """``blocks`` clipped to ``bounds``; those left with no volume are dropped. One
+    :class:`QuadnavWarning` names the clipped blocks, one the dropped."""
+    lo, hi = np.array(bounds[0::2]), np.array(bounds[1::2])
+    kept: list[Block] = []
+    clipped: list[int] = []
+    dropped: list[int] = []
+    overhang = 0.0
+    for index, block in enumerate(blocks):
+        low, high = np.maximum(block.lower, lo), np.minimum(block.upper, hi)
+        if np.any(low >= high):
+            dropped.append(index)
+            continue
+        if np.array_equal(low, block.lower) and np.array_equal(high, block.upper):
+            kept.append(block)
+            continue
+        clipped.append(index)
+        overhang = max(overhang, float(np.max(np.maximum(lo - block.lower, block.upper - hi))))
+        extents = _as_extents([low[0], high[0], low[1], high[1], low[2], high[2]], "block")
+        kept.append(replace(block, extents=extents))
+    for indices, what in ((clipped, f"clipped to the bounds {list(bounds)} (by up to "
+                                     f"{overhang:.3g} m)"),
+                          (dropped, f"dropped: wholly outside the bounds {list(bounds)}")):
+        if indices:
+            noun = "block" if len(indices) == 1 else f"{len(indices)} blocks"
+            warnings.warn(f"world {name!r}: {noun} {indices} {what}", QuadnavWarning,
+                          stacklevel=3)
+    return tuple(kept)
 
 
 # ------------------------------------------------------------------ validation

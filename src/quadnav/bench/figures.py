@@ -92,24 +92,41 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
 def gallery_figure(worlds: Sequence[tuple[str, World]],
                    paths: Mapping[str, Mapping[str, np.ndarray]],
                    methods: Sequence[str], columns: int = 3) -> Figure:
-    """One 3D panel per world with every method's path (m); ``paths[world][method]``."""
+    """One 3D panel per world with every method's path (m); ``paths[world][method]``.
+
+    Paths often coincide (every full-map planner finds the optimum), so each
+    method gets its own width and dash: the first drawn widest, later ones
+    thinner on top of it.
+    """
+    from matplotlib.lines import Line2D
+
     count = max(len(worlds), 1)
     cols = min(columns, count)
     nrows = math.ceil(count / cols)
-    fig, _ = new_figure(figsize=(5.2 * cols, 4.4 * nrows))
+    fig, _ = new_figure(figsize=(5.0 * cols, 4.3 * nrows + 0.6))
     fig.clf()
+    dashes = ["-", "--", "-.", ":"]
+
+    def style(method: str) -> dict[str, object]:
+        i = methods.index(method)
+        return {"color": _color(methods, method), "ls": dashes[i % len(dashes)],
+                "lw": max(4.0 - 0.8 * i, 1.2)}
+
     for index, (label, world) in enumerate(worlds):
         ax = fig.add_subplot(nrows, cols, index + 1, projection="3d")
-        draw_world(ax, world, block_alpha=0.18)
+        draw_world(ax, world, block_alpha=0.15)
         for method in methods:
             path = paths.get(label, {}).get(method)
-            if path is None or len(path) == 0:
-                continue
-            ax.plot(*np.asarray(path).T, "-", color=_color(methods, method), lw=1.8,
-                    label=method)
+            if path is not None and len(path):
+                ax.plot(*np.asarray(path).T, **style(method))
         ax.set_title(label, fontsize=9)
-        ax.view_init(elev=50, azim=-70)
-        ax.legend(loc="upper left", fontsize=6)
-    fig.suptitle("Travelled paths (seed 0)")
-    fig.tight_layout()
+        ax.locator_params(axis="z", nbins=3)
+        ax.view_init(elev=55, azim=-65)
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+    handles = [Line2D([], [], **style(m)) for m in methods]  # type: ignore[arg-type]
+    fig.suptitle("Travelled paths, seed 0 (green dot: start, star: goal)", y=0.995)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.legend(handles, list(methods), loc="upper center", bbox_to_anchor=(0.5, 0.965),
+               ncols=min(len(methods), 6), fontsize=9, frameon=False)
     return fig

@@ -90,8 +90,10 @@ def _ms(value: float) -> str:
 def summary_markdown(summaries: Sequence[MethodSummary]) -> str:
     """The summary table in Markdown, with a note on each column."""
     flight = any(not math.isnan(s.flight_success) for s in summaries)
+    train = any(s.train_s_mean > 0 for s in summaries)
     head = ("| family | method | settings | worlds | rows | success | strict success "
             "| cost ratio mean | median | worst | collisions / episode | decision (ms) "
+            + ("| training (s) " if train else "")
             + ("| clean flights " if flight else "") + "|")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for s in summaries:
@@ -100,13 +102,16 @@ def summary_markdown(summaries: Sequence[MethodSummary]) -> str:
             f"| {_pct(s.success)} | {_pct(s.success_strict)} | {_num(s.cost_ratio_mean, 3)} "
             f"| {_num(s.cost_ratio_median, 3)} | {_num(s.cost_ratio_worst, 3)} "
             f"| {_num(s.collisions_per_episode, 2)} | {_ms(s.decision_ms_mean)} "
+            + (f"| {_num(s.train_s_mean, 1)} " if train else "")
             + (f"| {_pct(s.flight_success)} " if flight else "") + "|")
     lines += [
         "",
         "success: goal reached within the step budget; strict: with no collision. Cost "
         "ratio: travelled length ÷ the A* optimum, over successful rows. Decision: time "
         "choosing moves per step (a full-map planner's one search over its steps; a "
-        "learner's training is not included).",
+        "learner's training on the world is the training column)."
+        + (" Clean flights: RotorPy flights with no collision that stop at the goal, "
+           "per row." if flight else ""),
     ]
     return "\n".join(lines) + "\n"
 

@@ -10,7 +10,7 @@ import torch
 
 from quadnav.agents import EpisodeRecord, LearnerSettings, QLearner, warmup_rows
 from quadnav.errors import QuadnavError
-from quadnav.navigation import NavigationTask
+from quadnav.navigation import NavigationSettings, NavigationTask
 from quadnav.worlds import World, paper_world
 
 QUICK = LearnerSettings.paper(max_steps=80, max_epochs=15)
@@ -184,7 +184,8 @@ def test_settings_and_task_are_checked() -> None:
     with pytest.raises(QuadnavError, match="unknown learner setting"):
         LearnerSettings.paper(gama=0.5)
     with pytest.raises(QuadnavError, match="does not match"):
-        QLearner(NavigationTask.from_world(paper_world(), rho=50.0), LearnerSettings.paper())
+        QLearner(NavigationTask.from_world(paper_world(), NavigationSettings(rho=50.0)),
+                 LearnerSettings.paper())
     with pytest.raises(QuadnavError, match="episodes"):
         learner().train(-2)
 

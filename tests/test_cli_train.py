@@ -33,7 +33,8 @@ def test_train_smoke(tmp_path, capsys) -> None:
     settings = json.loads((folder / "settings.json").read_text())
     assert settings["settings"]["max_epochs"] == 5 and settings["settings"]["episodes"] == 4
     assert settings["seed"] == 1 and settings["versions"]["quadnav"]
-    assert settings["preset"] == "no-null" and settings["settings"]["include_null_action"] is False
+    assert settings["preset"] == "no-null"
+    assert settings["settings"]["navigation"]["include_null_action"] is False
     assert len(read_episodes_csv(folder / "episodes.csv")) == 4
     with (folder / "epochs.csv").open() as handle:
         assert next(csv.reader(handle)) == ["epoch", "episode", "loss"]

@@ -93,7 +93,22 @@ def test_returned_batches_are_fresh_arrays() -> None:
     obs2, _, _, _, info2 = envs.step(np.array([22, 22]))
     assert not np.shares_memory(obs, obs2)
     assert not np.shares_memory(info["action_mask"], info2["action_mask"])
-    assert not np.shares_memory(obs2, envs.table.obs)
+    assert not np.shares_memory(obs2, envs._obs.obs)
+
+
+def test_info_keys_come_with_gymnasiums_masks() -> None:
+    envs = QuadnavVectorEnv(3)
+    _, info = envs.reset(seed=0)
+    for key in ("action_mask", "collided", "is_success"):
+        assert info[f"_{key}"].tolist() == [True, True, True]
+    np.testing.assert_array_equal(envs.action_masks(), info["action_mask"].astype(bool))
+
+
+def test_reset_options_move_every_robot() -> None:
+    envs = QuadnavVectorEnv(2)
+    grid = envs.task.grid
+    obs, _ = envs.reset(seed=0, options={"start": grid.index_to_point((4, 2, 2))})
+    assert obs[:, :3].tolist() == [[4.0, 2.0, 2.0]] * 2
 
 
 def test_batched_bad_input() -> None:

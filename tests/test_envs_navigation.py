@@ -24,15 +24,36 @@ def free_voxels(task: NavigationTask) -> np.ndarray:
     return np.argwhere(~task.grid.occupied)
 
 
+def reference_step(task: NavigationTask, index, action: int) -> tuple:
+    """The rules as docs/design.md states them, written out independently of the table."""
+    here = np.asarray(index)
+    target = here + ACTIONS[action]
+    s = task.settings
+    if not task.grid.is_free(target):
+        return tuple(int(c) for c in here), True, False, s.collision_reward
+    there = tuple(int(c) for c in target)
+    if there == task.goal:
+        return there, False, True, s.goal_reward
+    goal = np.asarray(task.goal, dtype=float)
+    d_c = float(np.sqrt(np.sum((here - goal) ** 2)))
+    d_n = float(np.sqrt(np.sum((target - goal) ** 2)))
+    return there, False, False, (0.0 if d_c == 0 else s.rho * (d_c - d_n) / d_c)
+
+
+def start_at(env: QuadnavEnv, index) -> tuple:
+    """Reset ``env`` with the robot at voxel ``index`` (through the public options)."""
+    point = env.task.grid.index_to_point(index)
+    return env.reset(seed=0, options={"start": tuple(point), "goal": env.task.world.goal})
+
+
 def test_paper_observation_is_navigation_task_observe_at_every_voxel() -> None:
     env = QuadnavEnv()
     env.reset(seed=0)
-    table, task = env._table, env.task
-    assert table is not None
-    table.fill_all()
-    for index in free_voxels(task):
-        np.testing.assert_array_equal(table.obs[table.flat(index)], task.observe(index))
-        assert env.observation_space.contains(table.obs[table.flat(index)])
+    task = env.task
+    for index in free_voxels(task)[::7]:
+        obs, _ = start_at(env, index)
+        np.testing.assert_array_equal(obs, env.task.observe(index))
+        assert env.observation_space.contains(obs)
 
 
 def test_egocentric_observation_by_hand() -> None:
@@ -45,41 +66,36 @@ def test_egocentric_observation_by_hand() -> None:
     assert env.observation_space.contains(obs)
 
 
-def test_every_transition_matches_navigation_task_step() -> None:
-    env = QuadnavEnv(collision="stay")
+@pytest.mark.parametrize("collision", ["end", "stay"])
+def test_every_env_step_follows_the_written_rules(collision: str) -> None:
+    env = QuadnavEnv(collision=collision)
+    env.reset(seed=0)
     task = env.task
     for index in free_voxels(task)[::13]:
         for action in range(27):
-            env.reset(seed=0)
-            env._flat = env._tables().flat(index)
-            env._tables().fill(env._flat)
-            obs, reward, terminated, _, info = env.step(action)
-            outcome = task.step(index, action)
-            assert tuple(obs[:3].astype(int)) == outcome.next_index
-            assert info["collided"] == outcome.collided
-            assert terminated == outcome.reached_goal
-            if outcome.collided:
-                assert reward == -100.0
-            elif outcome.reached_goal:
-                assert reward == 100.0
-            else:
-                assert reward == pytest.approx(outcome.reward, abs=1e-12)
+            start_at(env, index)
+            obs, reward, terminated, truncated, info = env.step(action)
+            there, collided, reached, expected = reference_step(env.task, index, action)
+            assert tuple(obs[:3].astype(int)) == there
+            assert (info["collided"], info["is_success"]) == (collided, reached)
+            assert terminated == (reached or (collided and collision == "end"))
+            assert not truncated
+            assert reward == pytest.approx(expected, abs=1e-12)
 
 
-def test_the_table_holds_navigation_task_step_for_every_free_voxel_and_action() -> None:
-    env = QuadnavEnv()
-    env.reset(seed=0)
-    table, task = env._tables(), env.task
+def test_the_table_holds_the_written_rules_for_every_free_voxel_and_action() -> None:
+    task = NavigationTask.from_world(paper_world())
+    table = task.table
     table.fill_all()
     for index in free_voxels(task):
         v = table.flat(index)
         for a in range(27):
-            outcome = task.step(index, a)
-            assert table.index(int(table.next[v, a])) == outcome.next_index
-            assert (table.collided[v, a], table.reached[v, a]) == (
-                outcome.collided, outcome.reached_goal
-            )
-            assert table.reward[v, a] == pytest.approx(outcome.reward, abs=1e-12)
+            there, collided, reached, reward = reference_step(task, index, a)
+            assert table.index(int(table.next[v, a])) == there
+            assert (table.collided[v, a], table.reached[v, a]) == (collided, reached)
+            assert table.terminal[v, a] == (reached or collided)
+            assert table.reward[v, a] == pytest.approx(reward, abs=1e-12)
+            assert task.step(index, a).reward == table.reward[v, a]
 
 
 def test_following_the_astar_path_reaches_the_goal_with_the_goal_reward() -> None:
@@ -93,7 +109,7 @@ def test_following_the_astar_path_reaches_the_goal_with_the_goal_reward() -> Non
         obs, reward, terminated, truncated, info = env.step(ACTION_OF_OFFSET[offset])
         total += float(reward)
         if tuple(there) != task.goal:
-            expected += task.step(here, ACTION_OF_OFFSET[offset]).reward
+            expected += reference_step(task, here, ACTION_OF_OFFSET[offset])[3]
         assert not truncated and info["collided"] is False
     assert terminated and info["is_success"] and float(reward) == 100.0
     assert total == pytest.approx(expected, abs=1e-9)
@@ -136,17 +152,18 @@ def test_persistent_collision_stays_and_masks_the_action_until_the_robot_moves()
 def test_sensed_mask_is_exactly_the_rays_that_read_one_and_is_sound() -> None:
     env = QuadnavEnv()
     env.reset(seed=0)
-    table, task = env._tables(), env.task
-    table.fill_all()
-    for index in free_voxels(task):
-        mask = table.sensed_mask[table.flat(index)]
-        readings = task.sensor.read(index)
+    task = env.task
+    for index in free_voxels(task)[::5]:
+        _, info = start_at(env, index)
+        mask = info["action_mask"]
+        np.testing.assert_array_equal(env.action_masks(), mask.astype(bool))
+        readings = env.task.sensor.read(index)
         for a, offset in enumerate(ACTIONS):
             rays = np.flatnonzero(np.all(RAY_DIRECTIONS == offset, axis=1))
             known_blocked = rays.size == 1 and readings[rays[0]] == 1
             assert mask[a] == (0 if known_blocked else 1)
             if mask[a] == 0:
-                assert task.step(index, a).collided
+                assert reference_step(env.task, index, a)[1]
 
 
 def test_truncation_at_max_steps() -> None:
@@ -201,8 +218,50 @@ def test_bad_arguments_name_the_value() -> None:
         QuadnavEnv(render_mode="human")
     with pytest.raises(gymnasium.error.ResetNeeded):
         QuadnavEnv("random").step(0)
-    with pytest.raises(EnvArgumentError, match="options"):
-        QuadnavEnv().reset(options={"start": (0, 0, 0)})
+    with pytest.raises(EnvArgumentError, match="reset option"):
+        QuadnavEnv().reset(options={"begin": (0, 0, 0)})
+    with pytest.raises(EnvArgumentError, match="3 finite numbers"):
+        QuadnavEnv().reset(options={"start": (0, 0)})
+    with pytest.raises(EnvArgumentError, match="unknown env argument"):
+        QuadnavEnv(rhoo=3)
+    env = QuadnavEnv()
+    env.reset(seed=0)
+    for bad in (3.7, "22", True, np.float64(2.0), None, np.array([1, 2])):
+        with pytest.raises(EnvArgumentError, match="action must be an integer"):
+            env.step(bad)
+    assert env.step(np.int64(22))[0][:3].tolist() == [3.0, 2.0, 2.0]
+    assert env.step(np.array(22))[0][:3].tolist() == [4.0, 2.0, 2.0]
+
+
+def test_a_finished_episode_refuses_steps_until_reset() -> None:
+    env = QuadnavEnv()
+    env.reset(seed=0)
+    assert env.step(26)[2]  # collides: the standard episode ends
+    with pytest.raises(EnvArgumentError, match="reset"):
+        env.step(22)
+    obs, _ = env.reset()
+    assert obs[:3].tolist() == [2.0, 2.0, 2.0]
+
+
+def test_reset_options_choose_start_goal_and_world() -> None:
+    env = QuadnavEnv()
+    grid = env.task.grid
+    start, goal = grid.index_to_point((4, 2, 2)), grid.index_to_point((3, 2, 2))
+    obs, _ = env.reset(seed=0, options={"start": start, "goal": goal})
+    assert obs[:3].tolist() == [4.0, 2.0, 2.0] and obs[17:].tolist() == [3.0, 2.0, 2.0]
+    obs, _ = env.reset()  # options hold for one episode: the world's own start is back
+    assert obs[:3].tolist() == [2.0, 2.0, 2.0] and obs[17:].tolist() == [16.0, 8.0, 6.0]
+    tiny = World(bounds=(0, 5, 0, 4, 0, 2), blocks=(), start=(0.1, 0.1, 0.1),
+                 goal=(4.9, 3.9, 1.9))
+    obs, _ = env.reset(options={"world": tiny})
+    assert obs[:3].tolist() == [0.0, 0.0, 0.0] and env.task.world is tiny
+    other = World(bounds=(0, 2, 0, 1, 0, 1), blocks=(), start=(0.1, 0.1, 0.1),
+                  goal=(1.9, 0.9, 0.9))
+    with pytest.raises(EnvArgumentError, match="paper observation"):
+        env.reset(options={"world": other})
+    ego = QuadnavEnv(observation="egocentric")
+    obs, _ = ego.reset(options={"world": other})
+    assert ego.observation_space.contains(obs)
 
 
 def test_world_from_a_file_and_from_a_world_object(tmp_path) -> None:

@@ -1,4 +1,4 @@
-"""Registered ids: gymnasium.make works, check_env is clean, import quadnav registers them."""
+"""Registered ids: gymnasium.make works, check_env is clean, import quadnav.envs registers them."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import quadnav  # noqa: F401  (registers the ids)
 from quadnav.envs import ENV_IDS, QuadnavEnv, QuadnavVectorEnv
 
 IDS = sorted(ENV_IDS)
@@ -74,9 +73,9 @@ def test_random_ids_fall_back_to_a_sync_vector_env() -> None:
     assert not np.array_equal(obs[0], obs[1])  # two seeds, two worlds
 
 
-def test_import_quadnav_registers_the_ids_without_torch_or_matplotlib() -> None:
+def test_importing_quadnav_envs_registers_the_ids_without_torch_or_matplotlib() -> None:
     code = (
-        "import sys, quadnav, gymnasium\n"
+        "import sys, quadnav.envs, gymnasium\n"
         "env = gymnasium.make('quadnav/PaperMap-v0')\n"
         "print(sorted(m for m in ('torch', 'matplotlib', 'quadnav.envs.navigation_env')"
         " if m in sys.modules))\n"
@@ -85,8 +84,49 @@ def test_import_quadnav_registers_the_ids_without_torch_or_matplotlib() -> None:
     # make() loads the env class (it is the entry point), never torch or matplotlib.
     assert out.stdout.strip() == "['quadnav.envs.navigation_env']"
     bare = subprocess.run(
-        [sys.executable, "-c", "import sys, quadnav; print('quadnav.envs.navigation_env' in "
-         "sys.modules, 'quadnav/PaperMap-v0' in sys.modules['gymnasium'].registry)"],
+        [sys.executable, "-c", "import sys, quadnav.envs; print('quadnav.envs.navigation_env' "
+         "in sys.modules, 'quadnav/PaperMap-v0' in sys.modules['gymnasium'].registry)"],
         capture_output=True, text=True, check=True,
     )
     assert bare.stdout.strip() == "False True"
+
+
+def test_import_quadnav_and_its_worlds_load_no_gymnasium() -> None:
+    code = "import sys, quadnav, quadnav.worlds; print('gymnasium' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_the_module_prefix_form_registers_by_itself() -> None:
+    code = ("import gymnasium; env = gymnasium.make('quadnav.envs:quadnav/PaperMap-v0'); "
+            "print(env.spec.max_episode_steps)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "500"
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_spec_carries_the_papers_step_budget(env_id: str) -> None:
+    env = gymnasium.make(env_id)
+    assert env.spec is not None and env.spec.max_episode_steps == 500
+    env.reset(seed=0)
+    null = 13
+    steps, truncated = 0, False
+    if ENV_IDS[env_id]["collision"] == "stay" or env_id == "quadnav/PaperMap-v0":
+        while not truncated:
+            truncated = env.step(null)[3]
+            steps += 1
+        assert steps == 500
+    longer = gymnasium.make(env_id, max_episode_steps=700)
+    assert longer.spec is not None and longer.spec.max_episode_steps == 700
+
+
+def test_make_vec_takes_the_spec_budget_and_wrappers_in_sync_mode() -> None:
+    envs = gymnasium.make_vec("quadnav/PaperMap-v0", num_envs=2)
+    assert envs.unwrapped.settings.max_steps == 500
+    wrapped = gymnasium.make_vec("quadnav/PaperMap-v0", num_envs=2, vectorization_mode="sync",
+                                 wrappers=[gymnasium.wrappers.RecordEpisodeStatistics])
+    obs, _ = wrapped.reset(seed=0)
+    assert obs.shape == (2, 20)
+    for _ in range(3):
+        obs, *_ = wrapped.step(np.array([22, 22]))
+    assert obs[:, 0].tolist() == [5.0, 5.0]

@@ -1,5 +1,8 @@
 """quadnav: quadrotor navigation in unknown 3D environments with limited perception.
 
+``import quadnav.envs`` registers the Gymnasium ids (``quadnav/PaperMap-v0`` and
+the others); ``import quadnav`` itself loads neither Gymnasium nor torch.
+
 The pipeline, one module per stage: :mod:`quadnav.worlds` → :mod:`quadnav.grid` →
 :mod:`quadnav.sensing` → :mod:`quadnav.planners` → :mod:`quadnav.envs` →
 :mod:`quadnav.agents` → :mod:`quadnav.experiments`, with :mod:`quadnav.flight`,
@@ -8,7 +11,6 @@ The pipeline, one module per stage: :mod:`quadnav.worlds` → :mod:`quadnav.grid
 
 from importlib.metadata import PackageNotFoundError, version
 
-import quadnav.envs  # noqa: F401  (registers the Gymnasium ids; the env classes load lazily)
 from quadnav.errors import (
     InfeasibleWorldError,
     InvalidPointError,

@@ -1,12 +1,15 @@
-"""The paper's Q-learner (Algorithm 1, SPEC §5): one learner, two collision policies.
+"""The paper's Q-learner (its Algorithm 1, docs/design.md "The learner"): one learner,
+two collision rules.
 
-Each decision evaluates the 27 action values of the current state in one
-batched forward pass (cached per voxel while the weights are fixed, i.e. for
-the whole episode), picks an ε-greedy action, moves, and stores the target
+Episodes run through :class:`~quadnav.navigation.NavigationEpisode`, the same rules the
+envs step through; this module keeps only the algorithm. Each decision evaluates the 27
+action values of the current state in one batched forward pass (cached per voxel while
+the weights are fixed, i.e. for the whole episode), picks an ε-greedy action, moves, and
+stores the target
 
-* goal reached: ``goal_value`` (100, terminal);
-* collision: ``Q + α (collision_reward + γ · collision_next_value − Q)``
-  (= 0.7 Q − 57 with the paper's constants);
+* goal reached: the move's reward (``goal_reward``, 100: terminal);
+* collision: ``Q + α (r + γ · collision_next_value − Q)`` with ``r`` the
+  collision reward (= 0.7 Q − 57 with the paper's constants);
 * otherwise: ``Q + α (r + γ max_b Q(y, b) − Q)`` with ``r = ρ (Dc − Dn) / Dc``;
 
 in the deduplicated training set. After the episode the network is fitted on
@@ -16,14 +19,14 @@ the whole set (:mod:`quadnav.agents.fit`).
 ``approach="persistent"`` keeps the robot where it is, bans the colliding action
 at that voxel until the robot next moves, and goes on until the goal or the step
 limit. ``max_b Q(y, b)`` is taken over the whole action set in both modes, as in
-the original code (SPEC §7): bans only apply at the voxel where the collision
+the original code (docs/design.md, "Departures"): bans only apply at the voxel where the collision
 happened and are lifted when the robot moves, so at the next state ``y`` of a
 move nothing is banned yet; the colliding actions' values are pushed down by
 their stored −100-ish targets instead. The null move (when allowed) is a move
 that does not change the voxel: reward 0, bans kept.
 
 Success means reaching the goal; the path length is the length of the path
-actually flown, in voxels (SPEC §7).
+actually flown, in voxels.
 
 >>> from quadnav.worlds import paper_world
 >>> settings = LearnerSettings.paper(max_steps=20, max_epochs=5)
@@ -53,9 +56,9 @@ from quadnav.agents.settings import LearnerSettings
 from quadnav.agents.training_set import TrainingSet
 from quadnav.agents.warmup import ORIGINAL_EXTRA_COPIES, ORIGINAL_EXTRA_LABEL, warmup_rows
 from quadnav.errors import QuadnavError
-from quadnav.grid import ACTION_COSTS, ACTIONS, IndexLike, action_set
+from quadnav.grid import ACTIONS, IndexLike
 from quadnav.io import atomic_path
-from quadnav.navigation import NavigationTask, StepOutcome
+from quadnav.navigation import NavigationEpisode, NavigationTask, Transition
 
 __all__ = ["CHECKPOINT_VERSION", "EpisodeRecord", "QLearner"]
 
@@ -112,13 +115,13 @@ def _seed_sequence(seed: int | np.random.Generator) -> np.random.SeedSequence:
 
 
 class QLearner:
-    """Q-learning with a neural network on one navigation task (SPEC §5).
+    """Q-learning with a neural network on one navigation task.
 
     Parameters
     ----------
     task
-        The problem; it must have been built with ``settings``' resolution,
-        margin, ray range and ρ (use :meth:`LearnerSettings.make_task`).
+        The problem; it must have been built with ``settings.navigation``
+        (use :meth:`LearnerSettings.make_task`).
     settings
         Every constant; :meth:`LearnerSettings.paper` is the paper's.
     seed
@@ -143,7 +146,7 @@ class QLearner:
         self.training_set = TrainingSet(INPUT_SIZE)
         self._cache = StateActionCache(task, self.network)
         self._allowed = np.zeros(len(ACTIONS), dtype=bool)
-        self._allowed[action_set(settings.include_null_action)] = True
+        self._allowed[task.actions] = True
         self._fixed_inputs = np.empty((0, INPUT_SIZE), np.float32)
         self._fixed_targets = np.empty(0, np.float32)
         self._warmed_up = settings.warmup == "off"
@@ -155,7 +158,7 @@ class QLearner:
 
     # ------------------------------------------------------------- warm-up
     def _warm_up(self) -> None:
-        rows = warmup_rows(self.task, self.settings.include_null_action)
+        rows = warmup_rows(self.task, self.settings.navigation.include_null_action)
         if self.settings.warmup == "pretrain":
             self.pretrain_losses.extend(self.fitter.fit(rows.inputs, rows.targets).losses)
             self._cache.invalidate()
@@ -172,78 +175,59 @@ class QLearner:
         """One ε-greedy episode from the start, then the fit on the whole training set."""
         if not self._warmed_up:
             self._warm_up()
-        s = self.settings
-        episode = len(self.records)
-        epsilon = s.epsilon(episode)
+        episode_number = len(self.records)
+        epsilon = self.settings.epsilon(episode_number)
         began = time.perf_counter()
-        persistent = s.approach == "persistent"
-        rng, cache, allowed_base = self._rng, self._cache, self._allowed
-        here: Index = self.task.start
-        path = [here]
-        banned = np.zeros(len(ACTIONS), dtype=bool)
-        steps = collisions = 0
-        length = 0.0
-        reached = False
-        while steps < s.max_steps:
+        rng, cache = self._rng, self._cache
+        episode = NavigationEpisode(self.task)
+        while not episode.done:
+            here = episode.voxel
             q = cache.q_values(here)
-            choices = np.flatnonzero(allowed_base & ~banned)
+            choices = episode.allowed_actions()
             if choices.size == 0:  # boxed in with every move banned
                 break
             if rng.random() < epsilon:
                 action = int(choices[rng.integers(choices.size)])
             else:
                 action = int(choices[np.argmax(q[choices])])
-            outcome = self.task.step(here, action)
-            steps += 1
-            self.training_set.add(cache.matrix(here)[action], self._target(q, action, outcome))
-            if outcome.collided:
-                collisions += 1
-                if not persistent:
-                    break
-                banned[action] = True
-                continue
-            if outcome.next_index != here:
-                length += float(ACTION_COSTS[action])
-                here = outcome.next_index
-                path.append(here)
-                banned[:] = False
-            if outcome.reached_goal:
-                reached = True
-                break
+            transition = episode.step(action)
+            self.training_set.add(cache.matrix(here)[action], self._target(q, transition))
         fit_began = time.perf_counter()
         result = self._fit()
         now = time.perf_counter()
-        voxel_path = np.asarray(path, dtype=np.int64).reshape(-1, 3)
+        voxel_path = episode.voxel_path()
+        reached = episode.reached_goal
         record = EpisodeRecord(
-            episode=episode, epsilon=epsilon, steps=steps, collisions=collisions,
-            reached_goal=reached, path_length=length,
+            episode=episode_number, epsilon=epsilon, steps=episode.steps,
+            collisions=episode.collisions, reached_goal=reached, path_length=episode.length,
             training_set_size=len(self.training_set) + len(self._fixed_targets),
             epochs=result.epochs,
             final_loss=result.final_loss, seconds=now - began, voxel_path=voxel_path,
             fit_seconds=now - fit_began, optimizer_steps=result.optimizer_steps)
         self.records.append(record)
         best = self.best_length
-        if reached and (best is None or length < best):
+        if reached and (best is None or episode.length < best):
             self.best_path = voxel_path
-            self._best_length = length
+            self._best_length = episode.length
         return record
 
-    def _target(self, q: np.ndarray, action: int, outcome: StepOutcome) -> float:
+    def _target(self, q: np.ndarray, t: Transition) -> float:
         s = self.settings
-        q_xa = float(q[action])
-        if outcome.reached_goal:
-            return s.goal_value
-        if outcome.collided:
-            return q_xa + s.alpha * (s.collision_reward + s.gamma * s.collision_next_value - q_xa)
-        q_next = float(np.max(self._cache.q_values(outcome.next_index)[self._allowed]))
-        return q_xa + s.alpha * (outcome.reward + s.gamma * q_next - q_xa)
+        q_xa = float(q[t.action])
+        if t.reached_goal:
+            return t.reward
+        if t.collided:
+            return q_xa + s.alpha * (t.reward + s.gamma * s.collision_next_value - q_xa)
+        q_next = float(np.max(self._cache.q_values(t.next_voxel)[self._allowed]))
+        return q_xa + s.alpha * (t.reward + s.gamma * q_next - q_xa)
 
-    def target(self, index: IndexLike, action: int) -> tuple[float, StepOutcome]:
+    def target(self, index: IndexLike, action: int) -> tuple[float, Transition]:
         """The Q-learning target of taking ``action`` at voxel ``index`` under the
-        current weights, and what the move does (nothing is stored)."""
+        current weights, and the transition (nothing is stored)."""
         voxel = self.task.grid.check_free(index, "voxel")
-        outcome = self.task.step(voxel, action)
-        return self._target(self._cache.q_values(voxel), action, outcome), outcome
+        episode = NavigationEpisode(self.task, start=voxel)
+        transition = episode.step(action)
+        return self._target(self._cache.q_values(transition.voxel), transition), transition
 
     def _fit(self) -> FitResult:
         inputs, targets = self.training_set.inputs, self.training_set.targets
@@ -278,40 +262,31 @@ class QLearner:
     def q_values(self, index: IndexLike) -> np.ndarray:
         """The 27 action values (float32) at a free voxel under the current weights."""
         voxel = self.task.grid.check_free(index, "voxel")
-        return self._cache.q_values(voxel).copy()
+        return self._cache.q_values(self.task.table.flat(voxel)).copy()
 
     def greedy_path(self, max_steps: int | None = None) -> np.ndarray:
         """Voxels visited from the start by the greedy policy (no exploration).
 
-        It stops at the goal, after ``max_steps`` decisions, at a collision in
-        the standard approach (the persistent one bans the action and goes on),
-        and as soon as the policy would loop (a null move or a revisited voxel).
+        It stops at the goal, after ``max_steps`` decisions (default: the step
+        budget), at a collision in the standard approach (the persistent one bans
+        the action and goes on), and as soon as the policy would loop (a null
+        move or a revisited voxel).
         """
-        limit = self.settings.max_steps if max_steps is None else int(max_steps)
-        persistent = self.settings.approach == "persistent"
-        here: Index = self.task.start
-        path, seen = [here], {here}
-        banned = np.zeros(len(ACTIONS), dtype=bool)
-        for _ in range(limit):
-            choices = np.flatnonzero(self._allowed & ~banned)
+        limit = self.task.settings.max_steps if max_steps is None else int(max_steps)
+        episode = NavigationEpisode(self.task, max_steps=limit)
+        table, seen = self.task.table, {episode.voxel}
+        while not episode.done:
+            choices = episode.allowed_actions()
             if choices.size == 0:
                 break
+            here = episode.voxel
             action = int(choices[np.argmax(self._cache.q_values(here)[choices])])
-            outcome = self.task.step(here, action)
-            if outcome.collided:
-                if not persistent:
-                    break
-                banned[action] = True
-                continue
-            if outcome.next_index == here or outcome.next_index in seen:
+            there = int(table.next[here, action])
+            if not table.collided[here, action] and (there == here or there in seen):
                 break
-            here = outcome.next_index
-            path.append(here)
-            seen.add(here)
-            banned[:] = False
-            if outcome.reached_goal:
-                break
-        return np.asarray(path, dtype=np.int64).reshape(-1, 3)
+            episode.step(action)
+            seen.add(episode.voxel)
+        return episode.voxel_path()
 
     # --------------------------------------------------------- checkpoints
     def save_checkpoint(self, path: str | os.PathLike[str]) -> None:
@@ -346,16 +321,9 @@ class QLearner:
 
 
 def _check_task(task: NavigationTask, settings: LearnerSettings) -> None:
-    """The task must be the one these settings describe (ρ, rays, voxels)."""
-    mismatches = []
-    if task.rho != settings.rho:
-        mismatches.append(f"rho {task.rho} vs {settings.rho}")
-    if task.sensor.max_range != settings.ray_range:
-        mismatches.append(f"ray_range {task.sensor.max_range} vs {settings.ray_range}")
-    if abs(task.grid.resolution - settings.resolution) > 1e-12:
-        mismatches.append(f"resolution {task.grid.resolution} vs {settings.resolution}")
-    if abs(task.grid.margin - settings.margin) > 1e-12:
-        mismatches.append(f"margin {task.grid.margin} vs {settings.margin}")
-    if mismatches:
+    """The task must be the one these settings describe (its navigation settings)."""
+    if task.settings != settings.navigation:
+        mine, theirs = task.settings.to_dict(), settings.navigation.to_dict()
+        diffs = [f"{k} {mine[k]!r} vs {theirs[k]!r}" for k in mine if mine[k] != theirs[k]]
         raise QuadnavError("task does not match the learner settings (task vs settings): "
-                           + ", ".join(mismatches) + "; build it with settings.make_task(world)")
+                           + ", ".join(diffs) + "; build it with settings.make_task(world)")

@@ -1,4 +1,4 @@
-"""The paper's Q-network: a 23 → 50 → 50 → 1 ReLU MLP on state-action vectors (SPEC §5).
+"""The paper's Q-network: a 23 → 50 → 50 → 1 ReLU MLP on state-action vectors.
 
 The input is the 20-number state of :meth:`~quadnav.navigation.NavigationTask.observe`
 (position, 14 rays, goal) followed by the action's offset (3). The 27 action
@@ -101,30 +101,31 @@ class QNetwork(nn.Module):
 
 class StateActionCache:
     """Per-voxel state-action matrices of one task, and their Q values while the
-    weights stay fixed (during an episode); :meth:`invalidate` after each fit."""
+    weights stay fixed (during an episode); :meth:`invalidate` after each fit.
+    Voxels are flat indices of the task's transition table."""
 
     def __init__(self, task: NavigationTask, network: QNetwork) -> None:
         self.task = task
         self.network = network
-        self._matrices: dict[tuple[int, int, int], np.ndarray] = {}
-        self._q: dict[tuple[int, int, int], np.ndarray] = {}
+        self._matrices: dict[int, np.ndarray] = {}
+        self._q: dict[int, np.ndarray] = {}
 
-    def matrix(self, index: tuple[int, int, int]) -> np.ndarray:
-        """The ``(27, 23)`` state-action matrix at a voxel (read-only, cached)."""
-        found = self._matrices.get(index)
+    def matrix(self, voxel: int) -> np.ndarray:
+        """The ``(27, 23)`` state-action matrix at a flat voxel (read-only, cached)."""
+        found = self._matrices.get(voxel)
         if found is None:
-            found = state_action_matrix(self.task.observe(index))
+            found = state_action_matrix(self.task.observe(self.task.table.index(voxel)))
             found.setflags(write=False)
-            self._matrices[index] = found
+            self._matrices[voxel] = found
         return found
 
-    def q_values(self, index: tuple[int, int, int]) -> np.ndarray:
-        """The 27 action values at a voxel under the current weights (cached)."""
-        found = self._q.get(index)
+    def q_values(self, voxel: int) -> np.ndarray:
+        """The 27 action values at a flat voxel under the current weights (cached)."""
+        found = self._q.get(voxel)
         if found is None:
-            found = self.network.q_numpy(self.matrix(index))
+            found = self.network.q_numpy(self.matrix(voxel))
             found.setflags(write=False)
-            self._q[index] = found
+            self._q[voxel] = found
         return found
 
     def invalidate(self) -> None:

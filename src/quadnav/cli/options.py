@@ -110,7 +110,9 @@ def add_dataclass_arguments(
     """Add ``--name`` options for each field of dataclass ``cls`` (defaults: None = keep).
 
     Options default to ``None`` so that :func:`dataclass_from_args` can tell which
-    ones the user set and apply them over a preset.
+    ones the user set and apply them over a preset. A field that is itself a
+    dataclass (the embedded :class:`~quadnav.navigation.NavigationSettings`) adds
+    its own fields' options, under their own names.
     """
     hints = typing.get_type_hints(cls)
     group = parser.add_argument_group(f"{cls.__name__} fields")
@@ -118,6 +120,9 @@ def add_dataclass_arguments(
         if field.name in exclude or not field.init:
             continue
         tp, _ = _unwrap_optional(hints[field.name])
+        if dataclasses.is_dataclass(tp):
+            add_dataclass_arguments(parser, tp, exclude=exclude)  # type: ignore[arg-type]
+            continue
         default = field.default if field.default is not dataclasses.MISSING else None
         help_text = field.metadata.get("help", "")
         kwargs: dict[str, Any] = {"default": None, "dest": f"opt_{field.name}"}
@@ -142,12 +147,17 @@ def add_dataclass_arguments(
 
 
 def dataclass_from_args(base: T, args: argparse.Namespace) -> T:
-    """``base`` (a dataclass instance, e.g. a preset) with the options the user set."""
-    changes = {
-        f.name: getattr(args, f"opt_{f.name}")
-        for f in dataclasses.fields(base)  # type: ignore[arg-type]
-        if getattr(args, f"opt_{f.name}", None) is not None
-    }
+    """``base`` (a dataclass instance, e.g. a preset) with the options the user set,
+    embedded dataclass fields included."""
+    changes: dict[str, Any] = {}
+    for f in dataclasses.fields(base):  # type: ignore[arg-type]
+        value = getattr(base, f.name)
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            nested = dataclass_from_args(value, args)
+            if nested != value:
+                changes[f.name] = nested
+        elif getattr(args, f"opt_{f.name}", None) is not None:
+            changes[f.name] = getattr(args, f"opt_{f.name}")
     try:
         return dataclasses.replace(base, **changes)  # type: ignore[type-var]
     except (TypeError, ValueError) as exc:

@@ -47,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             f"--{approach}-preset", choices=PRESETS, default=None,
             help=f"preset of the {approach} runs only (default: --preset); e.g. the "
                  "original experiment is --standard-preset original-code")
-    add_dataclass_arguments(parser, LearnerSettings, exclude=("approach",))
+    add_dataclass_arguments(parser, LearnerSettings, exclude=("collision",))
     parser.set_defaults(handler=_reproduce)
 
 

@@ -21,6 +21,7 @@ __all__ = ["register", "summary_lines"]
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     from quadnav.agents import PRESETS, LearnerSettings
+    from quadnav.agents.settings import APPROACHES
 
     train = subparsers.add_parser(
         "train", help="train the Q-learner and write a run folder",
@@ -39,7 +40,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--preset", choices=PRESETS, default="paper",
         help="learner preset that the setting options below override (default: paper, "
              "the paper's constants; see LearnerSettings.preset)")
-    add_dataclass_arguments(train, LearnerSettings)
+    train.add_argument("--approach", choices=APPROACHES, default=None,
+                       help="collision rule: 'standard' ends the episode, 'persistent' stays "
+                            "and bans the move (default: the preset's, standard)")
+    add_dataclass_arguments(train, LearnerSettings, exclude=("collision",))
     add_endpoint_options(train)
     train.set_defaults(handler=_train)
 
@@ -70,6 +74,8 @@ def _train(args: argparse.Namespace) -> int:
 
     world = apply_endpoints(load_world(args.world), args)
     settings = dataclass_from_args(LearnerSettings.preset(args.preset), args)
+    if args.approach is not None:
+        settings = settings.replace(approach=args.approach)
     run = prepare_run(world, settings, args.seed, args.output_dir, preset=args.preset)
     try:
         result = execute_run(run, progress=not args.no_progress)

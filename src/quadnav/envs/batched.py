@@ -1,9 +1,9 @@
-"""Many copies of :class:`~quadnav.envs.QuadnavEnv` on one fixed world, stepped with numpy.
+"""Many copies of :class:`~quadnav.envs.QuadnavEnv` on one fixed world, stepped together.
 
-Every move of every voxel is computed once by
-:meth:`NavigationTask.step_batch` into flat tables (:class:`TransitionTable`);
-a batched step is then a handful of gathers over the batch, so it runs at
-millions of env steps per second on one core.
+Every row of the task's transition table is filled once; a batched step is one
+call of :func:`quadnav.navigation.rules.advance` (the rule every env and the
+learner step through) and a gather of observations, so it runs at millions of env
+steps per second on one core.
 """
 
 from __future__ import annotations
@@ -15,21 +15,15 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from quadnav.envs.navigation_env import (
-    COLLISION_REWARD,
-    GOAL_REWARD,
+from quadnav.envs.arguments import (
     WorldArg,
+    check_reset_options,
+    env_settings,
     load_fixed_world,
 )
-from quadnav.envs.tables import (
-    EnvArgumentError,
-    TransitionTable,
-    check_env_arguments,
-    observation_space,
-)
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, action_set
-from quadnav.navigation import PAPER_RHO, NavigationTask
-from quadnav.sensing import PAPER_RAY_RANGE
+from quadnav.envs.tables import EnvArgumentError, ObservationTable, observation_space
+from quadnav.grid import action_set
+from quadnav.navigation import EpisodeBatch, NavigationSettings, NavigationTask
 
 __all__ = ["QuadnavVectorEnv"]
 
@@ -39,12 +33,15 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
 
     Each sub-env behaves exactly as :class:`~quadnav.envs.QuadnavEnv` with the same
     arguments (same observations, rewards, termination, truncation and
-    ``info["action_mask"]``, here ``(num_envs, actions)``). A sub-env that
-    terminated or truncated is reset by the following ``step``, which ignores its
-    action and returns its start observation with reward 0
-    (``AutoresetMode.NEXT_STEP``, as Gymnasium's own vector envs).
-
-    Random worlds are not supported: all copies share one world's tables.
+    ``info["action_mask"]``, here ``(num_envs, actions)``; every info key ``k``
+    comes with Gymnasium's ``_k`` mask). A sub-env that terminated or truncated
+    is reset by the following ``step``, which ignores its action and returns its
+    start observation with reward 0 (``AutoresetMode.NEXT_STEP``, as Gymnasium's
+    own vector envs). ``max_episode_steps`` (what ``gymnasium.make_vec`` passes
+    from the registered spec) is the step budget; without it, ``max_steps``.
+    ``reset(options={"start": ..., "goal": ..., "world": ...})`` sets them for
+    every sub-env. ``gymnasium.make_vec(id, n, vectorization_mode="sync",
+    wrappers=[...])`` runs wrapped single envs instead.
 
     >>> envs = QuadnavVectorEnv(num_envs=4)
     >>> obs, info = envs.reset(seed=0)
@@ -65,59 +62,53 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         world: WorldArg = "paper",
         *,
         observation: str = "paper",
-        collision: str = "end",
-        include_null_action: bool = True,
-        max_steps: int = 500,
-        resolution: float = PAPER_RESOLUTION_M,
-        margin: float = PAPER_MARGIN_M,
-        ray_range: int = PAPER_RAY_RANGE,
-        rho: float = PAPER_RHO,
+        max_episode_steps: int | None = None,
+        settings: NavigationSettings | None = None,
+        **overrides: Any,
     ) -> None:
-        if not (isinstance(num_envs, int) and num_envs >= 1):
+        if isinstance(num_envs, bool) or not (isinstance(num_envs, int) and num_envs >= 1):
             raise EnvArgumentError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if isinstance(world, str) and world == "random":
             raise EnvArgumentError(
                 "the batched env needs one fixed world ('paper', a file or a World), got 'random'"
             )
-        check_env_arguments(observation, collision, max_steps)
-        task = NavigationTask.from_world(
-            load_fixed_world(world), resolution, margin, ray_range, rho
-        )
-        actions = action_set(include_null_action)
-        self.table = TransitionTable(task, actions, observation)
-        self.table.fill_all()
+        if max_episode_steps is not None:
+            overrides = {**overrides, "max_steps": max_episode_steps}
+        self.settings = env_settings(settings, overrides)
+        self.observation = observation
         self.num_envs = num_envs
-        self.collision, self.max_steps = collision, max_steps
-        self.single_observation_space = observation_space(observation, task.grid.shape, ray_range)
+        self._actions = action_set(self.settings.include_null_action)
+        self._world = load_fixed_world(world)
+        self._set_task(None, None)
+        shape = self.task.grid.shape
+        self._shape = shape
+        self.single_observation_space = observation_space(observation, shape,
+                                                          self.settings.ray_range)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self.single_action_space = spaces.Discrete(len(actions))
+        self.single_action_space = spaces.Discrete(len(self._actions))
         self.action_space = batch_space(self.single_action_space, num_envs)
-        width = len(actions)
-        self._width = width
-        # Flat views: entry v * width + a is voxel v, action a.
-        self._next = self.table.next.ravel()
-        self._reward = np.where(
-            self.table.reached, GOAL_REWARD,
-            np.where(self.table.collided, COLLISION_REWARD, self.table.reward),
-        ).ravel()
-        self._collided = self.table.collided.ravel()
-        self._reached = self.table.reached.ravel()
-        self._v = np.full(num_envs, self.table.start, dtype=np.int64)
-        self._steps = np.zeros(num_envs, dtype=np.int64)
         self._prev_done = np.zeros(num_envs, dtype=bool)
-        self._sensed = self.table.sensed_mask.astype(bool)
-        # False where an action collided at the robot's current voxel.
-        self._allowed = np.ones((num_envs, width), dtype=bool)
+        self._all = np.ones(num_envs, dtype=bool)
+
+    def _set_task(self, start: Any, goal: Any) -> None:
+        task = NavigationTask.from_world(self._world, self.settings, start=start, goal=goal)
+        self._obs = ObservationTable(task, self.observation)
+        self._obs.fill_all()
+        self.task = task
+        """The shared navigation task."""
+        self.batch = EpisodeBatch(task.table, self.num_envs, self.settings.max_steps,
+                                  task.table.start)
+        self._blocked = task.table.sensed_blocked[:, self._actions]
 
     @property
-    def task(self) -> NavigationTask:
-        """The shared navigation task."""
-        return self.table.task
+    def collision(self) -> str:
+        """What a collision does: ``"end"`` or ``"stay"`` (the settings' rule)."""
+        return self.settings.collision
 
     @property
     def voxels(self) -> np.ndarray:
         """Each robot's voxel index, ``(num_envs, 3)`` int64."""
-        return np.stack(np.unravel_index(self._v, self.table.shape), axis=1)
+        return np.stack(np.unravel_index(self.batch.voxel, self.task.grid.shape), axis=1)
 
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
@@ -125,14 +116,19 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if isinstance(seed, list):
             seed = seed[0] if seed else None
         super().reset(seed=seed)
-        if options:
-            raise EnvArgumentError(f"reset takes no options, got {sorted(options)}")
-        self._v[:] = self.table.start
-        self._steps[:] = 0
+        chosen = check_reset_options(options)
+        if chosen:
+            if "world" in chosen:
+                self._world = load_fixed_world(chosen["world"])
+            self._set_task(chosen.get("start"), chosen.get("goal"))
+            if self.observation == "paper" and self.task.grid.shape != self._shape:
+                raise EnvArgumentError(
+                    f"the world's grid {self.task.grid.shape} differs from the env's "
+                    f"{self._shape}, which the paper observation's bounds need")
+        self.batch.restart()
         self._prev_done[:] = False
-        self._allowed[:] = True
-        collided = np.zeros(self.num_envs, dtype=bool)
-        return self._observe(), self._info(collided, collided.copy())
+        none = np.zeros(self.num_envs, dtype=bool)
+        return self._observe(), self._info(none, none)
 
     def step(
         self, actions: Any
@@ -142,36 +138,31 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             raise EnvArgumentError(
                 f"actions must be {self.num_envs} integers, got shape {a.shape} of {a.dtype}"
             )
-        if a.min() < 0 or a.max() >= self._width:
-            raise EnvArgumentError(f"actions must lie in 0..{self._width - 1}")
-        key = self._v * self._width + a
-        nv = np.take(self._next, key)
-        reward = np.take(self._reward, key)
-        collided = np.take(self._collided, key)
-        reached = np.take(self._reached, key)
-        self._steps += 1
-        terminated = reached | collided if self.collision == "end" else reached.copy()
-        truncated = (self._steps >= self.max_steps) & ~terminated
-        # A move clears the voxel's collision memory; a collision adds to it.
-        np.logical_or(self._allowed, (nv != self._v)[:, None], out=self._allowed)
-        hit = np.flatnonzero(collided)
-        self._allowed[hit, a[hit]] = False
-        self._v = nv
+        if a.min() < 0 or a.max() >= len(self._actions):
+            raise EnvArgumentError(f"actions must lie in 0..{len(self._actions) - 1}")
+        batch = self.batch
+        batch.step(self._actions[a])
+        reward, collided, reached = batch.reward.copy(), batch.collided.copy(), batch.reached.copy()
+        terminated, truncated = batch.terminated.copy(), batch.truncated.copy()
         done = self._prev_done
-        if done.any():
-            self._v[done] = self.table.start
-            self._steps[done] = 0
-            self._allowed[done] = True
+        if done.any():  # next-step autoreset: this step only restarts them
+            batch.restart(done)
             reward[done] = 0.0
             terminated[done] = truncated[done] = collided[done] = reached[done] = False
         self._prev_done = terminated | truncated
         return self._observe(), reward, terminated, truncated, self._info(collided, reached)
 
+    def action_masks(self) -> np.ndarray:
+        """``(num_envs, actions)`` bool: the moves not known to collide."""
+        return ~(np.take(self._blocked, self.batch.voxel, axis=0)
+                 | self.batch.banned[:, self._actions])
+
     def _observe(self) -> np.ndarray:
         # np.take copies rows several times faster than fancy indexing.
-        return np.take(self.table.obs, self._v, axis=0)
+        return np.take(self._obs.obs, self.batch.voxel, axis=0)
 
     def _info(self, collided: np.ndarray, reached: np.ndarray) -> dict[str, Any]:
-        mask = np.take(self._sensed, self._v, axis=0)
-        mask &= self._allowed
-        return {"action_mask": mask.view(np.int8), "collided": collided, "is_success": reached}
+        mask = self.action_masks().view(np.int8)
+        every = self._all
+        return {"action_mask": mask, "_action_mask": every, "collided": collided,
+                "_collided": every, "is_success": reached, "_is_success": every}

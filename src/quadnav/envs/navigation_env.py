@@ -1,58 +1,41 @@
-"""The paper's navigation problem as a Gymnasium environment."""
+"""The paper's navigation problem as a Gymnasium environment: a thin view over the
+task's transition table (the rules live in :mod:`quadnav.navigation`)."""
 
 from __future__ import annotations
 
-import os
 from typing import Any, SupportsFloat
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from quadnav.envs.tables import (
-    EnvArgumentError,
-    TransitionTable,
-    check_env_arguments,
-    observation_space,
+from quadnav.envs.arguments import (
+    WorldArg,
+    check_action,
+    check_reset_options,
+    env_settings,
+    load_fixed_world,
 )
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid, action_set
-from quadnav.navigation import PAPER_RHO, NavigationTask
-from quadnav.sensing import PAPER_RAY_RANGE
+from quadnav.envs.tables import EnvArgumentError, ObservationTable, observation_space
+from quadnav.grid import VoxelGrid, action_set
+from quadnav.navigation import NavigationEpisode, NavigationSettings, NavigationTask
 from quadnav.worldgen import SIZES, random_block
-from quadnav.worlds import World, paper_world
+from quadnav.worlds import World
 
-__all__ = ["COLLISION_REWARD", "GOAL_REWARD", "QuadnavEnv", "WorldArg", "load_fixed_world"]
-
-WorldArg = str | os.PathLike[str] | World
-"""``"paper"`` (or ``"fixed"``), ``"random"``, a world JSON file, or a :class:`World`."""
-GOAL_REWARD = 100.0
-"""Reward of the move that reaches the goal: the paper's terminal target (SPEC §5)."""
-COLLISION_REWARD = -100.0
-"""Reward of a move into an obstacle (SPEC §5)."""
-
-
-def load_fixed_world(world: WorldArg) -> World:
-    """The world named by ``world`` (anything but ``"random"``)."""
-    if isinstance(world, World):
-        return world
-    if world in ("paper", "fixed"):
-        return paper_world()
-    if isinstance(world, str | os.PathLike):
-        return World.from_file(world)
-    raise EnvArgumentError(
-        f"world must be 'paper', 'random', a JSON file or a World, got {world!r}"
-    )
+__all__ = ["QuadnavEnv"]
 
 
 class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
     """A quadrotor on a voxel grid that senses 14 rays and must reach a goal.
 
     Description
-        The paper's problem (SPEC §3–5): a world of box obstacles voxelised at 0.25 m
-        with a 0.2 m safety margin; the robot knows its voxel and the goal voxel and
-        senses the world only through 14 range rays (the 6 axes and 8 corner
-        diagonals, range 20 voxels). Moves, collisions and rewards are those of
-        :class:`~quadnav.navigation.NavigationTask`.
+        The paper's problem (docs/design.md, "The problem"): a world of box
+        obstacles voxelised at 0.25 m with a 0.2 m safety margin; the robot knows
+        its voxel and the goal voxel and senses the world only through 14 range
+        rays (the 6 axes and 8 corner diagonals, range 20 voxels). Moves,
+        collisions and rewards are those of
+        :class:`~quadnav.navigation.NavigationTask`'s transition table, stepped by
+        :class:`~quadnav.navigation.NavigationEpisode` (the learner's episodes too).
 
     Action Space
         ``Discrete(27)``: an index into :data:`quadnav.grid.ACTIONS`, the offsets in
@@ -67,17 +50,20 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         (goal − position) / (n − 1) in [-1, 1], for agents that should generalise
         across worlds. ``info["action_mask"]`` (int8, 1 = allowed) is 0 for moves
         known to collide: along a ray that reads 1, and those that already collided
-        at the current voxel (what matters with ``collision="stay"``).
+        at the current voxel (what matters with ``collision="stay"``);
+        :meth:`action_masks` gives the same as booleans (sb3-contrib's MaskablePPO).
 
     Rewards
         ``ρ·(Dc − Dn)/Dc`` with ρ = 100 and ``Dc``, ``Dn`` the straight-line
-        distances to the goal in voxels before and after the move (SPEC §5); the
+        distances to the goal in voxels before and after the move; the
         move that reaches the goal earns ``100`` instead (the paper's terminal
         target); a collision earns ``-100``. Rewards lie in [−ρ√3, ρ]: a move away
         from the goal right beside it (``Dc = 1``, ``Dn = √6``) earns −145.
 
     Starting State
-        The world's start voxel. With ``world="random"`` every reset draws a fresh
+        The world's start voxel; ``reset(options={"start": (x, y, z), "goal": ...,
+        "world": ...})`` chooses them (metres) or the world for that episode. With
+        ``world="random"`` every reset draws a fresh
         world from :func:`quadnav.worldgen.random_block` with the arguments of
         ``SIZES[size]``, seeded from ``self.np_random``.
 
@@ -85,14 +71,19 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         Termination: the goal voxel is reached; or, with ``collision="end"`` (the
         paper's standard approach), a move collides. With ``collision="stay"`` (the
         paper's persistent searching) the robot stays where it is and goes on.
-        Truncation: after ``max_steps`` steps (paper: 500).
+        Truncation: after ``max_steps`` steps (paper: 500). The registered ids
+        leave it to Gymnasium's ``TimeLimit`` (``spec.max_episode_steps`` = 500;
+        ``gymnasium.make(id, max_episode_steps=N)`` changes it). Stepping a
+        finished episode raises until ``reset()``.
 
     Arguments
         ``world`` ("paper", "random", a JSON file or a World), ``size`` (for random
         worlds: "paper", "medium" or "large"), ``observation`` ("paper" or
-        "egocentric"), ``collision`` ("end" or "stay"), ``include_null_action``,
-        ``max_steps``, ``resolution`` (m), ``margin`` (m), ``ray_range`` (voxels),
-        ``rho``, ``render_mode`` (None or "rgb_array").
+        "egocentric"), ``render_mode`` (None or "rgb_array"), ``settings`` (a
+        :class:`~quadnav.navigation.NavigationSettings`) and any of its fields as
+        keywords: ``collision`` ("end" or "stay"), ``include_null_action``,
+        ``max_steps`` (None: no own limit), ``resolution`` (m), ``margin`` (m),
+        ``ray_range`` (voxels), ``rho``, ``goal_reward``, ``collision_reward``.
 
     Registered Configurations
         ``quadnav/PaperMap-v0`` (paper world and observation, collision ends),
@@ -118,122 +109,125 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         *,
         size: str = "paper",
         observation: str = "paper",
-        collision: str = "end",
-        include_null_action: bool = True,
-        max_steps: int = 500,
-        resolution: float = PAPER_RESOLUTION_M,
-        margin: float = PAPER_MARGIN_M,
-        ray_range: int = PAPER_RAY_RANGE,
-        rho: float = PAPER_RHO,
         render_mode: str | None = None,
+        settings: NavigationSettings | None = None,
+        **overrides: Any,
     ) -> None:
-        check_env_arguments(observation, collision, max_steps)
+        self.settings = env_settings(settings, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise EnvArgumentError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.random_world = isinstance(world, str) and world == "random"
         if self.random_world and size not in SIZES:
             raise EnvArgumentError(f"size must be one of {sorted(SIZES)}, got {size!r}")
-        self.size, self.observation, self.collision = size, observation, collision
-        self.max_steps, self.render_mode = max_steps, render_mode
-        self._task_args = (resolution, margin, ray_range, rho)
-        self._actions = action_set(include_null_action)
-        self._table: TransitionTable | None = None
+        self.size, self.observation, self.render_mode = size, observation, render_mode
+        self._actions = action_set(self.settings.include_null_action)
+        self._world: World | None = None
+        self._task: NavigationTask | None = None
+        self._task_key: tuple[Any, ...] = ()
         if self.random_world:
             spec = SIZES[size]
             empty = World(bounds=(spec.lower[0], spec.upper[0], spec.lower[1], spec.upper[1],
                                   spec.lower[2], spec.upper[2]), start=spec.lower, goal=spec.lower)
-            shape = VoxelGrid.from_world(empty, resolution, margin).shape
+            shape = VoxelGrid.from_world(empty, self.settings.resolution,
+                                         self.settings.margin).shape
         else:
-            self._table = self._make_table(load_fixed_world(world))
-            shape = self._table.shape
-        self.observation_space = observation_space(observation, shape, ray_range)
+            self._world = load_fixed_world(world)
+            self._set_task(self._world, None, None)
+            self._task_key = (id(self._world), None, None)
+            shape = self.task.grid.shape
+        self._shape = shape
+        self.observation_space = observation_space(observation, shape, self.settings.ray_range)
         self.action_space = spaces.Discrete(len(self._actions))
-        self._flat = 0
-        self._steps = 0
-        self._path: list[int] = []
-        self._mask = np.ones(len(self._actions), dtype=np.int8)
+        self._episode: NavigationEpisode | None = None
         self._renderer: Any = None
 
-    def _make_table(self, world: World) -> TransitionTable:
-        task = NavigationTask.from_world(world, *self._task_args)
-        return TransitionTable(task, self._actions, self.observation)
+    def _set_task(self, world: World, start: Any, goal: Any) -> None:
+        self._task = NavigationTask.from_world(world, self.settings, start=start, goal=goal)
+        self._obs = ObservationTable(self._task, self.observation)
 
     # ------------------------------------------------------------------ API
     @property
+    def collision(self) -> str:
+        """What a collision does: ``"end"`` or ``"stay"`` (the settings' rule)."""
+        return self.settings.collision
+
+    @property
     def task(self) -> NavigationTask:
         """The current episode's navigation task (world, grid, sensor, start, goal)."""
-        if self._table is None:
+        if self._task is None:
             raise gymnasium.error.ResetNeeded("call reset() before reading the task")
-        return self._table.task
+        return self._task
 
     @property
     def voxel(self) -> tuple[int, int, int]:
         """The robot's current voxel index."""
-        return self._tables().index(self._flat)
+        return self._current().index
 
     @property
     def path(self) -> np.ndarray:
         """The voxels visited this episode, ``(steps + 1, 3)`` int64, start first."""
-        table = self._tables()
-        return np.array([table.index(v) for v in self._path], dtype=np.int64).reshape(-1, 3)
+        episode = self._current()
+        return np.asarray([episode.table.index(v) for v in self._visits],
+                          dtype=np.int64).reshape(-1, 3)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        if options:
-            raise EnvArgumentError(f"reset takes no options, got {sorted(options)}")
-        if self.random_world:
+        chosen = check_reset_options(options)
+        if "world" in chosen:
+            world = load_fixed_world(chosen["world"])
+        elif self.random_world:
             spec = SIZES[self.size]
             world = random_block(
                 spec.lower, spec.upper, spec.block_width, spec.block_height, spec.num_blocks,
-                margin=self._task_args[1], resolution=self._task_args[0], seed=self.np_random,
-                name=f"random-{self.size}",
+                margin=self.settings.margin, resolution=self.settings.resolution,
+                seed=self.np_random, name=f"random-{self.size}",
             )
-            self._table = self._make_table(world)
-        table = self._tables()
-        self._flat = table.start
-        table.fill(self._flat)
-        self._steps = 0
-        self._path = [self._flat]
-        self._mask[:] = table.sensed_mask[self._flat]
-        return table.obs[self._flat].copy(), self._info(False, False)
+        else:
+            assert self._world is not None
+            world = self._world
+        # Options hold for this episode only; without them the env's own world returns.
+        key = (id(world), chosen.get("start"), chosen.get("goal"))
+        if self._task is None or key != self._task_key or self.random_world:
+            self._set_task(world, chosen.get("start"), chosen.get("goal"))
+            self._task_key = key
+            if self.observation == "paper" and self.task.grid.shape != self._shape:
+                raise EnvArgumentError(
+                    f"the world's grid {self.task.grid.shape} differs from the env's "
+                    f"{self._shape}, which the paper observation's bounds need; make a new "
+                    "env for it or use observation='egocentric'")
+        self._episode = NavigationEpisode(self.task)
+        self._visits = [self._episode.voxel]
+        return self._obs.row(self._episode.voxel).copy(), self._info(False, False)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        table = self._tables()
-        a = int(action)
-        if not 0 <= a < len(self._actions):
-            raise EnvArgumentError(f"action must be in 0..{len(self._actions) - 1}, got {action!r}")
-        v = self._flat
-        collided = bool(table.collided[v, a])
-        reached = bool(table.reached[v, a])
-        self._steps += 1
-        if collided:
-            reward = COLLISION_REWARD
-            terminated = self.collision == "end"
-            self._mask[a] = 0
-        else:
-            nv = int(table.next[v, a])
-            reward = GOAL_REWARD if reached else float(table.reward[v, a])
-            terminated = reached
-            if nv != v:
-                if not table.filled[nv]:
-                    table.fill(nv)
-                self._flat = nv
-                self._mask[:] = table.sensed_mask[nv]
-        self._path.append(self._flat)
-        truncated = self._steps >= self.max_steps and not terminated
-        return table.obs[self._flat].copy(), reward, terminated, truncated, self._info(
-            collided, reached
-        )
+        episode = self._current()
+        if episode.done:
+            raise EnvArgumentError("the episode has ended; call reset() before step()")
+        a = check_action(action, len(self._actions))
+        t = episode.step(int(self._actions[a]))
+        self._visits.append(t.next_voxel)
+        return (self._obs.row(t.next_voxel).copy(), t.reward, t.terminated, t.truncated,
+                self._info(t.collided, t.reached_goal))
+
+    def action_masks(self) -> np.ndarray:
+        """``(actions,)`` bool: the moves not known to collide (MaskablePPO's hook)."""
+        return self._mask()
+
+    def _mask(self) -> np.ndarray:
+        episode = self._current()
+        v, cols = episode.voxel, self._actions
+        return ~(episode.table.sensed_blocked[v, cols] | episode.banned[cols])
 
     def _info(self, collided: bool, reached: bool) -> dict[str, Any]:
-        return {"action_mask": self._mask.copy(), "collided": collided, "is_success": reached}
+        return {"action_mask": self._mask().view(np.int8), "collided": collided,
+                "is_success": reached}
 
-    def _tables(self) -> TransitionTable:
-        if self._table is None:
+    def _current(self) -> NavigationEpisode:
+        if self._episode is None:
             raise gymnasium.error.ResetNeeded("call reset() before step() or render()")
-        return self._table
+        return self._episode
 
     def render(self) -> np.ndarray | None:
         """An RGB frame (H, W, 3) uint8 of the world, the path so far and the rays."""

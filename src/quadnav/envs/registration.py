@@ -1,7 +1,11 @@
 """The registered Gymnasium ids of quadnav (versioned, namespace ``quadnav``).
 
 Registration only records entry-point strings, so it imports neither the env
-classes nor matplotlib; :func:`register_envs` is idempotent.
+classes nor matplotlib; :func:`register_envs` is idempotent. Every id has
+``max_episode_steps`` = 500 (the paper's budget, kept by Gymnasium's ``TimeLimit``
+and passed to the batched env by ``gymnasium.make_vec``). ``import quadnav.envs``
+registers them; ``gymnasium.make("quadnav.envs:quadnav/PaperMap-v0")`` imports it
+first by itself.
 
 >>> import gymnasium
 >>> register_envs()
@@ -12,6 +16,8 @@ True
 from __future__ import annotations
 
 from typing import Any
+
+from quadnav.navigation.settings import PAPER_MAX_STEPS
 
 __all__ = ["ENV_IDS", "MULTIWORLD_IDS", "register_envs"]
 
@@ -46,9 +52,11 @@ def register_envs() -> None:
         gymnasium.register(
             id=env_id,
             entry_point=_ENTRY_POINT,
+            max_episode_steps=PAPER_MAX_STEPS,
             # The batched env needs one fixed world shared by all its copies.
             vector_entry_point=None if kwargs["world"] == "random" else _VECTOR_ENTRY_POINT,
-            kwargs=dict(kwargs),
+            # The env leaves its budget to TimeLimit (max_episode_steps=N changes it).
+            kwargs={**kwargs, "max_steps": None},
         )
     _register_multiworld(gymnasium)
 

@@ -249,13 +249,12 @@ def reproduce(
         raise QuadnavError(f"unknown engine {engine!r}; expected 'process' or 'ray'")
     world = paper_world() if world is None else world
     out = Path(output_dir)
-    per_approach = {a: dataclasses.replace(
-        settings[a] if isinstance(settings, Mapping) else settings, approach=a)
-        for a in APPROACHES}
+    per_approach = {a: (settings[a] if isinstance(settings, Mapping) else settings).replace(
+        approach=a) for a in APPROACHES}
     presets = {a: preset if isinstance(preset, str) else preset[a] for a in APPROACHES}
     for a in APPROACHES:  # fail on bad input before any run
         prepare_run(world, per_approach[a], 0, out, preset=presets[a])
-    grids = {(s.resolution, s.margin) for s in per_approach.values()}
+    grids = {(s.navigation.resolution, s.navigation.margin) for s in per_approach.values()}
     if len(grids) > 1:
         raise QuadnavError(f"both approaches must use one grid, got (resolution, margin) "
                            f"{sorted(grids)}")

@@ -24,7 +24,6 @@ so an interrupted run keeps its data in the ``.partial`` folder.
 
 from __future__ import annotations
 
-import dataclasses
 import platform
 import re
 import shutil
@@ -136,10 +135,8 @@ class RunResult:
 
 
 def make_task(world: World, settings: LearnerSettings) -> NavigationTask:
-    """The navigation task of ``world`` at the settings' resolution, margin, ray range, ρ."""
-    return NavigationTask.from_world(
-        world, settings.resolution, settings.margin, settings.ray_range, settings.rho
-    )
+    """The navigation task of ``world`` under the settings' navigation rules."""
+    return settings.make_task(world)
 
 
 def _versions() -> dict[str, str]:
@@ -156,7 +153,7 @@ def _settings_document(world: World, settings: LearnerSettings, seed: int,
         "preset": preset,
         "seed": seed,
         "episodes": settings.episodes,
-        "settings": dataclasses.asdict(settings),
+        "settings": settings.to_dict(),
         "world_name": world.name,
         "world": world.to_dict(),
         "astar_optimal_cost_voxels": optimal_cost,

@@ -1,0 +1,181 @@
+"""Episodes under a task's rules: one robot (:class:`NavigationEpisode`) or many
+(:class:`EpisodeBatch`), both stepped by :func:`quadnav.navigation.rules.advance`.
+
+>>> from quadnav.worlds import paper_world
+>>> from quadnav.navigation import NavigationSettings, NavigationTask
+>>> task = NavigationTask.from_world(paper_world(), NavigationSettings(collision="stay"))
+>>> episode = NavigationEpisode(task)
+>>> t = episode.step(26)               # (+1, +1, +1) collides: the robot stays, 26 is banned
+>>> t.collided, t.terminated, bool(episode.banned[26])
+(True, False, True)
+>>> t = episode.step(22)               # (+1, 0, 0) moves and lifts the ban
+>>> task.table.index(t.next_voxel), bool(episode.banned[26])
+((3, 2, 2), False)
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from quadnav.grid import ACTION_COSTS, ACTIONS, IndexLike
+from quadnav.navigation.rules import advance
+from quadnav.navigation.task import NavigationTask, TransitionTable
+
+__all__ = ["EpisodeBatch", "NavigationEpisode", "TableArrays", "Transition"]
+
+
+class TableArrays(Protocol):
+    """What :class:`EpisodeBatch` reads: a :class:`TransitionTable`, or several
+    tables' rows stacked with global flat indices (a batch over many worlds)."""
+
+    next: np.ndarray
+    reward: np.ndarray
+    collided: np.ndarray
+    reached: np.ndarray
+    terminal: np.ndarray
+
+
+class Transition(NamedTuple):
+    """One step of one robot; voxels are flat indices of the task's table."""
+
+    voxel: int
+    action: int
+    """Column of :data:`~quadnav.grid.ACTIONS`."""
+    next_voxel: int
+    reward: float
+    collided: bool
+    reached_goal: bool
+    terminated: bool
+    truncated: bool
+
+
+class EpisodeBatch:
+    """``n`` robots stepping on one table, each with its step count and bans.
+
+    Parameters
+    ----------
+    table
+        The transition table (every row a robot can reach must be filled).
+    n
+        Number of robots.
+    max_steps
+        The step budget of an episode.
+    start
+        Flat start voxel of every robot, or ``(n,)`` start voxels.
+    """
+
+    def __init__(self, table: TableArrays, n: int, max_steps: int,
+                 start: int | np.ndarray) -> None:
+        self.table, self.max_steps = table, int(max_steps)
+        self.voxel = np.empty(n, dtype=np.int64)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.banned = np.zeros((n, len(ACTIONS)), dtype=bool)
+        self.reward = np.zeros(n, dtype=np.float64)
+        self.collided = np.zeros(n, dtype=bool)
+        self.reached = np.zeros(n, dtype=bool)
+        self.terminated = np.zeros(n, dtype=bool)
+        self.truncated = np.zeros(n, dtype=bool)
+        self.start = np.broadcast_to(np.asarray(start, dtype=np.int64), (n,)).copy()
+        self.voxel[:] = self.start
+
+    def restart(self, which: np.ndarray | slice = slice(None)) -> None:
+        """Put the robots ``which`` back at their start with a fresh budget and no bans."""
+        self.voxel[which] = self.start[which]
+        self.steps[which] = 0
+        self.banned[which] = False
+
+    def step(self, actions: np.ndarray) -> None:
+        """Every robot takes its action (columns of ACTIONS, int64); the outcome is in
+        :attr:`reward`, :attr:`collided`, :attr:`reached`, :attr:`terminated`,
+        :attr:`truncated` (overwritten by the next step)."""
+        t = self.table
+        advance(t.next, t.reward, t.collided, t.reached, t.terminal, self.voxel, self.steps,
+                self.banned, actions, self.max_steps, self.reward, self.collided,
+                self.reached, self.terminated, self.truncated)
+
+
+class NavigationEpisode:
+    """One robot's episode on a task: its voxel, steps, bans, collisions and path.
+
+    Parameters
+    ----------
+    task
+        The problem; its settings give the step budget.
+    start
+        Start voxel (default: the task's).
+    max_steps
+        Step budget (default: the task's).
+    """
+
+    def __init__(self, task: NavigationTask, start: IndexLike | None = None,
+                 max_steps: int | None = None) -> None:
+        self.task = task
+        self.table: TransitionTable = task.table
+        first = self.table.start if start is None else self.table.flat(start)
+        budget = task.settings.max_steps if max_steps is None else int(max_steps)
+        self._batch = EpisodeBatch(self.table, 1, budget, first)
+        self._action = np.zeros(1, dtype=np.int64)
+        self._allowed = np.zeros(len(ACTIONS), dtype=bool)
+        self._allowed[task.actions] = True
+        self.table.fill(first)
+        self.collisions = 0
+        self.length = 0.0
+        """Length of the path flown so far, voxels."""
+        self.path = [first]
+        """Flat voxels visited, start first (collisions and null moves add none)."""
+        self.done = False
+        """Whether the last step terminated or truncated the episode."""
+        self.reached_goal = False
+
+    @property
+    def voxel(self) -> int:
+        """The robot's flat voxel."""
+        return int(self._batch.voxel[0])
+
+    @property
+    def index(self) -> tuple[int, int, int]:
+        """The robot's voxel ``(i, j, k)``."""
+        return self.table.index(self.voxel)
+
+    @property
+    def steps(self) -> int:
+        """Decisions taken, collisions included."""
+        return int(self._batch.steps[0])
+
+    @property
+    def banned(self) -> np.ndarray:
+        """``(27,)`` bool: moves banned at the current voxel (they collided here)."""
+        return self._batch.banned[0]
+
+    def allowed_actions(self) -> np.ndarray:
+        """Columns of ACTIONS the settings allow and no ban forbids."""
+        return np.flatnonzero(self._allowed & ~self._batch.banned[0])
+
+    def voxel_path(self) -> np.ndarray:
+        """``(n, 3)`` int64 voxels visited, start first."""
+        return np.asarray([self.table.index(v) for v in self.path],
+                          dtype=np.int64).reshape(-1, 3)
+
+    def step(self, action: int) -> Transition:
+        """Take ``action`` (a column of ACTIONS) under the task's rules."""
+        batch = self._batch
+        here = int(batch.voxel[0])
+        self._action[0] = action
+        batch.step(self._action)
+        there = int(batch.voxel[0])
+        collided = bool(batch.collided[0])
+        if collided:
+            self.collisions += 1
+        elif there != here:
+            if not self.table.filled[there]:
+                self.table.fill(there)
+            self.length += float(ACTION_COSTS[action])
+            self.path.append(there)
+        terminated, truncated = bool(batch.terminated[0]), bool(batch.truncated[0])
+        reached = bool(batch.reached[0])
+        self.done = terminated or truncated
+        self.reached_goal = self.reached_goal or reached
+        return Transition(here, int(action), there, float(batch.reward[0]), collided, reached,
+                          terminated, truncated)

@@ -1,0 +1,125 @@
+"""The rules of a move, written once, compiled with numba (docs/design.md, "Rules").
+
+:func:`fill_rows` computes, for given voxels and each of the 27 actions, the next
+voxel, the full reward, the collision, goal and terminal flags and whether the
+robot's own rays say the move is blocked. :class:`~quadnav.navigation.NavigationTask`
+stores them in its transition table; every env and agent reads that table.
+
+:func:`advance` applies the episode rule to a batch of robots: it reads the
+table, counts the step, bans a move that collided at the robot's voxel until the
+robot next moves, and flags termination (from the table) and truncation (the
+step budget). The single env, the batched env and the learner all step through
+it, so a rule cannot drift between them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from quadnav.grid import ACTIONS
+from quadnav.sensing import RAY_DIRECTIONS
+
+__all__ = ["RAY_OF_ACTION", "advance", "fill_rows"]
+
+
+def _ray_of_action() -> np.ndarray:
+    """For each of the 27 actions, the ray that looks along it, or -1 (face diagonals, null)."""
+    out = np.full(len(ACTIONS), -1, dtype=np.int64)
+    for a, offset in enumerate(ACTIONS):
+        hits = np.flatnonzero(np.all(RAY_DIRECTIONS == offset, axis=1))
+        if hits.size:
+            out[a] = hits[0]
+    return out
+
+
+RAY_OF_ACTION = _ray_of_action()
+RAY_OF_ACTION.setflags(write=False)
+
+
+@njit(cache=True)
+def _distance(i: int, j: int, k: int, goal: np.ndarray) -> float:
+    di, dj, dk = float(i - goal[0]), float(j - goal[1]), float(k - goal[2])
+    return math.sqrt(di * di + dj * dj + dk * dk)
+
+
+@njit(cache=True)
+def fill_rows(occupied: np.ndarray, goal: np.ndarray, rho: float, goal_reward: float,
+              collision_reward: float, collision_ends: bool, actions: np.ndarray,
+              ray_of_action: np.ndarray, rows: np.ndarray, rays: np.ndarray,
+              next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+              reached: np.ndarray, terminal: np.ndarray, sensed_blocked: np.ndarray) -> None:
+    """Fill the table rows of the flat voxel indices ``rows`` (``rays``: their readings).
+
+    A move into an occupied voxel or out of the grid collides: the robot stays,
+    the reward is ``collision_reward``. A move onto the goal earns ``goal_reward``.
+    Any other move earns ``ρ·(Dc − Dn)/Dc`` (0 when already at the goal), with
+    ``Dc``, ``Dn`` the straight-line distances to the goal in voxels before and
+    after it. Terminal: the goal is reached, or a collision when collisions end.
+    """
+    nx, ny, nz = occupied.shape
+    for r in range(rows.shape[0]):
+        v = rows[r]
+        i = v // (ny * nz)
+        j = (v // nz) % ny
+        k = v % nz
+        d_current = _distance(i, j, k, goal)
+        for a in range(actions.shape[0]):
+            ti, tj, tk = i + actions[a, 0], j + actions[a, 1], k + actions[a, 2]
+            free = (0 <= ti < nx and 0 <= tj < ny and 0 <= tk < nz
+                    and not occupied[ti, tj, tk])
+            ray = ray_of_action[a]
+            sensed_blocked[v, a] = ray >= 0 and rays[r, ray] == 1
+            if not free:
+                next_voxel[v, a] = v
+                reward[v, a] = collision_reward
+                collided[v, a] = True
+                reached[v, a] = False
+                terminal[v, a] = collision_ends
+                continue
+            at_goal = ti == goal[0] and tj == goal[1] and tk == goal[2]
+            next_voxel[v, a] = (ti * ny + tj) * nz + tk
+            collided[v, a] = False
+            reached[v, a] = at_goal
+            terminal[v, a] = at_goal
+            if at_goal:
+                reward[v, a] = goal_reward
+            elif d_current == 0.0:
+                reward[v, a] = 0.0
+            else:
+                reward[v, a] = rho * (d_current - _distance(ti, tj, tk, goal)) / d_current
+
+
+@njit(cache=True)
+def advance(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+            reached: np.ndarray, terminal: np.ndarray, voxel: np.ndarray, steps: np.ndarray,
+            banned: np.ndarray, actions: np.ndarray, max_steps: int, out_reward: np.ndarray,
+            out_collided: np.ndarray, out_reached: np.ndarray, out_terminated: np.ndarray,
+            out_truncated: np.ndarray) -> None:
+    """One step of every robot ``e``: action ``actions[e]`` (a column of the table)
+    from flat voxel ``voxel[e]``; updates ``voxel``, ``steps`` and ``banned`` in place.
+
+    ``next_voxel`` … ``terminal`` are the table's ``(voxels, 27)`` arrays; the ``out_*``
+    arrays receive each robot's reward and flags. A collision bans its action at the
+    robot's voxel; a move that changes the voxel lifts every ban (a null move keeps
+    them). Truncation: the step budget ``max_steps`` is used up and the step did not
+    terminate.
+    """
+    for e in range(voxel.shape[0]):
+        v, a = voxel[e], actions[e]
+        nv = next_voxel[v, a]
+        hit = collided[v, a]
+        done = terminal[v, a]
+        steps[e] += 1
+        if hit:
+            banned[e, a] = True
+        elif nv != v:
+            banned[e, :] = False
+        voxel[e] = nv
+        out_reward[e] = reward[v, a]
+        out_collided[e] = hit
+        out_reached[e] = reached[v, a]
+        out_terminated[e] = done
+        out_truncated[e] = steps[e] >= max_steps and not done

@@ -220,8 +220,7 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
     observe(pool, state, e, rays, ray_range, obs, mask)
 
 
-@numba.njit(cache=True, parallel=True)
-def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
+def _step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
                ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
                mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
                reached: np.ndarray, truncated: np.ndarray) -> None:
@@ -250,6 +249,12 @@ def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: fl
         observe(pool, state, e, rays, ray_range, obs[e], mask[e])
         ended = done or (hit and not stay_on_collision)
         truncated[e] = (not ended) and state.steps[e] >= max_steps
+
+
+step_batch = numba.njit(cache=True, parallel=True)(_step_batch)
+step_batch_serial = numba.njit(cache=True)(_step_batch)
+""":func:`step_batch` on one thread: for a few robots, where starting threads costs more
+than it saves (and competes with the BLAS threads of the agent's forward pass)."""
 
 
 @numba.njit(cache=True, parallel=True)

@@ -39,6 +39,10 @@ PoolArg = WorldPool | str | os.PathLike[str] | None
 """A :class:`WorldPool`, the path of a saved pool (``.npz``), or None for a generated one."""
 
 
+_PARALLEL_FROM = 64
+"""Robots from which a step runs on all cores."""
+
+
 def make_pool(pool: PoolArg, pool_size: int, pool_seed: int) -> WorldPool:
     """The pool named by ``pool``: itself, loaded from a file, or ``pool_size`` generated
     worlds (all families and sizes) from ``pool_seed``."""
@@ -123,7 +127,8 @@ class _Robots:
                 f"actions must be {self.n} integers, got shape {a.shape} of {a.dtype}")
         if self.n and (a.min() < 0 or a.max() >= NUM_ACTIONS):
             raise EnvArgumentError(f"actions must lie in 0..{NUM_ACTIONS - 1}")
-        belief.step_batch(self.pool.arrays, self.state, a.astype(np.int64, copy=False),
+        kernel = belief.step_batch if self.n >= _PARALLEL_FROM else belief.step_batch_serial
+        kernel(self.pool.arrays, self.state, a.astype(np.int64, copy=False),
                           self.rho, self.ray_range, self.stay, self.max_steps, self.obs,
                           self.mask, self.reward, self.collided, self.reached, self.truncated)
 

@@ -1,0 +1,60 @@
+"""The generalist: one learned policy for worlds it has never seen (docs/design.md).
+
+A Q-network over a belief-map observation (:mod:`quadnav.envs.belief`), trained
+with targets from the full-map optimum of thousands of worlds on the states it
+visits itself (:mod:`quadnav.agents.generalist.training`). The package ships
+trained weights: ``load_generalist("default")``.
+
+>>> agent = load_generalist("default")
+>>> from quadnav.navigation import NavigationTask
+>>> from quadnav.worlds import paper_world
+>>> agent.run_episode(NavigationTask.from_world(paper_world()), max_steps=500).reached_goal
+True
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from quadnav.agents.generalist.agent import EvaluationResult, GeneralistAgent, GeneralistEpisode
+from quadnav.agents.generalist.network import GeneralistNet
+from quadnav.agents.generalist.training import (
+    WEIGHTS_FILE,
+    GeneralistSettings,
+    TrainingError,
+    load_weights,
+    train_generalist,
+)
+
+__all__ = [
+    "DEFAULT_WEIGHTS",
+    "EvaluationResult",
+    "GeneralistAgent",
+    "GeneralistEpisode",
+    "GeneralistNet",
+    "GeneralistSettings",
+    "TrainingError",
+    "load_generalist",
+    "train_generalist",
+]
+
+DEFAULT_WEIGHTS = Path(__file__).with_name("default_weights.pt")
+"""The shipped agent's weights (trained by ``quadnav generalist train``, see the README)."""
+
+
+def load_generalist(path: str | os.PathLike[str] = "default") -> GeneralistAgent:
+    """The generalist stored at ``path``: ``"default"`` (the shipped weights), a weights
+    file, or a training run folder (its ``generalist.pt``, else its last checkpoint)."""
+    if str(path) == "default":
+        target = DEFAULT_WEIGHTS
+    else:
+        target = Path(path)
+        if target.is_dir():
+            target = target / WEIGHTS_FILE
+    if not target.exists():
+        raise TrainingError(f"no generalist weights at {target}")
+    net, settings = load_weights(target)
+    agent = GeneralistAgent(net, settings)
+    agent.warm_up()
+    return agent

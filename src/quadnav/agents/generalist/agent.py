@@ -1,0 +1,154 @@
+"""The trained generalist: greedy masked decisions, episodes on any task, batched evaluation.
+
+>>> from quadnav.navigation import NavigationTask
+>>> from quadnav.worlds import paper_world
+>>> agent = GeneralistAgent(GeneralistNet())            # untrained weights
+>>> episode = agent.run_episode(NavigationTask.from_world(paper_world()), max_steps=5)
+>>> episode.voxel_path[0].tolist(), episode.steps <= 5
+([2, 2, 2], True)
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from quadnav.agents.generalist.network import GeneralistNet
+from quadnav.envs.multiworld import _Robots
+from quadnav.envs.pool import WorldPool
+from quadnav.sensing import PAPER_RAY_RANGE
+
+__all__ = ["EvaluationResult", "GeneralistAgent", "GeneralistEpisode"]
+
+
+@dataclass(frozen=True)
+class GeneralistEpisode:
+    """One episode of the generalist on one task."""
+
+    voxel_path: np.ndarray
+    """``(steps + 1, 3)`` int64 voxels visited, start first (a bump repeats the voxel)."""
+    steps: int
+    """Moves made (collisions included)."""
+    collisions: int
+    """Moves that ran into an obstacle (the robot stayed)."""
+    reached_goal: bool
+    """Whether the goal voxel was reached within the budget."""
+    decision_seconds: float
+    """Total wall time of the decisions: sensing, belief update, network, argmax (s)."""
+
+    @property
+    def cost(self) -> float:
+        """Length of the path flown, voxels."""
+        return float(np.linalg.norm(np.diff(self.voxel_path, axis=0), axis=1).sum())
+
+
+@dataclass(frozen=True)
+class EvaluationResult:
+    """Per-world outcome of one greedy episode on each world of a pool."""
+
+    reached: np.ndarray
+    collisions: np.ndarray
+    steps: np.ndarray
+    cost: np.ndarray
+
+    @property
+    def strict_success(self) -> float:
+        """Share of worlds where the goal was reached without a collision."""
+        return float(np.mean(self.reached & (self.collisions == 0)))
+
+
+class GeneralistAgent:
+    """Greedy, masked decisions of a :class:`GeneralistNet` (moves known to be blocked
+    are never chosen)."""
+
+    def __init__(self, net: GeneralistNet, settings: dict[str, Any] | None = None) -> None:
+        self.net = net.eval()
+        self.settings = dict(settings or {})
+        # Decisions run in numpy: a forward pass of one observation takes ~20 µs instead
+        # of torch's ~100 µs call overhead, and batches use the same arithmetic.
+        w = {k: v.detach().numpy().astype(np.float32) for k, v in net.state_dict().items()}
+        self._w_window, self._b_window = w["window.weight"].T.copy(), w["window.bias"]
+        self._w_goal, self._b_goal = w["goal.weight"].T.copy(), w["goal.bias"]
+        self._w_hidden, self._b_hidden = w["trunk.1.weight"].T.copy(), w["trunk.1.bias"]
+        self._w_out, self._b_out = w["trunk.3.weight"].T.copy(), w["trunk.3.bias"]
+        self._split = self._w_window.shape[0]
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        """``(n, 26)`` move values of ``(n, 512)`` observations (float32)."""
+        x = np.asarray(obs, dtype=np.float32)
+        h = x[:, :self._split] @ self._w_window
+        h += x[:, self._split:] @ self._w_goal
+        h += self._b_window + self._b_goal
+        np.maximum(h, 0.0, out=h)
+        h = h @ self._w_hidden + self._b_hidden
+        np.maximum(h, 0.0, out=h)
+        out: np.ndarray = h @ self._w_out + self._b_out
+        return out
+
+    def act(self, obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """Greedy moves for ``(n, 512)`` observations and ``(n, 26)`` masks (int64 ``(n,)``)."""
+        q = self.q_values(obs)
+        q[np.asarray(mask) == 0] = -np.inf
+        return np.argmax(q, axis=1).astype(np.int64)
+
+    def warm_up(self) -> None:
+        """Load (or compile) the numba kernels once, so that no decision time counts it."""
+        occupied = np.zeros((3, 3, 3), dtype=bool)
+        grid = type("Grid", (), {"occupied": occupied})()
+        task = type("Task", (), {"grid": grid, "start": (0, 0, 0), "goal": (2, 2, 2)})()
+        self.run_episode(task, 2)
+
+    def run_episode(self, task: Any, max_steps: int) -> GeneralistEpisode:
+        """Fly one episode on ``task`` (a :class:`~quadnav.navigation.NavigationTask`:
+        its grid, start and goal); a collision leaves the robot in place and counts."""
+        pool = WorldPool.from_grids([task.grid.occupied], [task.start], [task.goal])
+        ray_range = int(getattr(getattr(task, "sensor", None), "max_range", PAPER_RAY_RANGE))
+        robots = _Robots(pool, 1, "stay", max(int(max_steps), 1), ray_range, 100.0)
+        path = [tuple(int(c) for c in task.start)]
+        collisions = 0
+        reached = False
+        begin = time.perf_counter()
+        robots.reset(0, np.random.default_rng(0), {"world": 0})
+        for _ in range(int(max_steps)):
+            a = self.act(robots.obs, robots.mask)
+            robots.step(a)
+            collisions += int(robots.collided[0])
+            p = robots.state.pos[0]
+            path.append((int(p[0]), int(p[1]), int(p[2])))
+            if robots.reached[0]:
+                reached = True
+                break
+        elapsed = time.perf_counter() - begin
+        return GeneralistEpisode(np.array(path, dtype=np.int64).reshape(-1, 3), len(path) - 1,
+                                 collisions, reached, elapsed)
+
+    def evaluate(self, pool: WorldPool, max_steps: int = 500,
+                 ray_range: int = PAPER_RAY_RANGE) -> EvaluationResult:
+        """One greedy episode per world of ``pool`` (from its start), all in one batch."""
+        n = len(pool)
+        robots = _Robots(pool, n, "stay", max_steps, ray_range, 100.0)
+        rng = np.random.default_rng(0)
+        for e in range(n):
+            robots.reset(e, rng, {"world": e})
+        active = np.ones(n, dtype=bool)
+        reached = np.zeros(n, dtype=bool)
+        collisions = np.zeros(n, dtype=np.int64)
+        steps = np.zeros(n, dtype=np.int64)
+        cost = np.zeros(n, dtype=np.float64)
+        for _ in range(max_steps):
+            before = robots.state.pos.copy()
+            actions = self.act(robots.obs, robots.mask)
+            robots.step(actions)
+            moved = np.linalg.norm(robots.state.pos - before, axis=1)
+            collisions += active & robots.collided
+            steps += active
+            cost += np.where(active, moved, 0.0)
+            newly = active & robots.reached
+            reached |= newly
+            active &= ~newly
+            if not active.any():
+                break
+        return EvaluationResult(reached, collisions, steps, cost)

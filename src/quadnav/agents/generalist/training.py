@@ -1,0 +1,320 @@
+"""Training the generalist: the paper's warm-up idea at scale, DAgger-style.
+
+The paper warmed its Q-network up with targets from A* on known maps and found it
+"only possible ... with very limited number of maps" (paper §3.1). Here the
+targets come from the full-map optimum of thousands of worlds: for the robot's
+voxel ``s`` and each move ``a``, ``Q*(s, a) = −(c(a) + C(s'))`` with ``C`` the
+optimal cost-to-go (:func:`quadnav.planners.cost_to_go`), shifted by ``C(s)`` so
+the best move scores 0, and a large negative value for moves into obstacles
+(:func:`quadnav.envs.belief.teacher_q`). The network never sees the map: it
+regresses these targets from its belief-map observation.
+
+The states come from the learner itself (DAgger, Ross et al. 2011): in round
+``r`` each robot follows the teacher with probability ``β_r`` (1 at first, 0
+after ``beta_rounds``), a random allowed move with probability ``epsilon``, and
+the network's greedy masked move otherwise, so the data holds the states the
+network's own mistakes lead to and the teacher's way back from them.
+
+Resumable: the run is cut into segments of ``rounds_per_checkpoint`` rounds; a
+segment starts from robots reset with a seed derived from ``(seed, segment)``,
+so a checkpoint (network, optimiser, round) is all a run needs to continue, and a
+resumed run ends with the same weights as an unbroken one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from quadnav.agents.generalist.network import GeneralistNet
+from quadnav.envs import belief
+from quadnav.envs.belief import NUM_ACTIONS, OBS_SIZE
+from quadnav.envs.multiworld import MultiWorldVectorEnv
+from quadnav.envs.pool import DEFAULT_SIZES, WorldPool, generate_worlds
+from quadnav.errors import QuadnavError
+from quadnav.io import atomic_path, write_json
+
+__all__ = ["GeneralistSettings", "TrainingError", "load_weights", "train_generalist"]
+
+WEIGHTS_FILE = "generalist.pt"
+CHECKPOINT_FILE = "checkpoint.pt"
+
+
+class TrainingError(QuadnavError, ValueError):
+    """A training setting is invalid, or a run folder holds a different run."""
+
+
+@dataclass(frozen=True)
+class GeneralistSettings:
+    """Everything that decides a generalist training run (same settings ⇒ same weights)."""
+
+    seed: int = 0
+    """Seed of the world pool, the robots' episodes, the behaviour and the network."""
+    pool_size: int = 2000
+    """Distinct training worlds (cycling over families × sizes)."""
+    families: tuple[str, ...] = ()
+    """World families of :mod:`quadnav.worldgen` (empty: every registered family)."""
+    sizes: tuple[str, ...] = DEFAULT_SIZES
+    """World sizes (names or ``WxDxH`` in m)."""
+    num_envs: int = 256
+    """Robots stepped together."""
+    rollout_steps: int = 64
+    """Steps per robot collected in one round."""
+    rounds: int = 1200
+    """Rounds of collection + fitting."""
+    rounds_per_checkpoint: int = 25
+    """Rounds per segment (a checkpoint after each)."""
+    epochs: int = 2
+    """Passes over a round's samples."""
+    minibatch: int = 1024
+    """Samples per gradient step."""
+    learning_rate: float = 1e-3
+    """Adam step size."""
+    hidden: int = 256
+    """Width of the network's hidden layers."""
+    beta_rounds: int = 200
+    """Rounds over which the teacher's share falls linearly from 1 to 0."""
+    epsilon: float = 0.05
+    """Share of random allowed moves in the behaviour (state diversity)."""
+    blocked_q: float = -10.0
+    """Target of a move into an obstacle or a voxel without a path."""
+    floor_q: float = -8.0
+    """Lowest target of a free move (advantages below are clipped)."""
+    max_steps: int = 500
+    """Episode budget in training."""
+    threads: int = 2
+    """torch threads (weights are identical for the same seed and thread count)."""
+    minutes: float | None = field(default=None, compare=False)
+    """Wall-time budget: stop after the segment that passes it (then fewer rounds ran)."""
+
+    def __post_init__(self) -> None:
+        for name in ("pool_size", "num_envs", "rollout_steps", "rounds",
+                     "rounds_per_checkpoint", "epochs", "minibatch", "hidden", "max_steps",
+                     "threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, int) and value >= 1):
+                raise TrainingError(f"{name} must be an integer >= 1, got {value!r}")
+        if not 0.0 <= self.epsilon <= 1.0:
+            raise TrainingError(f"epsilon must lie in [0, 1], got {self.epsilon!r}")
+        if self.minutes is not None and not self.minutes > 0:
+            raise TrainingError(f"minutes must be > 0, got {self.minutes!r}")
+
+    def document(self) -> dict[str, Any]:
+        """The settings as JSON-ready values (``minutes`` excluded: it does not decide weights)."""
+        doc = dataclasses.asdict(self)
+        doc.pop("minutes")
+        doc["families"], doc["sizes"] = list(self.families), list(self.sizes)
+        return doc
+
+
+def _beta(settings: GeneralistSettings, r: int) -> float:
+    return max(0.0, 1.0 - r / settings.beta_rounds)
+
+
+def build_pool(settings: GeneralistSettings) -> WorldPool:
+    """The training pool: ``pool_size`` generated worlds with their teacher costs."""
+    worlds = generate_worlds(settings.pool_size, seed=settings.seed,
+                             families=settings.families or None, sizes=settings.sizes)
+    return WorldPool.from_worlds(worlds, teacher=True)
+
+
+def load_weights(path: str | Path) -> tuple[GeneralistNet, dict[str, Any]]:
+    """A network and its training settings from a weights file (``weights_only=True``)."""
+    doc = torch.load(Path(path), map_location="cpu", weights_only=True)
+    if not isinstance(doc, dict) or "state_dict" not in doc:
+        raise TrainingError(f"{path} is not a generalist weights file")
+    settings = json.loads(doc["settings_json"])
+    net = GeneralistNet(hidden=int(settings.get("hidden", 256)))
+    net.load_state_dict(doc["state_dict"])
+    return net, settings
+
+
+def _save_weights(path: Path, net: GeneralistNet, settings: GeneralistSettings,
+                  extra: dict[str, Any]) -> None:
+    doc = {"state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()},
+           "settings_json": json.dumps({**settings.document(), **extra})}
+    with atomic_path(path) as tmp:
+        torch.save(doc, tmp)
+
+
+def train_generalist(settings: GeneralistSettings, output_dir: str | Path, *,
+                     progress: bool = False, pool: WorldPool | None = None,
+                     stop_after_rounds: int | None = None,
+                     log: Callable[[str], None] | None = None) -> Path:
+    """Train (or resume) a generalist into ``output_dir``; returns the weights file.
+
+    ``output_dir`` receives ``settings.json``, ``pool.npz`` (the training worlds),
+    ``checkpoint.pt`` after every segment, ``progress.csv`` (one row per round),
+    TensorBoard scalars under ``tb/`` and, at the end, ``generalist.pt``.
+    ``stop_after_rounds`` stops early at a segment boundary (for tests of resume).
+    """
+    out = Path(output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = settings.document()
+    settings_path = out / "settings.json"
+    if settings_path.exists():
+        previous = json.loads(settings_path.read_text())
+        if previous != doc:
+            raise TrainingError(f"{out} holds a run with other settings; choose another "
+                                f"--output-dir or the same settings")
+    else:
+        write_json(settings_path, doc)
+    torch.set_num_threads(settings.threads)
+    pool_path = out / "pool.npz"
+    if pool is None:
+        if pool_path.exists():
+            pool = WorldPool.load(pool_path)
+        else:
+            pool = build_pool(settings)
+            pool.save(pool_path)
+    if not pool.has_teacher:
+        raise TrainingError("the training pool needs teacher costs (teacher=True)")
+
+    torch.manual_seed(settings.seed)
+    net = GeneralistNet(settings.hidden)
+    optimizer = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
+    start_round = 0
+    ckpt_path = out / CHECKPOINT_FILE
+    if ckpt_path.exists():
+        ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=True)
+        net.load_state_dict(ckpt["net"])
+        optimizer.load_state_dict(ckpt["optimizer"])
+        start_round = int(ckpt["round"])
+
+    from torch.utils.tensorboard import SummaryWriter
+
+    writer = SummaryWriter(str(out / "tb"), purge_step=start_round)
+    envs = MultiWorldVectorEnv(settings.num_envs, pool, collision="stay",
+                               max_steps=settings.max_steps)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=settings.rounds, initial=start_round, unit="round", desc="generalist")
+    begin = time.perf_counter()
+    progress_path = out / "progress.csv"
+    if start_round == 0 or not progress_path.exists():
+        progress_path.write_text("round,beta,loss,episodes,success,collisions_per_episode,"
+                                 "samples_per_s\n")
+    else:
+        # Drop rows past the checkpoint (written by a run killed mid-segment).
+        lines = progress_path.read_text().splitlines()
+        progress_path.write_text("\n".join(lines[: start_round + 1]) + "\n")
+    done_rounds = start_round
+    while done_rounds < settings.rounds:
+        segment = done_rounds // settings.rounds_per_checkpoint
+        seg_seed = int(np.random.SeedSequence([settings.seed, segment]).generate_state(1)[0])
+        rng = np.random.default_rng(seg_seed)
+        gen = torch.Generator().manual_seed(seg_seed)
+        obs, info = envs.reset(seed=seg_seed)
+        mask = info["action_mask"]
+        seg_end = min((segment + 1) * settings.rounds_per_checkpoint, settings.rounds)
+        for r in range(done_rounds, seg_end):
+            beta = _beta(settings, r)
+            t0 = time.perf_counter()
+            obs, mask, stats = _collect(envs, net, settings, beta, rng, obs, mask)
+            loss = _fit(net, optimizer, settings, stats.pop("data"), gen)
+            rate = settings.num_envs * settings.rollout_steps / (time.perf_counter() - t0)
+            episodes = stats["episodes"]
+            success = stats["successes"] / episodes if episodes else 0.0
+            coll = stats["collisions"] / episodes if episodes else 0.0
+            with progress_path.open("a") as fh:
+                fh.write(f"{r},{beta:.4f},{loss:.6f},{episodes},{success:.4f},"
+                         f"{coll:.4f},{rate:.0f}\n")
+            writer.add_scalar("losses/q_huber", loss, r)
+            writer.add_scalar("charts/beta", beta, r)
+            writer.add_scalar("charts/success_rate", success, r)
+            writer.add_scalar("charts/collisions_per_episode", coll, r)
+            writer.add_scalar("charts/samples_per_s", rate, r)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(loss=f"{loss:.3f}", success=f"{success:.2f}")
+        done_rounds = seg_end
+        with atomic_path(ckpt_path) as tmp:
+            torch.save({"net": net.state_dict(), "optimizer": optimizer.state_dict(),
+                        "round": done_rounds}, tmp)
+        writer.flush()
+        if log is not None:
+            log(f"round {done_rounds}/{settings.rounds}: checkpoint written")
+        if stop_after_rounds is not None and done_rounds >= stop_after_rounds:
+            break
+        if settings.minutes is not None and time.perf_counter() - begin > 60 * settings.minutes:
+            break
+    writer.close()
+    if bar is not None:
+        bar.close()
+    weights = out / WEIGHTS_FILE
+    if done_rounds >= settings.rounds or (settings.minutes is not None
+                                          and stop_after_rounds is None):
+        _save_weights(weights, net, settings, {"rounds_done": done_rounds})
+    return weights
+
+
+def _collect(envs: MultiWorldVectorEnv, net: GeneralistNet, settings: GeneralistSettings,
+             beta: float, rng: np.random.Generator, obs: np.ndarray, mask: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """One round of ``rollout_steps`` steps of every robot: observations, masks, targets."""
+    n, steps = settings.num_envs, settings.rollout_steps
+    all_obs = np.empty((steps, n, OBS_SIZE), dtype=np.float32)
+    all_mask = np.empty((steps, n, NUM_ACTIONS), dtype=bool)
+    all_q = np.empty((steps, n, NUM_ACTIONS), dtype=np.float32)
+    episodes = successes = collisions = 0
+    hits = np.zeros(n, dtype=np.int64)
+    for t in range(steps):
+        q = all_q[t]
+        belief.teacher_q(envs.pool.arrays, envs.state, settings.blocked_q, settings.floor_q, q)
+        all_obs[t], all_mask[t] = obs, mask != 0
+        with torch.no_grad():
+            student = net(torch.from_numpy(obs))
+            student = student.masked_fill(torch.from_numpy(mask == 0), -torch.inf)
+            actions = student.argmax(dim=1).numpy().astype(np.int64)
+        teacher = np.argmax(q, axis=1)
+        u = rng.random(n)
+        actions = np.where(u < beta, teacher, actions)
+        explore = rng.random(n) < settings.epsilon
+        if explore.any():
+            scores = rng.random((int(explore.sum()), NUM_ACTIONS)) + (mask[explore] != 0)
+            actions[explore] = np.argmax(scores, axis=1)
+        obs, _, terminated, truncated, info = envs.step(actions)
+        hits += info["collided"]
+        done = terminated | truncated
+        if done.any():
+            episodes += int(done.sum())
+            successes += int((info["is_success"] & done).sum())
+            collisions += int(hits[done].sum())
+            hits[done] = 0
+        mask = info["action_mask"]
+    data = (all_obs.reshape(-1, OBS_SIZE), all_mask.reshape(-1, NUM_ACTIONS),
+            all_q.reshape(-1, NUM_ACTIONS))
+    return obs, mask, {"data": data, "episodes": episodes, "successes": successes,
+                       "collisions": collisions}
+
+
+def _fit(net: GeneralistNet, optimizer: torch.optim.Optimizer, settings: GeneralistSettings,
+         data: Sequence[np.ndarray], gen: torch.Generator) -> float:
+    """``epochs`` passes of Huber regression on the allowed moves' targets; mean loss."""
+    obs, mask, target = (torch.from_numpy(a) for a in data)
+    net.train()
+    total, count = 0.0, 0
+    for _ in range(settings.epochs):
+        order = torch.randperm(len(obs), generator=gen)
+        for lo in range(0, len(obs), settings.minibatch):
+            idx = order[lo: lo + settings.minibatch]
+            m = mask[idx]
+            pred = net(obs[idx])
+            loss = torch.nn.functional.smooth_l1_loss(pred[m], target[idx][m])
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            total += loss.item()
+            count += 1
+    net.eval()
+    return total / max(count, 1)

@@ -1,0 +1,108 @@
+"""``quadnav navigate``: fly the generalist agent through a world it has never seen."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from quadnav import __version__
+from quadnav.cli.options import (
+    add_endpoint_options,
+    apply_endpoints,
+    finite_float,
+    positive_int,
+)
+from quadnav.cli.world import load_world
+
+__all__ = ["register"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    navigate = subparsers.add_parser(
+        "navigate", help="navigate a world with the generalist agent",
+        description="Run the generalist agent (14 rays, belief map; never the true map) from "
+                    "the start to the goal. Prints success, collisions, cost and cost ÷ the "
+                    "A* optimum; writes the path JSON (for 'quadnav fly --path') and a PNG. "
+                    "Exit 0 when the goal is reached, 1 when not, 2 on bad input.")
+    navigate.add_argument("world", help="world JSON file or 'fixed'")
+    navigate.add_argument("--agent", default="default",
+                          help="a run folder, a weights file, or 'default' (the shipped agent)")
+    navigate.add_argument("--max-steps", type=positive_int, default=None,
+                          help="step budget (default: 500, or 10× the optimal step count "
+                               "when larger)")
+    navigate.add_argument("--resolution", type=finite_float, default=0.25,
+                          help="voxel size, m (default: 0.25)")
+    navigate.add_argument("--margin", type=finite_float, default=0.2,
+                          help="obstacle inflation, m (default: 0.2)")
+    navigate.add_argument("-o", "--output", default=None,
+                          help="path JSON (default: WORLD_generalist.json); the PNG beside it")
+    navigate.add_argument("--no-png", action="store_true", help="do not draw the PNG")
+    add_endpoint_options(navigate)
+    navigate.set_defaults(handler=_navigate)
+
+
+def _navigate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from quadnav.agents.generalist import load_generalist
+    from quadnav.grid import VoxelGrid
+    from quadnav.io import write_json
+    from quadnav.planners import PlanResult, astar
+
+    world = apply_endpoints(load_world(args.world), args)
+    grid = VoxelGrid.from_world(world, args.resolution, args.margin)
+    start = grid.check_free_point(world.start, "start")
+    goal = grid.check_free_point(world.goal, "goal")
+    agent = load_generalist(args.agent)
+    optimum = astar(grid, start, goal)
+    budget = args.max_steps or max(500, 10 * optimum.num_steps)
+    task = _Task(grid, start, goal)
+    episode = agent.run_episode(task, budget)
+    # A bump leaves the robot in place: the flown path has no repeated voxels.
+    voxels = episode.voxel_path
+    keep = np.concatenate([[True], np.any(np.diff(voxels, axis=0) != 0, axis=1)])
+    result = PlanResult.from_voxels(grid, voxels[keep], "generalist", start_point=world.start,
+                                    goal_point=world.goal if episode.reached_goal else None,
+                                    time_s=episode.decision_seconds)
+    ratio = result.cost / optimum.cost if optimum.cost > 0 else 1.0
+    output = Path(args.output or f"{Path(args.world).stem}_generalist.json")
+    png = None if args.no_png else output.with_suffix(".png")
+    if png is not None:
+        from quadnav.plots import plot_world, save_figure
+
+        title = (f"generalist: {'reached' if episode.reached_goal else 'failed'}, "
+                 f"{result.cost:.2f} voxels = {ratio:.3f} × A*, {episode.collisions} collisions")
+        fig = plot_world(world, grid=grid, paths={"generalist": result.metric_path}, title=title)
+        ax = fig.axes[0]
+        ax.plot(*optimum.metric_path.T, "--", color="tab:green", lw=1.5,
+                label="A* optimal (full map)")
+        ax.legend(loc="upper left", fontsize=8)
+        save_figure(fig, png)
+    write_json(output, {
+        "quadnav_version": __version__,
+        "world": world.to_dict(),
+        "resolution_m": grid.resolution,
+        "margin_m": grid.margin,
+        **result.to_dict(),
+        "agent": str(args.agent),
+        "reached_goal": episode.reached_goal,
+        "collisions": episode.collisions,
+        "steps": episode.steps,
+        "optimal_cost_voxels": optimum.cost,
+        "cost_ratio": ratio,
+    })
+    verdict = "reached the goal" if episode.reached_goal else "did not reach the goal"
+    print(f"generalist: {verdict} in {episode.steps} steps (budget {budget}), "
+          f"{episode.collisions} collisions, cost {result.cost:.4f} voxels "
+          f"({result.cost_m:.3f} m), cost ÷ A* optimal {ratio:.4f} (A* {optimum.cost:.4f} "
+          f"voxels), {1e3 * episode.decision_seconds / max(episode.steps, 1):.3f} ms a decision")
+    print(f"wrote {output}" + ("" if png is None else f" and {png}"))
+    return 0 if episode.reached_goal else 1
+
+
+class _Task:
+    """The grid, start and goal an agent needs (a NavigationTask without its tables)."""
+
+    def __init__(self, grid: object, start: tuple[int, int, int],
+                 goal: tuple[int, int, int]) -> None:
+        self.grid, self.start, self.goal = grid, start, goal

@@ -1,0 +1,165 @@
+"""The generalist: training improves it, same seed ⇒ same weights, resume ⇒ same weights,
+episodes on any task, the CLI commands, the shipped agent."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from quadnav.agents.generalist import (
+    DEFAULT_WEIGHTS,
+    GeneralistAgent,
+    GeneralistNet,
+    GeneralistSettings,
+    TrainingError,
+    load_generalist,
+    train_generalist,
+)
+from quadnav.agents.generalist.training import build_pool
+from quadnav.cli import main
+from quadnav.envs.pool import WorldPool, generate_worlds
+from quadnav.grid import VoxelGrid
+from quadnav.planners import astar
+from quadnav.worlds import paper_world
+
+TINY = GeneralistSettings(seed=1, pool_size=12, num_envs=16, rollout_steps=8, rounds=6,
+                          rounds_per_checkpoint=2, beta_rounds=3, minibatch=64,
+                          sizes=("paper",), hidden=32)
+
+
+class _Task:
+    def __init__(self, occupied: np.ndarray, start: tuple[int, int, int],
+                 goal: tuple[int, int, int]) -> None:
+        self.grid = VoxelGrid(occupied, np.zeros(3), 0.25)
+        self.start, self.goal = start, goal
+
+
+def _weights(path: Path) -> dict[str, torch.Tensor]:
+    doc = torch.load(path, weights_only=True)
+    return doc["state_dict"]
+
+
+def _equal(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor]) -> bool:
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_resume_gives_the_same_weights_as_an_unbroken_run(tmp_path: Path) -> None:
+    pool = build_pool(TINY)
+    whole = train_generalist(TINY, tmp_path / "whole", pool=pool)
+    broken = tmp_path / "broken"
+    first = train_generalist(TINY, broken, pool=pool, stop_after_rounds=2)
+    assert not first.exists() and (broken / "checkpoint.pt").exists()
+    resumed = train_generalist(TINY, broken, pool=pool)
+    assert _equal(_weights(whole), _weights(resumed))
+    rows = (broken / "progress.csv").read_text().splitlines()
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(TINY.rounds))
+    other = train_generalist(dataclasses.replace(TINY, seed=2), tmp_path / "other", pool=pool)
+    assert not _equal(_weights(whole), _weights(other))
+
+
+def test_a_run_folder_refuses_other_settings(tmp_path: Path) -> None:
+    pool = build_pool(TINY)
+    train_generalist(TINY, tmp_path, pool=pool, stop_after_rounds=2)
+    with pytest.raises(TrainingError, match="other settings"):
+        train_generalist(dataclasses.replace(TINY, learning_rate=0.5), tmp_path, pool=pool)
+    with pytest.raises(TrainingError, match="num_envs"):
+        GeneralistSettings(num_envs=0)
+
+
+@pytest.mark.slow
+def test_short_training_improves_success_on_a_fixed_suite(tmp_path: Path) -> None:
+    suite = WorldPool.from_worlds(generate_worlds(40, seed=777, sizes=("paper",)))
+    torch.manual_seed(0)
+    untrained = GeneralistAgent(GeneralistNet(64)).evaluate(suite, max_steps=200)
+    settings = dataclasses.replace(TINY, pool_size=40, num_envs=64, rollout_steps=32,
+                                   rounds=24, rounds_per_checkpoint=8, beta_rounds=8,
+                                   minibatch=256, hidden=64)
+    agent = load_generalist(train_generalist(settings, tmp_path))
+    trained = agent.evaluate(suite, max_steps=200)
+    assert trained.strict_success >= untrained.strict_success + 0.3
+    assert trained.strict_success >= 0.6
+
+
+def test_run_episode_reports_the_path_and_its_counts() -> None:
+    occupied = np.zeros((8, 3, 3), dtype=bool)
+    torch.manual_seed(0)
+    agent = GeneralistAgent(GeneralistNet(16))
+    episode = agent.run_episode(_Task(occupied, (0, 1, 1), (7, 1, 1)), max_steps=30)
+    path = episode.voxel_path
+    assert path.dtype == np.int64 and path.shape == (episode.steps + 1, 3)
+    assert path[0].tolist() == [0, 1, 1]
+    assert np.abs(np.diff(path, axis=0)).max() <= 1
+    assert episode.reached_goal == (path[-1].tolist() == [7, 1, 1])
+    assert episode.decision_seconds > 0 and episode.collisions >= 0
+
+
+def test_masked_decisions_never_pick_a_known_blocked_move() -> None:
+    torch.manual_seed(0)
+    agent = GeneralistAgent(GeneralistNet(16))
+    obs = np.random.default_rng(0).uniform(-1, 1, (50, 512)).astype(np.float32)
+    mask = np.random.default_rng(1).random((50, 26)) < 0.3
+    mask[:, 0] = True
+    actions = agent.act(obs, mask.astype(np.int8))
+    assert mask[np.arange(50), actions].all()
+    q = agent.q_values(obs)
+    np.testing.assert_allclose(q, agent.net(torch.from_numpy(obs)).detach().numpy(), atol=1e-4)
+
+
+def test_cli_train_then_navigate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    run = tmp_path / "run"
+    code = main(["generalist", "train", "--output-dir", str(run), "--pool-size", "6",
+                 "--num-envs", "8", "--rollout-steps", "4", "--rounds", "2",
+                 "--rounds-per-checkpoint", "1", "--hidden", "16", "--sizes", "paper",
+                 "--no-progress"])
+    assert code == 0 and (run / "generalist.pt").exists() and any((run / "tb").iterdir())
+    out = tmp_path / "nav.json"
+    code = main(["navigate", "fixed", "--agent", str(run), "-o", str(out), "--no-png",
+                 "--max-steps", "20"])
+    printed = capsys.readouterr().out
+    assert code in (0, 1) and out.exists() and "cost ÷ A* optimal" in printed
+    assert main(["navigate", "fixed", "--agent", str(tmp_path / "none")]) == 2
+    assert main(["navigate", "fixed", "--start", "9", "9", "9", "--agent", str(run),
+                 "-o", str(out)]) == 2
+
+
+@pytest.mark.slow
+def test_kill_9_then_rerun_continues_to_the_same_weights(tmp_path: Path) -> None:
+    args = ["--pool-size", "12", "--num-envs", "16", "--rollout-steps", "8", "--rounds",
+            "40", "--rounds-per-checkpoint", "2", "--hidden", "32", "--sizes", "paper",
+            "--seed", "3", "--no-progress"]
+    command = [sys.executable, "-m", "quadnav.cli", "generalist", "train"]
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    assert main(["generalist", "train", "--output-dir", str(whole), *args]) == 0
+    proc = subprocess.Popen([*command, "--output-dir", str(killed), *args],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, "PYTHONPATH": str(Path("src").resolve())})
+    deadline = time.time() + 120
+    while not (killed / "checkpoint.pt").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (killed / "generalist.pt").exists()
+    assert main(["generalist", "train", "--output-dir", str(killed), *args]) == 0
+    assert _equal(_weights(whole / "generalist.pt"), _weights(killed / "generalist.pt"))
+
+
+@pytest.mark.skipif(not DEFAULT_WEIGHTS.exists(), reason="the shipped weights are not built")
+def test_the_shipped_agent_loads_and_navigates_the_paper_map() -> None:
+    assert DEFAULT_WEIGHTS.stat().st_size < 5 * 2**20
+    agent = load_generalist("default")
+    world = paper_world()
+    grid = VoxelGrid.from_world(world)
+    start = grid.check_free_point(world.start, "start")
+    goal = grid.check_free_point(world.goal, "goal")
+    episode = agent.run_episode(_Task(grid.occupied, start, goal), max_steps=500)
+    assert episode.reached_goal and episode.collisions == 0
+    assert episode.cost <= 1.5 * astar(grid, start, goal).cost

@@ -354,3 +354,23 @@ def test_fly_adds_flight_verdicts(tmp_path):
     header = (tmp_path / "results.csv").read_text().splitlines()[0]
     assert "flight_success" in header and "flight_min_clearance_m" in header
     assert read_rows(tmp_path / "results.csv") == list(rows)
+
+
+@pytest.mark.parametrize("algorithm", ["PPO", "MaskablePPO"])
+def test_sb3_ppo_and_maskable_ppo_load(tmp_path, algorithm):
+    pytest.importorskip("stable_baselines3")
+    if algorithm == "MaskablePPO":
+        module = pytest.importorskip("sb3_contrib")
+    else:
+        import stable_baselines3 as module
+    from quadnav.envs import QuadnavEnv
+
+    env = QuadnavEnv(pillars())  # the paper observation
+    model = getattr(module, algorithm)("MlpPolicy", env, n_steps=16, batch_size=16, seed=0,
+                                       device="cpu")
+    model.save(tmp_path / "policy.zip")
+    method = make_method("sb3", agent=str(tmp_path / "policy.zip"))
+    first = run_bench(bench_worlds(pillars()), [method], tmp_path / "a", max_steps=40).rows[0]
+    again = run_bench(bench_worlds(pillars()), [method], tmp_path / "b", max_steps=40).rows[0]
+    assert first.outcome() == again.outcome() and 1 <= first.steps <= 40
+    assert type(method._load()).__name__ == algorithm  # told apart by the policy class

@@ -274,12 +274,15 @@ def test_empty_directory_and_bad_methods_are_errors(tmp_path, capsys):
         assert err.count("\n") == 1 and message in err, err
 
 
-@pytest.mark.skipif(importlib.util.find_spec("quadnav.agents.generalist") is not None,
-                    reason="the generalist module exists")
-def test_generalist_missing_is_one_line(tmp_path, capsys):
+def test_generalist_unavailable_is_one_line(tmp_path, capsys):
+    missing = importlib.util.find_spec("quadnav.agents.generalist") is None
     assert main(["bench", "--worlds", "random:paper:1", "--methods", "generalist",
-                 "--output-dir", str(tmp_path)]) == 2
-    assert "quadnav.agents.generalist" in capsys.readouterr().err
+                 "--agent", str(tmp_path / "nothing.pt"), "--output-dir",
+                 str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert ("quadnav.agents.generalist" if missing else "not found") in err
+    assert not (tmp_path / "out").exists()  # refused before any row
 
 
 def test_plugged_agent_through_the_adapter(tmp_path):
@@ -374,3 +377,26 @@ def test_sb3_ppo_and_maskable_ppo_load(tmp_path, algorithm):
     again = run_bench(bench_worlds(pillars()), [method], tmp_path / "b", max_steps=40).rows[0]
     assert first.outcome() == again.outcome() and 1 <= first.steps <= 40
     assert type(method._load()).__name__ == algorithm  # told apart by the policy class
+
+
+def test_generalist_adapter_against_its_contract(tmp_path, monkeypatch):
+    import sys
+    import types
+
+    loaded = []
+    fake = types.ModuleType("quadnav.agents.generalist")
+
+    def load_generalist(path="default"):
+        loaded.append(path)
+        return StraightAgent()
+
+    fake.load_generalist = load_generalist
+    monkeypatch.setitem(sys.modules, "quadnav.agents.generalist", fake)
+    method = make_method("generalist")
+    assert method.settings() == "agent=default" and loaded == ["default"]
+    rows = run_bench(bench_worlds(corridor(), corridor("sealed", gap=False)), [method],
+                     tmp_path, max_steps=30).rows
+    assert [(r.method, r.success, r.failure) for r in rows] == [
+        ("generalist", 0, "budget"), ("generalist", 0, "budget")]
+    # Two moves, (1, 1, 1) -> (3, 2, 1), then the wall (voxels x = 4..7) for the other 28.
+    assert (rows[0].steps, rows[0].collisions) == (30, 28)

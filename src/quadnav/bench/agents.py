@@ -148,7 +148,9 @@ def generalist_method(agent: str | None = None) -> AgentMethod:
     source = agent or "default"
     if source != "default" and not Path(source).exists():
         raise BenchError(f"method 'generalist': --agent file not found: {source!r}")
-    return AgentMethod("generalist", loader=_GeneralistLoader(source),
+    loader = _GeneralistLoader(source)
+    # Loaded once here so that bad weights fail before any row; workers load their own.
+    return AgentMethod("generalist", agent=loader(), loader=loader,
                        description=f"agent={Path(source).name}")
 
 

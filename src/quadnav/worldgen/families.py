@@ -21,6 +21,9 @@ from typing import Protocol
 import numpy as np
 
 from quadnav.errors import InfeasibleWorldError, QuadnavError
+from quadnav.worldgen.indoor import draw_floors, draw_maze, draw_traps, draw_walls
+from quadnav.worldgen.layout import layout_family
+from quadnav.worldgen.outdoor import draw_clutter, draw_forest
 from quadnav.worldgen.random_blocks import random_family
 from quadnav.worldgen.sizes import WorldSize, resolve_size
 from quadnav.worlds import World
@@ -38,8 +41,26 @@ class FamilyGenerator(Protocol):
     ) -> World: ...
 
 
-FAMILIES: dict[str, FamilyGenerator] = {"random": random_family}
-"""Family name → generator. :func:`register_family` adds one."""
+FAMILIES: dict[str, FamilyGenerator] = {
+    "random": random_family,
+    "walls": layout_family(draw_walls, "walls"),
+    "traps": layout_family(draw_traps, "traps"),
+    "floors": layout_family(draw_floors, "floors", min_size_m=(3.0, 2.0, 2.0)),
+    "forest": layout_family(draw_forest, "forest"),
+    "clutter": layout_family(draw_clutter, "clutter"),
+    "maze": layout_family(draw_maze, "maze"),
+}
+"""Family name → generator. :func:`register_family` adds one; a drawing function
+becomes a generator through :func:`~quadnav.worldgen.layout.layout_family`.
+
+- ``random``: the paper's square pillars (:func:`~quadnav.worldgen.random_block`).
+- ``walls``: walls across the way with narrow doors and windows.
+- ``traps``: U-shaped traps and pockets opening towards the start (dead ends).
+- ``floors``: stacked levels joined by vertical shafts.
+- ``forest``: dense thin poles, fallen logs, branches.
+- ``clutter``: large fields of mixed boxes, on the floor, floating and hanging.
+- ``maze``: a maze of full-height walls, with a few loops.
+"""
 
 
 def register_family(name: str, generator: FamilyGenerator) -> None:

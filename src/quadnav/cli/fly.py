@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,13 +21,15 @@ from quadnav.cli.world import load_world
 from quadnav.errors import QuadnavError
 from quadnav.flight import FlightSettings, fly_path
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.io import read_json, write_json
+from quadnav.io import write_json
+from quadnav.planners.documents import read_path_document
+from quadnav.planners.registry import PLANNERS
 from quadnav.worlds import World
 
 __all__ = ["PLANNERS", "load_path_document", "register"]
 
-PLANNERS: tuple[str, ...] = ("astar", "dijkstra", "dstar-lite")
-"""Planners ``--planner`` can run before the flight."""
+load_path_document = read_path_document
+"""Read a path JSON (``quadnav plan`` / ``best_path.json`` layout) meant for a world."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -41,7 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fly.add_argument("world", help="world JSON file or 'fixed'")
     source = fly.add_mutually_exclusive_group(required=True)
     source.add_argument("--path", help="path JSON as written by 'quadnav plan'")
-    source.add_argument("--planner", choices=PLANNERS, help="plan the path now")
+    source.add_argument("--planner", choices=list(PLANNERS), help="plan the path now")
     source.add_argument("--run", metavar="RUN_DIR",
                         help="a training run: fly its best_path.json")
     fly.add_argument("--speed", type=finite_float, default=1.0,
@@ -65,23 +66,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fly.set_defaults(handler=_fly)
 
 
-def load_path_document(path: str | Path, world: World) -> dict[str, Any]:
-    """Read a path JSON (``quadnav plan`` / ``best_path.json`` layout) meant for ``world``."""
-    document = read_json(path)
-    if not isinstance(document, dict) or "path" not in document:
-        raise QuadnavError(f"{str(path)!r} is not a path file: expected a JSON object with "
-                           f"key 'path' (a list of [x, y, z] points in m)")
-    if "world" in document:
-        planned_for = World.from_dict(document["world"])
-        if planned_for != world:
-            raise QuadnavError(
-                f"{str(path)!r} was planned for another world (start {planned_for.start},"
-                f" goal {planned_for.goal}, {len(planned_for.blocks)} blocks) than the "
-                f"one given (start {world.start}, goal {world.goal}, "
-                f"{len(world.blocks)} blocks)")
-    return document
-
-
 def _grid_settings(
     args: argparse.Namespace, document: dict[str, Any] | None
 ) -> tuple[float, float]:
@@ -96,14 +80,11 @@ def _grid_settings(
 
 
 def _plan_now(planner: str, world: World, grid: VoxelGrid) -> tuple[np.ndarray, float]:
-    from quadnav.planners import astar, dijkstra, dstar_lite
+    from quadnav.planners.registry import PlanRequest, run_planner
 
-    start = grid.check_free_point(world.start, "start")
-    goal = grid.check_free_point(world.goal, "goal")
-    functions: dict[str, Callable[..., Any]] = {
-        "astar": astar, "dijkstra": dijkstra, "dstar-lite": dstar_lite}
-    result = functions[planner](grid, start, goal, start_point=world.start,
-                                goal_point=world.goal)
+    request = PlanRequest(grid, grid.check_free_point(world.start, "start"),
+                          grid.check_free_point(world.goal, "goal"), world.start, world.goal)
+    result = run_planner(planner, request)
     return result.metric_path, float(result.time_s)
 
 

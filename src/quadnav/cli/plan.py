@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
 from pathlib import Path
 
-from quadnav import __version__
 from quadnav.cli.options import (
     add_endpoint_options,
     apply_endpoints,
@@ -15,24 +13,21 @@ from quadnav.cli.options import (
 )
 from quadnav.cli.world import load_world
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.io import write_json
-from quadnav.planners import DStarLiteResult, PlanResult, astar, dijkstra, dstar_lite
-from quadnav.planners.dstar_lite import warm_up as warm_up_dstar_lite
+from quadnav.planners import DStarLiteResult, PlanResult
+from quadnav.planners.documents import write_path_document
+from quadnav.planners.registry import PLANNERS, PlanRequest, run_planner
 from quadnav.sensing import PAPER_RAY_RANGE
 from quadnav.worlds import World
 
 __all__ = ["PLANNERS", "register"]
 
-PLANNERS: dict[str, Callable[..., PlanResult]] = {"astar": astar, "dijkstra": dijkstra}
-"""Full-knowledge planners by CLI name."""
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     plan = subparsers.add_parser("plan", help="plan a path through a world")
     plan.add_argument("world", help="world JSON file or 'fixed'")
-    plan.add_argument("--planner", choices=[*PLANNERS, "dstar-lite"], default="astar",
-                      help="planner (default: astar); dstar-lite navigates the unknown world "
-                           "with limited perception")
+    plan.add_argument("--planner", choices=list(PLANNERS), default="astar",
+                      help="planner (default: astar): "
+                           + "; ".join(f"{p.name}: {p.summary}" for p in PLANNERS.values()))
     plan.add_argument("--heuristic", choices=["euclidean", "octile"], default=None,
                       help="A* and D* Lite heuristic: the 3D octile distance (exact on an "
                            "empty grid, fewest expansions) or the paper's Euclidean distance; "
@@ -57,51 +52,40 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _plan(args: argparse.Namespace) -> int:
     world = apply_endpoints(load_world(args.world), args)
     grid = VoxelGrid.from_world(world, args.resolution, args.margin)
-    start = grid.check_free_point(world.start, "start")
-    goal = grid.check_free_point(world.goal, "goal")
+    request = PlanRequest(grid, grid.check_free_point(world.start, "start"),
+                          grid.check_free_point(world.goal, "goal"), world.start, world.goal,
+                          heuristic=args.heuristic, sensor=args.sensor,
+                          sensor_range=args.sensor_range)
     output = Path(args.output or f"{Path(args.world).stem}_{args.planner}.json")
     png = None if args.no_png else output.with_suffix(".png")
-    plan = _plan_dstar_lite if args.planner == "dstar-lite" else _plan_known_map
-    result, summary = plan(args, world, grid, start, goal, png)
+    result = run_planner(args.planner, request)
+    if isinstance(result, DStarLiteResult):
+        label = f"dstar-lite ({args.sensor}, R={args.sensor_range})"
+        summary = _describe_navigation(label, result, world, grid, png)
+    else:
+        summary = _describe_plan(args.planner, result, world, grid, png)
     # The PNG (if any) is written first: a failure there leaves no JSON behind.
-    write_json(output, {
-        "quadnav_version": __version__,
-        "world": world.to_dict(),
-        "resolution_m": grid.resolution,
-        "margin_m": grid.margin,
-        **result.to_dict(),
-    })
+    write_path_document(output, world, grid, result)
     print(summary)
     print(f"wrote {output}" + ("" if png is None else f" and {png}"))
     return 0
 
 
-def _plan_known_map(args: argparse.Namespace, world: World, grid: VoxelGrid,
-                    start: tuple[int, int, int], goal: tuple[int, int, int],
-                    png: Path | None) -> tuple[PlanResult, str]:
-    options = {"heuristic": args.heuristic or "octile"} if args.planner == "astar" else {}
-    result = PLANNERS[args.planner](
-        grid, start, goal, start_point=world.start, goal_point=world.goal, **options
-    )
+def _describe_plan(label: str, result: PlanResult, world: World, grid: VoxelGrid,
+                   png: Path | None) -> str:
     if png is not None:
         from quadnav.plots import plot_world, save_figure
 
-        title = f"{args.planner}: {result.cost:.2f} voxels ({result.cost_m:.2f} m)"
-        save_figure(plot_world(world, grid=grid, paths={args.planner: result.metric_path},
+        title = f"{label}: {result.cost:.2f} voxels ({result.cost_m:.2f} m)"
+        save_figure(plot_world(world, grid=grid, paths={label: result.metric_path},
                                title=title), png)
-    return result, (f"{args.planner}: cost {result.cost:.4f} voxels ({result.cost_m:.3f} m), "
-                    f"{result.num_steps} steps, {result.nodes_expanded} nodes expanded in "
-                    f"{result.time_s * 1e3:.2f} ms")
+    return (f"{label}: cost {result.cost:.4f} voxels ({result.cost_m:.3f} m), "
+            f"{result.num_steps} steps, {result.nodes_expanded} nodes expanded in "
+            f"{result.time_s * 1e3:.2f} ms")
 
 
-def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
-                     start: tuple[int, int, int], goal: tuple[int, int, int],
-                     png: Path | None) -> tuple[DStarLiteResult, str]:
-    warm_up_dstar_lite()  # so that the printed time is planning, not numba's first call
-    result = dstar_lite(grid, start, goal, sensor=args.sensor, sensor_range=args.sensor_range,
-                        heuristic=args.heuristic or "euclidean", start_point=world.start,
-                        goal_point=world.goal)
-    label = f"dstar-lite ({args.sensor}, R={args.sensor_range})"
+def _describe_navigation(label: str, result: DStarLiteResult, world: World, grid: VoxelGrid,
+                         png: Path | None) -> str:
     if png is not None:
         from quadnav.plots import plot_world, save_figure
 
@@ -114,7 +98,7 @@ def _plan_dstar_lite(args: argparse.Namespace, world: World, grid: VoxelGrid,
                 label="A* optimal (full map)")
         ax.legend(loc="upper left", fontsize=8)
         save_figure(fig, png)
-    return result, (
+    return (
         f"{label}: travelled cost {result.cost:.4f} voxels ({result.cost_m:.3f} m), "
         f"cost ÷ A* optimal {result.cost_ratio:.4f} (A* {result.optimal_cost:.4f} voxels), "
         f"{result.replans} replans, {result.collisions} collisions, {result.num_steps} steps, "

@@ -5,10 +5,10 @@
 ``repr``, so two runs with one seed give byte-identical files except for the
 ``seconds`` column, which is wall time. ``epochs.csv`` holds the loss of every
 fit epoch, numbered across episodes (cumulative epoch, 1-based), with the
-episode whose fit it belongs to. ``best_path.json`` has the layout of
-``quadnav plan``'s output (``path`` in m with the exact start and goal at the
-ends, ``voxel_path``, ``cost_voxels``, ``world``) so that ``quadnav fly --path``
-reads either.
+episode whose fit it belongs to. ``best_path.json`` is a path document
+(:mod:`quadnav.planners.documents`, the layout ``quadnav plan`` writes: ``path``
+in m with the exact start and goal at the ends, ``voxel_path``, ``cost_voxels``,
+``world``) so that ``quadnav fly --path`` reads either.
 
 >>> text = epochs_csv_text([0.5, 0.25, 0.125], [(0, 2), (1, 1)])
 >>> print(text, end="")
@@ -28,11 +28,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from quadnav import __version__
 from quadnav.errors import QuadnavError
 from quadnav.grid import VoxelGrid
 from quadnav.io import atomic_write_text
-from quadnav.planners import path_cost
+from quadnav.planners import PlanResult
+from quadnav.planners.documents import path_document
 from quadnav.worlds import World
 
 if TYPE_CHECKING:
@@ -128,7 +128,7 @@ def write_epochs_csv(
 def best_path_document(
     world: World, grid: VoxelGrid, voxel_path: np.ndarray, *, planner: str, **extra: Any
 ) -> dict[str, Any]:
-    """A path as ``quadnav plan`` writes it: metric and voxel path, cost, world.
+    """A learned path as :func:`~quadnav.planners.documents.path_document` writes it.
 
     The metric path is the voxel centres with the world's exact start first and,
     when the path ends in the goal voxel, the exact goal last.
@@ -140,24 +140,9 @@ def best_path_document(
     >>> doc["path"], doc["cost_voxels"]
     ([[-1.5, -1.5, 0.5], [-1.125, -1.375, 0.625]], 1.0)
     """
+    start, goal = world.endpoints()
     voxels = np.asarray(voxel_path, dtype=np.int64).reshape(-1, 3)
-    metric = grid.index_to_point(voxels).astype(float)
-    if len(voxels):
-        start, goal = world.endpoints()
-        metric[0] = start
-        goal_voxel = grid.point_to_index(goal)
-        if np.array_equal(voxels[-1], goal_voxel):
-            metric[-1] = goal
-    cost_m = float(np.linalg.norm(np.diff(metric, axis=0), axis=1).sum()) if len(metric) else 0.0
-    return {
-        "quadnav_version": __version__,
-        "planner": planner,
-        "world": world.to_dict(),
-        "resolution_m": grid.resolution,
-        "margin_m": grid.margin,
-        "cost_voxels": path_cost(voxels) if len(voxels) else 0.0,
-        "cost_m": cost_m,
-        "voxel_path": voxels.tolist(),
-        "path": metric.tolist(),
-        **extra,
-    }
+    reached = len(voxels) > 0 and np.array_equal(voxels[-1], grid.point_to_index(goal))
+    result = PlanResult.from_voxels(grid, voxels, planner, start_point=start,
+                                    goal_point=goal if reached else None)
+    return path_document(world, grid, result, **extra)

@@ -28,7 +28,7 @@ import numpy as np
 
 from quadnav.errors import NoPathError, QuadnavError
 from quadnav.grid import ACTIONS, NULL_ACTION, IndexLike, VoxelGrid
-from quadnav.planners.result import PlanResult
+from quadnav.planners.result import PlanResult, path_cost
 
 __all__ = [
     "HEURISTICS", "NEIGHBOR_OFFSETS", "astar", "cost_to_go", "dijkstra", "path_cost",
@@ -320,12 +320,6 @@ def cost_to_go(grid_or_occupancy: VoxelGrid | np.ndarray, goal: IndexLike) -> np
                               NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS)
 
 
-def path_cost(voxel_path: np.ndarray) -> float:
-    """Length in voxels of a voxel path (sum of its step lengths)."""
-    steps = np.diff(np.asarray(voxel_path, dtype=float), axis=0)
-    return float(np.linalg.norm(steps, axis=1).sum())
-
-
 def _plan(
     grid: VoxelGrid,
     start: IndexLike,
@@ -349,13 +343,9 @@ def _plan(
             f"no collision-free path from voxel {list(s)} to voxel {list(t)} "
             f"({expanded} voxels reachable)"
         )
-    metric = grid.index_to_point(path)
-    if start_point is not None:
-        metric[0] = start_point
-    if goal_point is not None:
-        metric[-1] = goal_point
-    cost_m = float(np.linalg.norm(np.diff(metric, axis=0), axis=1).sum())
-    return PlanResult(path, metric, cost, cost_m, expanded, elapsed, name)
+    return PlanResult.from_voxels(grid, path, name, cost=cost, start_point=start_point,
+                                  goal_point=goal_point, nodes_expanded=expanded,
+                                  time_s=elapsed)
 
 
 def astar(

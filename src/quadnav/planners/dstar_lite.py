@@ -47,8 +47,9 @@ import numpy as np
 from quadnav.errors import NoPathError, QuadnavError
 from quadnav.grid import IndexLike, VoxelGrid
 from quadnav.planners import _dstar_core as core
-from quadnav.planners.astar import HEURISTICS, NEIGHBOR_OFFSETS, path_cost, search_occupancy
+from quadnav.planners.astar import HEURISTICS, NEIGHBOR_OFFSETS, search_occupancy
 from quadnav.planners.dstar_result import DStarLiteResult
+from quadnav.planners.result import PlanResult
 from quadnav.sensing import PAPER_RAY_RANGE, RaySensor
 
 __all__ = ["SENSORS", "DStarLite", "DStarLiteResult", "SensorModel", "dstar_lite", "warm_up"]
@@ -322,45 +323,19 @@ def dstar_lite(
             planning_s += replan(seen)
             replans += 1
 
-    voxel_path = np.array(path, dtype=np.int64)
-    metric = grid.index_to_point(voxel_path)
-    if start_point is not None:
-        metric[0] = start_point
     reached = planner.s_start == planner.s_goal
-    if goal_point is not None and reached:
-        metric[-1] = goal_point
-    optimal_path, optimal_cost, _ = search_occupancy(grid.occupied, s, t)
-    optimal_metric = grid.index_to_point(optimal_path)
-    if len(optimal_metric):
-        if start_point is not None:
-            optimal_metric[0] = start_point
-        if goal_point is not None:
-            optimal_metric[-1] = goal_point
-    cost = path_cost(voxel_path)
-    if not reached:
-        ratio = math.nan  # max_steps stopped the robot: no travelled path to compare
-    elif optimal_cost == 0.0:
-        ratio = 1.0
-    else:
-        ratio = cost / optimal_cost
-    return DStarLiteResult(
-        voxel_path=voxel_path,
-        metric_path=metric,
-        cost=cost,
-        cost_m=float(np.linalg.norm(np.diff(metric, axis=0), axis=1).sum()),
-        optimal_cost=float(optimal_cost),
-        cost_ratio=float(ratio),
-        optimal_voxel_path=optimal_path,
-        optimal_metric_path=optimal_metric,
-        replans=replans,
-        collisions=collisions,
-        nodes_expanded=expanded,
-        time_s=planning_s,
-        reached_goal=reached,
-        sensor=sensor,
-        sensor_range=model.max_range,
-        heuristic=heuristic,
-    )
+    travelled = PlanResult.from_voxels(
+        grid, np.array(path, dtype=np.int64), "dstar-lite", start_point=start_point,
+        goal_point=goal_point if reached else None, nodes_expanded=expanded, time_s=planning_s)
+    tic = time.perf_counter()
+    optimal_path, optimal_cost, optimal_expanded = search_occupancy(grid.occupied, s, t)
+    optimal = PlanResult.from_voxels(
+        grid, optimal_path, "astar", cost=optimal_cost, start_point=start_point,
+        goal_point=goal_point, nodes_expanded=optimal_expanded,
+        time_s=time.perf_counter() - tic)
+    return DStarLiteResult(travelled, optimal, replans=replans, collisions=collisions,
+                           reached_goal=reached, sensor=sensor, sensor_range=model.max_range,
+                           heuristic=heuristic)
 
 
 def warm_up() -> None:

@@ -44,6 +44,7 @@ bench: install
 	$(BIN)/python benchmarks/bench_env.py
 	$(BIN)/python benchmarks/bench_learner.py --torch-episodes 10
 	$(BIN)/python benchmarks/bench_flight.py
+	$(BIN)/python benchmarks/bench_bench.py
 
 clean:
 	rm -rf $(VENV) runs

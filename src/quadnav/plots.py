@@ -112,7 +112,8 @@ def plot_world(
     for i, (label, path) in enumerate((paths or {}).items()):
         p = np.asarray(path, dtype=float)
         ax.plot(*p.T, "-o", color=colors[i % len(colors)], lw=2, ms=3, label=label)
-    ax.legend(loc="upper left", fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # a world without start, goal or paths has none
+        ax.legend(loc="upper left", fontsize=8)
     ax.set_title(title if title is not None else f"world {world.name!r}")
     ax.view_init(elev=35, azim=-60)
     fig.tight_layout()

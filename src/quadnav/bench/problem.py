@@ -30,7 +30,8 @@ PAPER_STEP_BUDGET = 500
 """The paper's step limit per episode."""
 BUDGET_FACTOR = 10
 """The budget is at least this many times the optimal step count: D* Lite with the
-paper's rays needs up to 9.4× on worlds with stacked floors (docs/design.md)."""
+paper's rays needs up to 9.4× the optimal steps on worlds with stacked floors, and a
+tighter budget would measure the budget rather than the method."""
 
 
 def step_budget(optimal_steps: int | None, override: int | None = None) -> int:

@@ -98,8 +98,10 @@ class BenchRow:
         return (self.world, self.method, self.seed)
 
     def outcome(self) -> dict[str, Any]:
-        """Every column but the wall-clock ones (what a fixed seed reproduces)."""
-        return {k: v for k, v in dataclasses.asdict(self).items() if k not in TIMING_COLUMNS}
+        """Every column but the wall-clock ones (what a fixed seed reproduces); NaN
+        becomes None so that equal outcomes compare equal."""
+        return {k: None if isinstance(v, float) and math.isnan(v) else v
+                for k, v in dataclasses.asdict(self).items() if k not in TIMING_COLUMNS}
 
 
 COLUMNS = tuple(f.name for f in dataclasses.fields(BenchRow))

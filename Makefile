@@ -26,7 +26,7 @@ test: lint
 
 # The demo reproduces the paper on its map (2 seeds x 100 episodes of both approaches;
 # the standard run with the original code's warm-up rows, which produced the paper's
-# results, SPEC §7), then flies the best learned path of each approach through RotorPy.
+# results, docs/design.md "Departures"), then flies the best learned path of each approach through RotorPy.
 demo: install
 	$(BIN)/quadnav reproduce --seeds 2 --jobs 2 --standard-preset original-code \
 		--output-dir $(DEMO_DIR)

@@ -1,6 +1,6 @@
 """Benchmark of the paper's learner: fused fit vs the PyTorch backend, and vs the original.
 
-Runs, with the ``paper`` preset unchanged (SPEC §5) on the paper map:
+Runs, with the ``paper`` preset unchanged (docs/design.md, "The learner") on the paper map:
 
 1. the cost of one optimizer step (batch 20) of the fused kernel and of the
    PyTorch backend, on the same training set from the same weights, and the
@@ -13,8 +13,8 @@ Runs, with the ``paper`` preset unchanged (SPEC §5) on the paper map:
 5. the success curves: success over the last 20 episodes and first success,
    for every seed of ``--seeds``.
 
-The original's figures are QUOTED constants from SPEC §7 (measured there on a
-2-core machine of this kind): 475 s for 100 standard episodes, a median of 44 s
+The original's figures are QUOTED constants from docs/design.md, "Departures"
+(measured on a 2-core machine of this kind): 475 s for 100 standard episodes, a median of 44 s
 per persistent episode. Ratios against the PyTorch backend are measured here.
 Wall times on a shared machine vary; CPU times (``time.process_time``, the
 learner is single-threaded) are printed beside them.
@@ -39,9 +39,9 @@ from quadnav.agents import EpisodeRecord, Fitter, LearnerSettings, QLearner, QNe
 from quadnav.navigation import NavigationTask
 from quadnav.worlds import paper_world
 
-ORIGINAL_STANDARD_S = 475.0      # SPEC §7: 100 standard episodes, paper map (quoted)
-ORIGINAL_PERSISTENT_S = 44.0     # SPEC §7: median s per persistent episode (quoted)
-ORIGINAL_STEP_MS = 1.3           # SPEC §7 / issue 3: per optimizer step (quoted)
+ORIGINAL_STANDARD_S = 475.0      # docs/design.md, "Departures": 100 standard episodes (quoted)
+ORIGINAL_PERSISTENT_S = 44.0     # docs/design.md, "Departures": median s per persistent episode
+ORIGINAL_STEP_MS = 1.3           # docs/design.md, "Departures": per optimizer step (quoted)
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Q-learning targets by hand on a 6-voxel corridor (SPEC §5)."""
+"""Q-learning targets by hand on a 6-voxel corridor (docs/design.md, "The learner")."""
 
 from __future__ import annotations
 

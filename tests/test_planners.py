@@ -56,8 +56,8 @@ def test_paper_map_optimum(paper):
     assert result.metric_path[-1].tolist() == list(paper.goal)
     assert result.cost == pytest.approx(path_cost(result.voxel_path))
     assert not grid.occupied[tuple(result.voxel_path.T)].any()
-    # SPEC §7 quotes 17.93 voxels for the original's optimum; that is the optimum to the
-    # voxel one short of the goal in x, (15, 8, 6).
+    # The original code reported 17.93 voxels as the optimum; that is the optimum to the
+    # voxel one short of the goal in x, (15, 8, 6) (docs/design.md, "Departures").
     assert astar(grid, (2, 2, 2), (15, 8, 6)).cost == pytest.approx(17.928, abs=1e-3)
 
 

@@ -1,7 +1,7 @@
 """The voxel grid: occupancy of a world at a resolution and margin, and the 27 actions.
 
 A voxel is occupied when the distance between its box and a block's box is at
-most the margin (SPEC §2, the rule of RotorPy's ``OccupancyMap``). Points map to
+most the margin (docs/design.md, "Grid": the rule of RotorPy's ``OccupancyMap``). Points map to
 the voxel that contains them (floor); voxels to their centres.
 
 >>> from quadnav.worlds import paper_world

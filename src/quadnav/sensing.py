@@ -2,8 +2,8 @@
 
 From the current voxel, 14 rays go along the 6 axis directions and the 8 main
 (corner) diagonals. Each reads the number of steps to the first occupied or
-out-of-bounds voxel, ``1..R``, or 0 when none lies within ``R`` steps (SPEC §4,
-paper ``R = 20``). Face diagonals such as ``(1, 1, 0)`` are not sensed.
+out-of-bounds voxel, ``1..R``, or 0 when none lies within ``R`` steps (paper
+``R = 20``; docs/design.md, "Sensing"). Face diagonals such as ``(1, 1, 0)`` are not sensed.
 
 The readings of every voxel are computed at once (``R`` shifted array
 comparisons per direction, no loop over voxels), so a reading is a table lookup.

@@ -1,4 +1,6 @@
-"""The fit after each episode: Adam on mini-batches of the whole training set (SPEC §5).
+"""The fit after each episode: Adam on mini-batches of the whole training set.
+
+See docs/design.md, "The learner".
 
 Up to ``max_epochs`` epochs over the set, shuffled by a seeded numpy generator,
 in mini-batches of ``batch_size``; stop early when an epoch's loss falls below

@@ -1,4 +1,6 @@
-"""The learner's training set: one row per distinct state-action vector (SPEC §5).
+"""The learner's training set: one row per distinct state-action vector.
+
+See docs/design.md, "The learner".
 
 A repeated state-action pair overwrites its target. Lookup is O(1) through a
 dict keyed on the vector's bytes; rows live in preallocated arrays that double

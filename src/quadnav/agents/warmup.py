@@ -1,4 +1,4 @@
-"""The A* warm-up rows of the paper (SPEC §5, §7).
+"""The A* warm-up rows of the paper (docs/design.md, "The learner" and "Presets").
 
 For every voxel of the A* path except the goal, each action gets a label: 10
 for the action the path takes, −100 for a move into an obstacle (or out of the

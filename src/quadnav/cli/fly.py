@@ -1,4 +1,7 @@
-"""``quadnav fly``: fly a planned path through RotorPy and judge the flight (SPEC §6)."""
+"""``quadnav fly``: fly a planned path through RotorPy and judge the flight.
+
+See docs/design.md, "Flight".
+"""
 
 from __future__ import annotations
 

@@ -1,7 +1,8 @@
 """Scores of a training run, as the paper reports them.
 
-A success is an episode that reached the goal (SPEC §7: the original's persistent
-counter, which only counted collision-free episodes, is not reproduced). The
+A success is an episode that reached the goal (docs/design.md, "Departures": the
+original's persistent counter, which only counted collision-free episodes, is not
+reproduced). The
 paper's success rate is computed over consecutive blocks of 5 episodes.
 
 >>> success_per_block([True, False, True, True, True, False, False], block=5)

@@ -1,4 +1,4 @@
-"""Flight sandbox: fly any planned path through RotorPy and judge it (SPEC §6).
+"""Flight sandbox: fly any planned path through RotorPy and judge it (docs/design.md, "Flight").
 
 A path becomes sparse waypoints (line of sight in the inflated grid), a
 minimum-snap trajectory, and a simulated flight of the Crazyflie under SE(3)

@@ -1,4 +1,4 @@
-"""The verdict on a flight, as the MEAM-620 course judged it (SPEC §6).
+"""The verdict on a flight, as the MEAM-620 course judged it (docs/design.md, "Flight").
 
 A flight collides when any point of the flown trajectory — sampled every
 millimetre between RotorPy's steps, by RotorPy's own ``World.path_collisions`` —

@@ -1,4 +1,4 @@
-"""The flight sandbox: a planned path in, a judged RotorPy flight out (SPEC §6).
+"""The flight sandbox: a planned path in, a judged RotorPy flight out (docs/design.md, "Flight").
 
 :func:`fly_path` is the whole pipeline — check the path in the inflated grid,
 keep sparse waypoints, fit a safe min-snap trajectory, fly it and judge it.

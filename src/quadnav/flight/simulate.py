@@ -33,7 +33,7 @@ def _help(text: str) -> dict[str, str]:
 
 @dataclass(frozen=True)
 class FlightSettings:
-    """How a path is flown and judged (defaults: the MEAM-620 course / SPEC §6)."""
+    """How a path is flown and judged (defaults: the MEAM-620 course, docs/design.md "Flight")."""
 
     speed_m_s: float = field(default=1.0, metadata=_help("mean speed of the trajectory, m/s"))
     """Mean speed of the min-snap trajectory, m/s (RotorPy's ``v_avg``)."""

@@ -241,7 +241,7 @@ class World:
 
 
 def paper_world() -> World:
-    """The paper's fixed map (SPEC §1): 5×4×2 m, four 0.5 m pillars."""
+    """The paper's fixed map (docs/design.md, "Worlds"): 5×4×2 m, four 0.5 m pillars."""
     pillars = (
         (-1.5, -1.0, -1.0, -0.5, 0.0, 2.0),
         (0.0, 0.5, -1.0, -0.5, 0.0, 2.0),

@@ -73,6 +73,8 @@ def test_reproduce_writes_figures_and_tables_independent_of_jobs(tmp_path) -> No
 
 
 def test_ray_engine_gives_the_same_runs(tmp_path) -> None:
+    pytest.importorskip("ray", reason="the Ray engine needs the optional 'ray' extra "
+                                      "(pip install -e '.[test,ray]')")
     serial = reproduce(1, FAST, tmp_path / "serial", world=TINY)
     on_ray = reproduce(1, FAST, tmp_path / "ray", world=TINY, jobs=2, engine="ray")
     assert _scores(serial.output_dir / "runs.csv") == _scores(on_ray.output_dir / "runs.csv")
@@ -81,8 +83,12 @@ def test_ray_engine_gives_the_same_runs(tmp_path) -> None:
             assert all(x.same_outcome(y) for x, y in zip(left.records, right.records,
                                                          strict=True))
     assert (on_ray.output_dir / "overview.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_reproduce_rejects_an_unknown_engine(tmp_path) -> None:
     with pytest.raises(QuadnavError, match="unknown engine 'dask'"):
         reproduce(1, FAST, tmp_path / "x", world=TINY, engine="dask")  # type: ignore[arg-type]
+    assert not (tmp_path / "x").exists()
 
 
 def test_reproduce_rejects_bad_input_before_running(tmp_path) -> None:

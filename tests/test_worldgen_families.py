@@ -130,8 +130,8 @@ def test_floors_put_start_and_goal_on_different_levels():
         slabs = [b for b in world.blocks
                  if b.upper[0] - b.lower[0] > 1.5 and b.upper[2] - b.lower[2] <= 0.21]
         assert any(low < b.lower[2] and b.upper[2] < high for b in slabs)
-    assert max_levels(2.0) == 2 and max_levels(3.0) == 3 and max_levels(5.0) == 5
-    assert max_levels(1.5) == 1
+    assert [max_levels(h) for h in (1.5, 2.0, 3.0, 5.0)] == [1, 2, 3, 5]
+    assert max_levels(5.0, thickness=0.2) == 4
 
 
 @pytest.mark.parametrize("family", PROCEDURAL)

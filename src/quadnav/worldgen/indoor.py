@@ -3,23 +3,32 @@
 Each function draws one :class:`~quadnav.worldgen.layout.Layout` in the family
 frame ``[0, L] × [0, W] × [0, H]`` (``L ≥ W``, metres); the start goes at the
 low-x end and the goal at the high-x end, so that they are far apart and the
-structure lies between them. Openings are at least 0.75 m wide and 0.9 m high:
-after the paper's 0.2 m margin that leaves a free channel of one 0.25 m voxel
-or more.
+structure lies between them. Openings, corridors and levels are at least
+0.9 m across: a 0.25 m voxel is occupied when its box comes within the paper's
+0.2 m margin of a block, so a gap of 0.9 m always holds a free voxel (0.65 m
+is the least that can).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from quadnav.worldgen.layout import SLAB, TRAP, WALL, Layout, box, slab_z, wall_x
+from quadnav.worldgen.layout import (
+    CLEARANCE_M,
+    SLAB,
+    TRAP,
+    WALL,
+    Layout,
+    box,
+    slab_z,
+    wall_x,
+)
 from quadnav.worlds import Block, Extents
 
 __all__ = ["draw_floors", "draw_maze", "draw_traps", "draw_walls"]
 
-MIN_OPENING_M = 0.75
-"""Narrowest door, window, shaft or gap a family leaves (one free voxel after the margin)."""
-MIN_OPENING_HEIGHT_M = 0.9
+MIN_OPENING_M = 0.9
+"""Narrowest door, window, shaft, corridor or level a family leaves (one free voxel)."""
 
 
 def _end_regions(dims: tuple[float, float, float], depth: float,
@@ -34,7 +43,7 @@ def draw_walls(dims: tuple[float, float, float], rng: np.random.Generator) -> La
     """Walls across the way, each with one to three narrow doors or windows.
 
     One to ⌊(L − 2)/1.2⌋ walls (at most 8), 0.1–0.3 m thick, at least 1.2 m
-    apart between the start and goal ends; each has 1–3 openings 0.75–1.5 m
+    apart between the start and goal ends; each has 1–3 openings 0.9–1.5 m
     wide, either doors from the floor or windows at a random height.
     """
     length, width, height = dims
@@ -53,10 +62,10 @@ def draw_walls(dims: tuple[float, float, float], rng: np.random.Generator) -> La
         for _ in range(int(rng.integers(1, 4))):
             w = float(rng.uniform(MIN_OPENING_M, min(1.5, width / 2)))
             y0 = float(rng.uniform(0.0, width - w))
-            if rng.random() < 0.6 or height < 2 * MIN_OPENING_HEIGHT_M:
-                z0, h = 0.0, float(rng.uniform(MIN_OPENING_HEIGHT_M, min(2.2, height)))
+            if rng.random() < 0.6 or height < 2 * MIN_OPENING_M:
+                z0, h = 0.0, float(rng.uniform(MIN_OPENING_M, min(2.2, height)))
             else:
-                h = float(rng.uniform(MIN_OPENING_HEIGHT_M, min(1.5, height)))
+                h = float(rng.uniform(MIN_OPENING_M, min(1.5, height)))
                 z0 = float(rng.uniform(0.0, height - h))
             holes.append((y0, y0 + w, z0, z0 + h))
         blocks += wall_x(float(x), thickness, (0.0, width), (0.0, height), holes, WALL)
@@ -121,29 +130,38 @@ def draw_traps(dims: tuple[float, float, float], rng: np.random.Generator) -> La
     return Layout(tuple(blocks), start_region, goal)
 
 
-MIN_END_LEVEL_M = 0.95
-"""Free height of the start's and the goal's level (the clearance 0.45 m on each side)."""
-MIN_MID_LEVEL_M = 0.75
+MIN_END_LEVEL_M = 0.92
+"""Least free height of the start's and the goal's level: 0.45 m of clearance above
+and below the endpoint, whose voxel then stays free of the slabs' margin."""
+MIN_MID_LEVEL_M = MIN_OPENING_M
 """Free height of a level between them (a free voxel after the margin)."""
 
 
+LEVEL_SPARE_M = 0.05
+"""Height left to share at random, so that slabs do not sit on the voxel boundaries."""
+
+
 def max_levels(height: float, thickness: float = 0.1) -> int:
-    """How many levels fit in ``height`` m: two end levels, any number of middle ones."""
-    room = height - 2 * MIN_END_LEVEL_M - thickness
-    return 1 if room < 0 else 2 + int(room // (MIN_MID_LEVEL_M + thickness))
+    """How many levels fit in ``height`` m: two end levels and any number of middle
+    ones at their least free height, ``thickness`` m slabs, and :data:`LEVEL_SPARE_M`."""
+    levels = 1
+    while (2 * MIN_END_LEVEL_M + (levels - 1) * MIN_MID_LEVEL_M + levels * thickness
+           + LEVEL_SPARE_M <= height):
+        levels += 1
+    return levels
 
 
 def draw_floors(dims: tuple[float, float, float], rng: np.random.Generator) -> Layout:
     """Stacked levels joined only by vertical shafts through the slabs between them.
 
     2 to 5 levels (as many as the height holds); each slab has one or two
-    shafts 0.8–1.5 m square, the shafts of successive slabs at opposite ends
+    shafts 0.9–1.5 m square, the shafts of successive slabs at opposite ends
     of the world, so that the way zigzags. Levels carry a few partition walls.
     The start is on the bottom or the top level at one end, the goal on the
     other level at the other end.
     """
     length, width, height = dims
-    thickness = 0.1 if height < 3 else float(rng.uniform(0.1, 0.2))
+    thickness = 0.1 if height < 4 else float(rng.uniform(0.1, 0.2))
     levels = int(rng.integers(2, min(5, max_levels(height, thickness)) + 1))
     # Free heights: the end levels get their minimum, the rest is shared at random.
     free = [MIN_END_LEVEL_M] + [MIN_MID_LEVEL_M] * (levels - 2) + [MIN_END_LEVEL_M]
@@ -156,7 +174,7 @@ def draw_floors(dims: tuple[float, float, float], rng: np.random.Generator) -> L
         z = float(top - thickness / 2)
         holes = []
         for _ in range(int(rng.integers(1, 3))):
-            side = float(rng.uniform(0.8, min(1.5, width / 2)))
+            side = float(rng.uniform(MIN_OPENING_M, min(1.5, width / 2)))
             at_far = far_end ^ (k % 2 == 1)
             third = (0.6 * length, length - side) if at_far else (0.0, 0.4 * length - side)
             x0 = float(rng.uniform(third[0], max(third[0], third[1])))
@@ -173,8 +191,9 @@ def draw_floors(dims: tuple[float, float, float], rng: np.random.Generator) -> L
             blocks += wall_x(x, 0.1, (0.0, width), (floor, ceiling),
                              [(y0, y0 + door, floor, ceiling)], WALL)
     end = min(1.2, 0.25 * length)
-    low = (0.0, MIN_END_LEVEL_M)
-    high = (height - MIN_END_LEVEL_M, height)
+    # Sample the endpoints only where they keep their clearance from floor and ceiling.
+    low = (CLEARANCE_M, free[0] - CLEARANCE_M)
+    high = (height - free[-1] + CLEARANCE_M, height - CLEARANCE_M)
     start_z, goal_z = (high, low) if rng.random() < 0.5 else (low, high)
     start = _end_regions(dims, end, start_z)[0]
     goal = _end_regions(dims, end, goal_z)[1]
@@ -182,17 +201,17 @@ def draw_floors(dims: tuple[float, float, float], rng: np.random.Generator) -> L
 
 
 def draw_maze(dims: tuple[float, float, float], rng: np.random.Generator) -> Layout:
-    """A maze of full-height walls on a grid of cells 0.9 m to 1.1–1.8 m wide (by size).
+    """A maze of full-height walls on a grid of cells 1.1 m to 1.3–1.6 m wide (by size).
 
     A perfect maze (random depth-first search, so exactly one way between any
-    two cells) with 0–30 % of its remaining inner walls knocked out to add
+    two cells) with 0–15 % of its remaining inner walls knocked out to add
     loops. The start is in a cell of the first column, the goal in the last.
     """
     length, width, height = dims
-    cell = float(rng.uniform(0.9, min(1.8, max(1.1, length / 4))))
+    cell = float(rng.uniform(1.1, min(1.6, max(1.3, length / 6))))
     nx, ny = max(2, int(length // cell)), max(1, int(width // cell))
     cx, cy = length / nx, width / ny
-    thickness = float(rng.uniform(0.08, 0.2))
+    thickness = float(rng.uniform(0.08, 0.18))
     # Walls between cells: east[i, j] between (i, j) and (i+1, j); north[i, j] between
     # (i, j) and (i, j+1). Depth-first search opens one wall per visited cell.
     east = np.ones((nx - 1, ny), dtype=bool)
@@ -214,7 +233,7 @@ def draw_maze(dims: tuple[float, float, float], rng: np.random.Generator) -> Lay
             north[i, min(b, j)] = False
         seen[a, b] = True
         stack.append((a, b))
-    braid = float(rng.uniform(0.0, 0.3))
+    braid = float(rng.uniform(0.0, 0.15))
     east &= rng.random(east.shape) >= braid
     north &= rng.random(north.shape) >= braid
     blocks: list[Block] = []

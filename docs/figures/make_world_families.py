@@ -16,7 +16,6 @@ from quadnav.planners import astar
 from quadnav.plots import draw_world, new_figure, save_figure
 from quadnav.worldgen import FAMILIES, generate_world
 
-
 VIEWS = {"floors": 22, "traps": 60, "maze": 60}
 """Elevation of the view per family, degrees (default 42)."""
 

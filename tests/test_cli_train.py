@@ -25,25 +25,55 @@ def test_train_smoke(tmp_path, capsys) -> None:
     world = tmp_path / "tiny.json"
     world.write_text(json.dumps(TINY))
     out = tmp_path / "runs"
+    # 300 steps per episode on this 4x4x2-voxel world: seed 0 reaches the goal in all 4
+    # episodes (seeds 0-4 in at least 3), so the best path is always written.
     code = main(["train", "--approach", "persistent", "--world", str(world), "--episodes", "4",
-                 "--seed", "1", "--preset", "no-null", "--output-dir", str(out), *QUICK])
+                 "--seed", "0", "--preset", "no-null", "--output-dir", str(out), *QUICK,
+                 "--max-steps", "300"])
     assert code == 0
-    folder = out / "persistent-no-null-tiny-seed1"
-    assert f"wrote {folder}/" in capsys.readouterr().out
+    folder = out / "persistent-no-null-tiny-seed0"
+    printed = capsys.readouterr().out
+    assert f"wrote {folder}/" in printed
     settings = json.loads((folder / "settings.json").read_text())
     assert settings["settings"]["max_epochs"] == 5 and settings["settings"]["episodes"] == 4
-    assert settings["seed"] == 1 and settings["versions"]["quadnav"]
+    assert settings["seed"] == 0 and settings["versions"]["quadnav"]
     assert settings["preset"] == "no-null"
     assert settings["settings"]["navigation"]["include_null_action"] is False
-    assert len(read_episodes_csv(folder / "episodes.csv")) == 4
+    assert settings["settings"]["navigation"]["max_steps"] == 300
+    episodes = read_episodes_csv(folder / "episodes.csv")
+    assert len(episodes) == 4
     with (folder / "epochs.csv").open() as handle:
         assert next(csv.reader(handle)) == ["epoch", "episode", "loss"]
     for png in ("loss.png", "success.png", "best_path.png"):
         _valid_png(folder / png)
     assert (folder / "checkpoint.pt").stat().st_size > 0
-    if (folder / "best_path.json").exists():  # only when an episode reached the goal
-        best = json.loads((folder / "best_path.json").read_text())
-        assert {"path", "voxel_path", "cost_voxels", "world"} <= set(best)
+    successes = [e for e in episodes if e["reached_goal"]]
+    assert successes, "the run must reach the goal for this test to check best_path.json"
+    best = json.loads((folder / "best_path.json").read_text())
+    assert {"path", "voxel_path", "cost_voxels", "world"} <= set(best)
+    shortest = min(successes, key=lambda e: e["path_length"])
+    assert best["cost_voxels"] == pytest.approx(shortest["path_length"])
+    assert best["episode"] == shortest["episode"]
+    assert best["voxel_path"][0] == [0, 0, 0] and best["voxel_path"][-1] == [3, 3, 1]
+    assert best["path"][0] == TINY["start"] and best["path"][-1] == TINY["goal"]
+    assert f"best path {best['cost_voxels']:.2f} voxels" in printed
+
+
+def test_train_without_a_success_writes_no_best_path(tmp_path, capsys) -> None:
+    world = tmp_path / "tiny.json"
+    world.write_text(json.dumps(TINY))
+    out = tmp_path / "runs"
+    # The goal voxel (3, 3, 1) is 3 moves from the start (0, 0, 0): 2 steps never reach it.
+    code = main(["train", "--approach", "standard", "--world", str(world), "--episodes", "3",
+                 "--seed", "0", "--output-dir", str(out), *QUICK, "--max-steps", "2"])
+    assert code == 0
+    folder = out / "standard-tiny-seed0"
+    printed = capsys.readouterr().out
+    assert "goal reached in 0 of 3 episodes (first: none)" in printed
+    assert "no episode reached the goal: no best_path.json" in printed
+    assert not (folder / "best_path.json").exists()
+    assert not any(e["reached_goal"] for e in read_episodes_csv(folder / "episodes.csv"))
+    assert (folder / "checkpoint.pt").stat().st_size > 0
 
 
 def test_reproduce_smoke(tmp_path, capsys) -> None:

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadnav.envs import EnvArgumentError, QuadnavEnv
+from quadnav.envs import ENV_IDS, EnvArgumentError, QuadnavEnv
 from quadnav.grid import ACTIONS, NULL_ACTION, action_set
 from quadnav.navigation import NavigationTask
 from quadnav.planners import astar
@@ -291,11 +291,13 @@ def rollout(env: gymnasium.Env, seed: int, steps: int) -> list[tuple]:
     return record
 
 
-@pytest.mark.parametrize("env_id", ["quadnav/RandomBlocks-v0", "quadnav/PaperMapPersistent-v0"])
+@pytest.mark.parametrize("env_id", sorted(ENV_IDS))
 def test_two_envs_with_one_seed_give_identical_rollouts(env_id: str) -> None:
-    first = rollout(gymnasium.make(env_id), seed=11, steps=300)
-    second = rollout(gymnasium.make(env_id), seed=11, steps=300)
+    # 150 steps: on the random ids (a fresh world per episode) they span several resets.
+    first = rollout(gymnasium.make(env_id), seed=11, steps=150)
+    second = rollout(gymnasium.make(env_id), seed=11, steps=150)
     assert first == second
+    assert rollout(gymnasium.make(env_id), seed=12, steps=150) != first
 
 
 def test_random_worlds_come_from_the_reset_seed() -> None:

@@ -4,9 +4,11 @@
 the others); ``import quadnav`` itself loads neither Gymnasium nor torch.
 
 The pipeline, one module per stage: :mod:`quadnav.worlds` → :mod:`quadnav.grid` →
-:mod:`quadnav.sensing` → :mod:`quadnav.planners` → :mod:`quadnav.envs` →
-:mod:`quadnav.agents` → :mod:`quadnav.experiments`, with :mod:`quadnav.flight`,
-:mod:`quadnav.plots` and :mod:`quadnav.cli` beside them.
+:mod:`quadnav.sensing` → :mod:`quadnav.navigation` → :mod:`quadnav.planners` →
+:mod:`quadnav.worldgen` → :mod:`quadnav.envs` → :mod:`quadnav.agents` →
+:mod:`quadnav.experiments`, with :mod:`quadnav.flight`, :mod:`quadnav.plots` and
+:mod:`quadnav.cli` beside them; each imports only stages before it
+(``tests/test_import_graph.py``).
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -21,8 +21,10 @@ import quadnav
 PACKAGE = Path(quadnav.__file__).parent
 ROOT = "quadnav"
 
-# The pipeline's low stages, bottom up: each may import only stages before it.
-LOW_STAGES = ("errors", "io", "worlds", "grid", "sensing", "navigation", "planners")
+# The pipeline, bottom up: each stage may import only stages before it. A stage
+# not listed (a new package) is held to the no-cycle test alone.
+PIPELINE = ("errors", ROOT, "io", "worlds", "grid", "sensing", "navigation", "planners",
+            "worldgen", "plots", "flight", "envs", "agents", "experiments", "bench", "cli")
 
 
 def _modules() -> dict[str, Path]:
@@ -139,12 +141,14 @@ def test_the_stage_graph_has_no_cycle():
     assert _find_cycle(graph) is None, f"import cycle between stages: {_find_cycle(graph)}"
 
 
-@pytest.mark.parametrize("stage", LOW_STAGES)
-def test_low_stages_import_only_the_stages_below_them(stage):
-    below = set(LOW_STAGES[: LOW_STAGES.index(stage)]) | {ROOT}
-    assert _stage_graph()[stage] <= below, (
-        f"{stage} imports {sorted(_stage_graph()[stage] - below)}; "
-        f"the order is {' → '.join(LOW_STAGES)}")
+@pytest.mark.parametrize("stage", PIPELINE)
+def test_each_stage_imports_only_the_stages_below_it(stage):
+    graph = _stage_graph()
+    if stage not in graph:
+        pytest.skip(f"no stage {stage!r} in this tree")
+    below = set(PIPELINE[: PIPELINE.index(stage)])
+    assert graph[stage] <= below, (
+        f"{stage} imports {sorted(graph[stage] - below)}; the order is {' → '.join(PIPELINE)}")
 
 
 def test_worlds_loads_neither_grid_planners_nor_gymnasium():

@@ -7,16 +7,23 @@ against the pseudocode: ``g``, ``rhs``, ``km``, the priority queue ``U``,
 ``s_start``, on the 26-connected grid with step costs 1, √2, √3; ``kind``
 selects the heuristic as :data:`quadnav.planners.astar.HEURISTICS` does.
 
-Vertices are flat C-order voxel indices. An edge ``(u, v)`` costs the step length
-when both ends are free in the *known* map and ∞ otherwise, so a known occupied
-voxel is a vertex whose every edge is infinite (its ``rhs`` is ∞).
+The whole state travels as one :class:`DStarState`. Vertices are flat C-order
+indices of the grid padded with one layer of voxels on every side, as in A*'s
+kernel: the padding is known occupied from the start, so a neighbour is one
+addition of a flat offset and needs no bounds check. An edge ``(u, v)`` costs the
+step length when both ends are free in the *known* map and ∞ otherwise, so a
+known occupied voxel is a vertex whose every edge is infinite (its ``rhs`` is ∞).
+Two loops visit the neighbours: :func:`_best_successor` (the min and argmin of
+``c(s, s') + g(s')``) and :func:`_update_predecessors` (the ``rhs`` repair after
+``g(u)`` changes).
 
 ``U`` is a binary heap with lazy deletion: ``in_u[s]`` says whether ``s`` is in
 ``U`` and ``kk1[s], kk2[s]`` hold its current key; a heap entry whose key differs
 from the vertex's current key, or whose vertex is not in ``U``, is stale and is
 dropped when it reaches the top. ``U.Update`` pushes a fresh entry and
 ``U.Remove`` only clears ``in_u``. When the heap array is full it is compacted to
-one entry per vertex of ``U`` (at most ``n``, and the capacity is ``2n + 64``).
+one entry per vertex of ``U`` (at most ``n``, and the capacity is ``2n + 64``
+for the ``n`` voxels of the unpadded grid).
 
 Two departures from the letter of the pseudocode. The heuristic is scaled by
 ``1 - 1e-9`` (see ``_H_SCALE``) so that rounding cannot break its exact ties. And
@@ -26,12 +33,11 @@ Two departures from the letter of the pseudocode. The heuristic is scaled by
 inequality of ``h``) and is refreshed by the ``k_old < k_new`` test when it
 reaches the top, as in the paper. Skipping saves a key computation and a heap
 push per neighbour.
-
-The heap state is ``(hk1, hk2, hn, hsize)``: entry keys, entry vertices and a
-one-element array holding the number of entries, all mutated in place.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -39,19 +45,69 @@ import numpy as np
 from quadnav.planners.astar import _heuristic
 
 __all__ = [
-    "argmin_successor",
+    "DStarState",
     "compute_shortest_path",
-    "heap_capacity",
     "initialize",
+    "make_state",
+    "next_vertex",
     "update_changed_vertices",
 ]
 
 _INF = np.inf
+START, GOAL, LAST = 0, 1, 2
+"""Positions of ``s_start``, ``s_goal`` and ``s_last`` in :attr:`DStarState.vertices`."""
 
 
-def heap_capacity(n: int) -> int:
-    """Size of the heap arrays for a grid of ``n`` voxels."""
-    return 2 * n + 64
+class DStarState(NamedTuple):
+    """Everything D* Lite keeps, as arrays the kernels mutate in place.
+
+    Per padded vertex: ``known`` (the robot's map, padding included), ``g``,
+    ``rhs``, ``in_u`` and the current key ``kk1, kk2`` of a vertex in ``U``. The
+    heap of ``U``: entry keys ``heap_k1, heap_k2``, entry vertices ``heap_s`` and
+    ``heap_size[0]`` entries. ``vertices`` holds ``s_start, s_goal, s_last`` and
+    ``km[0]`` is ``km``. The grid: the 26 ``offsets`` as voxel steps and as flat
+    ``steps``, their ``costs``, the ``strides`` ``(py·pz, pz)`` of the padded grid
+    and the heuristic ``kind``.
+    """
+
+    known: np.ndarray
+    g: np.ndarray
+    rhs: np.ndarray
+    in_u: np.ndarray
+    kk1: np.ndarray
+    kk2: np.ndarray
+    heap_k1: np.ndarray
+    heap_k2: np.ndarray
+    heap_s: np.ndarray
+    heap_size: np.ndarray
+    vertices: np.ndarray
+    km: np.ndarray
+    offsets: np.ndarray
+    steps: np.ndarray
+    costs: np.ndarray
+    strides: np.ndarray
+    kind: int
+
+
+def make_state(shape: tuple[int, int, int], offsets: np.ndarray, kind: int) -> DStarState:
+    """A state for a grid of ``shape`` voxels (padding occupied, nothing else known);
+    run :func:`initialize` on it before anything else."""
+    px, py, pz = shape[0] + 2, shape[1] + 2, shape[2] + 2
+    n = px * py * pz
+    known = np.ones((px, py, pz), dtype=np.bool_)
+    known[1:-1, 1:-1, 1:-1] = False
+    capacity = 2 * shape[0] * shape[1] * shape[2] + 64
+    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+    return DStarState(
+        known=known.reshape(-1), g=np.empty(n), rhs=np.empty(n),
+        in_u=np.zeros(n, dtype=np.bool_), kk1=np.empty(n), kk2=np.empty(n),
+        heap_k1=np.empty(capacity), heap_k2=np.empty(capacity),
+        heap_s=np.empty(capacity, dtype=np.int64), heap_size=np.zeros(1, dtype=np.int64),
+        vertices=np.zeros(3, dtype=np.int64), km=np.zeros(1),
+        offsets=offsets, steps=(offsets[:, 0] * py + offsets[:, 1]) * pz + offsets[:, 2],
+        costs=np.linalg.norm(offsets, axis=1), strides=np.array([py * pz, pz], dtype=np.int64),
+        kind=int(kind),
+    )
 
 
 # --------------------------------------------------------------------- heap (U)
@@ -62,83 +118,77 @@ def _key_less(a1: float, a2: float, b1: float, b2: float) -> bool:
 
 
 @numba.njit(cache=True, inline="always")
-def _swap(hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, a: int, b: int) -> None:
-    hk1[a], hk1[b] = hk1[b], hk1[a]
-    hk2[a], hk2[b] = hk2[b], hk2[a]
-    hn[a], hn[b] = hn[b], hn[a]
+def _swap(st: DStarState, a: int, b: int) -> None:
+    st.heap_k1[a], st.heap_k1[b] = st.heap_k1[b], st.heap_k1[a]
+    st.heap_k2[a], st.heap_k2[b] = st.heap_k2[b], st.heap_k2[a]
+    st.heap_s[a], st.heap_s[b] = st.heap_s[b], st.heap_s[a]
 
 
 @numba.njit(cache=True)
-def _sift_down(hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, size: int, i: int) -> None:
+def _sift_down(st: DStarState, size: int, i: int) -> None:
+    k1, k2 = st.heap_k1, st.heap_k2
     while True:
         left = 2 * i + 1
         if left >= size:
             return
         best = left
-        if left + 1 < size and _key_less(hk1[left + 1], hk2[left + 1], hk1[left], hk2[left]):
+        if left + 1 < size and _key_less(k1[left + 1], k2[left + 1], k1[left], k2[left]):
             best = left + 1
-        if not _key_less(hk1[best], hk2[best], hk1[i], hk2[i]):
+        if not _key_less(k1[best], k2[best], k1[i], k2[i]):
             return
-        _swap(hk1, hk2, hn, i, best)
+        _swap(st, i, best)
         i = best
 
 
-@numba.njit(cache=True)
-def _heap_pop(hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray) -> None:
-    size = hsize[0] - 1
-    hsize[0] = size
+@numba.njit(cache=True, inline="always")
+def _heap_pop(st: DStarState) -> None:
+    size = st.heap_size[0] - 1
+    st.heap_size[0] = size
     if size > 0:
-        hk1[0], hk2[0], hn[0] = hk1[size], hk2[size], hn[size]
-        _sift_down(hk1, hk2, hn, size, 0)
+        st.heap_k1[0], st.heap_k2[0] = st.heap_k1[size], st.heap_k2[size]
+        st.heap_s[0] = st.heap_s[size]
+        _sift_down(st, size, 0)
 
 
 @numba.njit(cache=True)
-def _heap_compact(
-    hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
-    in_u: np.ndarray, kk1: np.ndarray, kk2: np.ndarray,
-) -> None:
+def _heap_compact(st: DStarState) -> None:
     # Keep one live entry per vertex of U, then heapify.
-    kept = np.zeros(in_u.shape[0], dtype=np.bool_)
+    kept = np.zeros(st.in_u.shape[0], dtype=np.bool_)
     size = 0
-    for i in range(hsize[0]):
-        s = hn[i]
-        if in_u[s] and not kept[s] and hk1[i] == kk1[s] and hk2[i] == kk2[s]:
+    for i in range(st.heap_size[0]):
+        s = st.heap_s[i]
+        if (st.in_u[s] and not kept[s] and st.heap_k1[i] == st.kk1[s]
+                and st.heap_k2[i] == st.kk2[s]):
             kept[s] = True
-            hk1[size], hk2[size], hn[size] = hk1[i], hk2[i], s
+            st.heap_k1[size], st.heap_k2[size], st.heap_s[size] = st.heap_k1[i], st.heap_k2[i], s
             size += 1
-    hsize[0] = size
+    st.heap_size[0] = size
     for i in range(size // 2 - 1, -1, -1):
-        _sift_down(hk1, hk2, hn, size, i)
+        _sift_down(st, size, i)
 
 
-@numba.njit(cache=True)
-def _heap_push(
-    hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
-    in_u: np.ndarray, kk1: np.ndarray, kk2: np.ndarray, k1: float, k2: float, s: int,
-) -> None:
-    if hsize[0] == hn.shape[0]:
-        _heap_compact(hk1, hk2, hn, hsize, in_u, kk1, kk2)
-    i = hsize[0]
-    hk1[i], hk2[i], hn[i] = k1, k2, s
-    hsize[0] = i + 1
+@numba.njit(cache=True, inline="always")
+def _heap_push(st: DStarState, k1: float, k2: float, s: int) -> None:
+    if st.heap_size[0] == st.heap_s.shape[0]:
+        _heap_compact(st)
+    i = st.heap_size[0]
+    st.heap_k1[i], st.heap_k2[i], st.heap_s[i] = k1, k2, s
+    st.heap_size[0] = i + 1
     while i > 0:
         up = (i - 1) // 2
-        if not _key_less(hk1[i], hk2[i], hk1[up], hk2[up]):
+        if not _key_less(st.heap_k1[i], st.heap_k2[i], st.heap_k1[up], st.heap_k2[up]):
             break
-        _swap(hk1, hk2, hn, i, up)
+        _swap(st, i, up)
         i = up
 
 
-@numba.njit(cache=True)
-def _drop_stale_top(
-    hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
-    in_u: np.ndarray, kk1: np.ndarray, kk2: np.ndarray,
-) -> None:
-    while hsize[0] > 0:
-        s = hn[0]
-        if in_u[s] and hk1[0] == kk1[s] and hk2[0] == kk2[s]:
+@numba.njit(cache=True, inline="always")
+def _drop_stale_top(st: DStarState) -> None:
+    while st.heap_size[0] > 0:
+        s = st.heap_s[0]
+        if st.in_u[s] and st.heap_k1[0] == st.kk1[s] and st.heap_k2[0] == st.kk2[s]:
             return
-        _heap_pop(hk1, hk2, hn, hsize)
+        _heap_pop(st)
 
 
 # ------------------------------------------------------------ D* Lite proper
@@ -154,225 +204,189 @@ _H_SCALE = 1.0 - 1e-9
 
 
 @numba.njit(cache=True, inline="always")
-def _h(x: int, y: int, z: int, sx: int, sy: int, sz: int, kind: int) -> float:
+def _xyz(st: DStarState, s: int) -> tuple[int, int, int]:
+    # Coordinates of vertex s in the padded grid.
+    row, col = st.strides[0], st.strides[1]
+    return s // row, (s // col) % (row // col), s % col
+
+
+@numba.njit(cache=True, inline="always")
+def _h(st: DStarState, x: int, y: int, z: int, start: tuple[int, int, int]) -> float:
     # h(s_start, s) in voxels: Euclidean (kind 0) or 3D octile (kind 1), both metrics
-    # below the true distance, as D* Lite needs. Taken from coordinates, not flat
+    # below the true distance, as D* Lite needs. Taken from coordinates, not vertex
     # indices: integer division is the slow part.
-    return _H_SCALE * _heuristic(x - sx, y - sy, z - sz, kind)
+    return _H_SCALE * _heuristic(x - start[0], y - start[1], z - start[2], st.kind)
 
 
-@numba.njit(cache=True)
-def _min_succ(
-    s: int, occ: np.ndarray, g: np.ndarray, shape: np.ndarray,
-    offsets: np.ndarray, costs: np.ndarray,
-) -> float:
-    # min over s' in Succ(s) of c(s, s') + g(s'); ∞ if s itself is known occupied.
-    if occ[s]:
-        return _INF
-    nx, ny, nz = shape[0], shape[1], shape[2]
-    x, y, z = s // (ny * nz), (s // nz) % ny, s % nz
-    best = _INF
-    for k in range(offsets.shape[0]):
-        ax, ay, az = x + offsets[k, 0], y + offsets[k, 1], z + offsets[k, 2]
-        if ax < 0 or ay < 0 or az < 0 or ax >= nx or ay >= ny or az >= nz:
-            continue
-        sp = (ax * ny + ay) * nz + az
-        if not occ[sp]:
-            value = costs[k] + g[sp]
-            if value < best:
-                best = value
-    return best
+@numba.njit(cache=True, inline="always")
+def _best_successor(st: DStarState, s: int) -> tuple[int, float]:
+    # (argmin, min) over s' in Succ(s) of c(s, s') + g(s'), the first in offset order
+    # on ties; (-1, ∞) when every successor is infinitely far.
+    best, best_value = -1, _INF
+    for k in range(st.steps.shape[0]):
+        sp = s + st.steps[k]
+        if not st.known[sp]:
+            value = st.costs[k] + st.g[sp]
+            if value < best_value:
+                best, best_value = sp, value
+    return best, best_value
 
 
-@numba.njit(cache=True)
-def _update_vertex(
-    u: int, h_u: float, g: np.ndarray, rhs: np.ndarray, in_u: np.ndarray, kk1: np.ndarray,
-    kk2: np.ndarray, hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
-    km: float,
-) -> None:
+@numba.njit(cache=True, inline="always")
+def _update_vertex(st: DStarState, u: int, h_u: float) -> None:
     # UpdateVertex(u), given h_u = h(s_start, u).
+    g, rhs = st.g, st.rhs
     if g[u] != rhs[u]:
         # CalculateKey(u) = [min(g, rhs) + h(s_start, u) + km; min(g, rhs)]
         m = min(g[u], rhs[u])
-        k1 = m + h_u + km
-        if in_u[u] and kk1[u] == k1 and kk2[u] == m:
+        k1 = m + h_u + st.km[0]
+        if st.in_u[u] and st.kk1[u] == k1 and st.kk2[u] == m:
             return  # already in U with this key
-        kk1[u], kk2[u] = k1, m
-        in_u[u] = True  # U.Insert or U.Update
-        _heap_push(hk1, hk2, hn, hsize, in_u, kk1, kk2, k1, m, u)
+        st.kk1[u], st.kk2[u] = k1, m
+        st.in_u[u] = True  # U.Insert or U.Update
+        _heap_push(st, k1, m, u)
     else:
-        in_u[u] = False  # U.Remove (lazily)
+        st.in_u[u] = False  # U.Remove (lazily)
+
+
+@numba.njit(cache=True, inline="always")
+def _update_predecessors(st: DStarState, u: int, g_u: float, lowered: bool,
+                         start: tuple[int, int, int]) -> None:
+    # The rhs repair of every s in Pred(u) other than s_goal with c(s, u) finite, after
+    # g(u) changed. ``lowered``: g(u) fell to g_u, so rhs(s) = min(rhs(s), c(s, u) + g_u).
+    # Otherwise u no longer offers g_u (it rose, or u became occupied): an s whose rhs
+    # came through u recomputes it from its successors. UpdateVertex(s) runs when
+    # rhs(s) changed or may have.
+    x, y, z = _xyz(st, u)
+    s_goal = st.vertices[GOAL]
+    for k in range(st.steps.shape[0]):
+        s = u + st.steps[k]
+        if st.known[s] or s == s_goal:
+            continue  # c(s, u) = ∞ (rhs(s) stays), or rhs(s_goal) = 0 for good
+        via = st.costs[k] + g_u
+        if lowered:
+            if not via < st.rhs[s]:
+                continue
+            st.rhs[s] = via
+        else:
+            if st.rhs[s] != via:
+                continue
+            st.rhs[s] = _best_successor(st, s)[1]
+        _update_vertex(st, s, _h(st, x + st.offsets[k, 0], y + st.offsets[k, 1],
+                                 z + st.offsets[k, 2], start))
 
 
 @numba.njit(cache=True)
-def initialize(
-    g: np.ndarray, rhs: np.ndarray, in_u: np.ndarray, kk1: np.ndarray, kk2: np.ndarray,
-    hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
-    s_start: int, s_goal: int, shape: np.ndarray, kind: int,
-) -> None:
-    """Initialize(): U = ∅, g = rhs = ∞, rhs(s_goal) = 0, U.Insert(s_goal, CalculateKey)."""
-    g[:] = _INF
-    rhs[:] = _INF
-    in_u[:] = False
-    hsize[0] = 0
-    rhs[s_goal] = 0.0
-    ny, nz = shape[1], shape[2]
-    h_goal = _h(s_goal // (ny * nz), (s_goal // nz) % ny, s_goal % nz,
-                s_start // (ny * nz), (s_start // nz) % ny, s_start % nz, kind)
-    _update_vertex(s_goal, h_goal, g, rhs, in_u, kk1, kk2, hk1, hk2, hn, hsize, 0.0)
+def initialize(st: DStarState, s_start: int, s_goal: int) -> None:
+    """Initialize(): U = ∅, g = rhs = ∞, rhs(s_goal) = 0, U.Insert(s_goal, CalculateKey);
+    ``km = 0`` and ``s_last = s_start``."""
+    st.g[:] = _INF
+    st.rhs[:] = _INF
+    st.in_u[:] = False
+    st.heap_size[0] = 0
+    st.km[0] = 0.0
+    st.vertices[START], st.vertices[GOAL], st.vertices[LAST] = s_start, s_goal, s_start
+    st.rhs[s_goal] = 0.0
+    x, y, z = _xyz(st, s_goal)
+    _update_vertex(st, s_goal, _h(st, x, y, z, _xyz(st, s_start)))
 
 
 @numba.njit(cache=True)
-def compute_shortest_path(
-    occ: np.ndarray, g: np.ndarray, rhs: np.ndarray, in_u: np.ndarray, kk1: np.ndarray,
-    kk2: np.ndarray, hk1: np.ndarray, hk2: np.ndarray, hn: np.ndarray, hsize: np.ndarray,
-    s_start: int, s_goal: int, km: float, shape: np.ndarray,
-    offsets: np.ndarray, costs: np.ndarray, kind: int,
-) -> int:
+def compute_shortest_path(st: DStarState) -> int:
     """ComputeShortestPath(); returns the number of vertices expanded (g changed)."""
-    nx, ny, nz = shape[0], shape[1], shape[2]
-    sx, sy, sz = s_start // (ny * nz), (s_start // nz) % ny, s_start % nz
+    g, rhs = st.g, st.rhs
+    s_start = st.vertices[START]
+    start = _xyz(st, s_start)
     expanded = 0
-    n_off = offsets.shape[0]
     while True:
-        _drop_stale_top(hk1, hk2, hn, hsize, in_u, kk1, kk2)
-        if hsize[0] > 0:
-            top1, top2 = hk1[0], hk2[0]
+        _drop_stale_top(st)
+        if st.heap_size[0] > 0:
+            top1, top2 = st.heap_k1[0], st.heap_k2[0]
         else:
             top1, top2 = _INF, _INF
         m = min(g[s_start], rhs[s_start])
-        if not (_key_less(top1, top2, m + km, m) or rhs[s_start] > g[s_start]):
+        if not (_key_less(top1, top2, m + st.km[0], m) or rhs[s_start] > g[s_start]):
             break
-        if hsize[0] == 0:
+        if st.heap_size[0] == 0:
             break  # unreachable with a consistent U; guards against an endless loop
-        u = hn[0]
-        _heap_pop(hk1, hk2, hn, hsize)
-        in_u[u] = False  # popped; the branches below re-insert it when needed
-        x, y, z = u // (ny * nz), (u // nz) % ny, u % nz
-        h_u = _h(x, y, z, sx, sy, sz, kind)
+        u = st.heap_s[0]
+        _heap_pop(st)
+        st.in_u[u] = False  # popped; the branches below re-insert it when needed
+        x, y, z = _xyz(st, u)
+        h_u = _h(st, x, y, z, start)
         m = min(g[u], rhs[u])
-        new1 = m + h_u + km
+        new1 = m + h_u + st.km[0]
         if _key_less(top1, top2, new1, m):
             # k_old < k_new: U.Update(u, k_new)
-            kk1[u], kk2[u] = new1, m
-            in_u[u] = True
-            _heap_push(hk1, hk2, hn, hsize, in_u, kk1, kk2, new1, m, u)
+            st.kk1[u], st.kk2[u] = new1, m
+            st.in_u[u] = True
+            _heap_push(st, new1, m, u)
             continue
+        expanded += 1
         if g[u] > rhs[u]:
             # Overconsistent: g(u) = rhs(u), then relax every predecessor.
             g[u] = rhs[u]
-            expanded += 1
-            for k in range(n_off):
-                ax, ay, az = x + offsets[k, 0], y + offsets[k, 1], z + offsets[k, 2]
-                if ax < 0 or ay < 0 or az < 0 or ax >= nx or ay >= ny or az >= nz:
-                    continue
-                s = (ax * ny + ay) * nz + az
-                if occ[s]:
-                    continue  # c(s, u) = ∞: rhs(s) stays ∞
-                if s != s_goal:
-                    value = costs[k] + g[u]
-                    if value < rhs[s]:
-                        rhs[s] = value
-                        _update_vertex(s, _h(ax, ay, az, sx, sy, sz, kind), g, rhs, in_u,
-                                       kk1, kk2, hk1, hk2, hn, hsize, km)
+            _update_predecessors(st, u, g[u], True, start)
         else:
             # Underconsistent: g(u) = ∞; every s in Pred(u) ∪ {u} whose rhs came
             # through u recomputes it from its successors.
             g_old = g[u]
             g[u] = _INF
-            expanded += 1
-            if not occ[u]:
-                for k in range(n_off):
-                    ax, ay, az = x + offsets[k, 0], y + offsets[k, 1], z + offsets[k, 2]
-                    if ax < 0 or ay < 0 or az < 0 or ax >= nx or ay >= ny or az >= nz:
-                        continue
-                    s = (ax * ny + ay) * nz + az
-                    if occ[s]:
-                        continue
-                    if s != s_goal and rhs[s] == costs[k] + g_old:
-                        rhs[s] = _min_succ(s, occ, g, shape, offsets, costs)
-                        _update_vertex(s, _h(ax, ay, az, sx, sy, sz, kind), g, rhs, in_u,
-                                       kk1, kk2, hk1, hk2, hn, hsize, km)
+            if not st.known[u]:
+                _update_predecessors(st, u, g_old, False, start)
             # s = u: rhs(u) never equals c(u, u) + g_old = g_old here (g_old < rhs(u)).
-            _update_vertex(u, h_u, g, rhs, in_u, kk1, kk2, hk1, hk2, hn, hsize, km)
+            _update_vertex(st, u, h_u)
     return expanded
 
 
 @numba.njit(cache=True)
-def update_changed_vertices(
-    cells: np.ndarray, occ: np.ndarray, g: np.ndarray, rhs: np.ndarray,
-    in_u: np.ndarray, kk1: np.ndarray, kk2: np.ndarray, hk1: np.ndarray, hk2: np.ndarray,
-    hn: np.ndarray, hsize: np.ndarray, s_start: int, s_last: int, s_goal: int, km: float,
-    shape: np.ndarray, offsets: np.ndarray, costs: np.ndarray, kind: int,
-) -> tuple[int, float]:
-    """The map-change block of Main() for ``(k, 3)`` voxels sensed occupied.
+def update_changed_vertices(st: DStarState, cells: np.ndarray) -> int:
+    """The map-change block of Main() for ``(k, 3)`` voxels (unpadded) sensed occupied.
 
-    If any is not known yet: ``km = km + h(s_last, s_start)`` (the caller sets
-    ``s_last = s_start``), then, for all directed edges with changed costs, the
-    vertices are updated. Every edge touching a newly occupied ``v`` goes from its
-    step cost to ∞ in both directions: a free neighbour ``u`` whose ``rhs`` came
-    through ``v`` recomputes it, and ``rhs(v)`` becomes ∞.
+    If any is not known yet: ``km = km + h(s_last, s_start)`` and ``s_last =
+    s_start``, then, for all directed edges with changed costs, the vertices are
+    updated. Every edge touching a newly occupied ``v`` goes from its step cost to ∞
+    in both directions: a free neighbour ``u`` whose ``rhs`` came through ``v``
+    recomputes it, and ``rhs(v)`` becomes ∞.
 
-    Returns ``(number of voxels not known before, km)``.
+    Returns the number of voxels not known before.
     """
-    nx, ny, nz = shape[0], shape[1], shape[2]
+    row, col = st.strides[0], st.strides[1]
     new = np.empty(cells.shape[0], dtype=np.int64)
     candidates = 0
     for i in range(cells.shape[0]):
-        v = (cells[i, 0] * ny + cells[i, 1]) * nz + cells[i, 2]
-        if not occ[v]:
+        v = (cells[i, 0] + 1) * row + (cells[i, 1] + 1) * col + cells[i, 2] + 1
+        if not st.known[v]:
             new[candidates] = v
             candidates += 1
     if candidates == 0:
-        return 0, km
-    sx, sy, sz = s_start // (ny * nz), (s_start // nz) % ny, s_start % nz
-    km += _h(s_last // (ny * nz), (s_last // nz) % ny, s_last % nz, sx, sy, sz, kind)
+        return 0
+    s_start = st.vertices[START]
+    start = _xyz(st, s_start)
+    x, y, z = _xyz(st, st.vertices[LAST])
+    st.km[0] += _h(st, x, y, z, start)
+    st.vertices[LAST] = s_start
     learned = 0
     for i in range(candidates):
         v = new[i]
-        if occ[v]:
+        if st.known[v]:
             continue  # listed twice
-        occ[v] = True
+        st.known[v] = True
         learned += 1
-        g_v = g[v]
-        x, y, z = v // (ny * nz), (v // nz) % ny, v % nz
-        for k in range(offsets.shape[0]):
-            ax, ay, az = x + offsets[k, 0], y + offsets[k, 1], z + offsets[k, 2]
-            if ax < 0 or ay < 0 or az < 0 or ax >= nx or ay >= ny or az >= nz:
-                continue
-            u = (ax * ny + ay) * nz + az
-            if occ[u]:
-                continue  # c(u, v) was already ∞
-            # c_old = costs[k] < c(u, v) = ∞: "else if (rhs(u) = c_old + g(v))". With
-            # g(v) = ∞ the test holds only for rhs(u) = ∞, which stays ∞.
-            if u != s_goal and g_v < _INF and rhs[u] == costs[k] + g_v:
-                rhs[u] = _min_succ(u, occ, g, shape, offsets, costs)
-                _update_vertex(u, _h(ax, ay, az, sx, sy, sz, kind), g, rhs, in_u, kk1, kk2,
-                               hk1, hk2, hn, hsize, km)
-        if v != s_goal:
-            rhs[v] = _INF
-        _update_vertex(v, _h(x, y, z, sx, sy, sz, kind), g, rhs, in_u, kk1, kk2, hk1, hk2,
-                       hn, hsize, km)
-    return learned, km
+        g_v = st.g[v]
+        # c_old = c(u, v) < c(u, v) = ∞: "else if (rhs(u) = c_old + g(v))". With
+        # g(v) = ∞ the test holds only for rhs(u) = ∞, which stays ∞.
+        if g_v < _INF:
+            _update_predecessors(st, v, g_v, False, start)
+        if v != st.vertices[GOAL]:
+            st.rhs[v] = _INF
+        x, y, z = _xyz(st, v)
+        _update_vertex(st, v, _h(st, x, y, z, start))
+    return learned
 
 
 @numba.njit(cache=True)
-def argmin_successor(
-    s: int, occ: np.ndarray, g: np.ndarray, shape: np.ndarray,
-    offsets: np.ndarray, costs: np.ndarray,
-) -> int:
-    """argmin over s' in Succ(s) of c(s, s') + g(s'), first in offset order on ties;
+def next_vertex(st: DStarState) -> int:
+    """``argmin_{s'} c(s_start, s') + g(s')``, the first in offset order on ties;
     -1 when every successor is infinitely far."""
-    nx, ny, nz = shape[0], shape[1], shape[2]
-    x, y, z = s // (ny * nz), (s // nz) % ny, s % nz
-    best, best_value = -1, _INF
-    for k in range(offsets.shape[0]):
-        ax, ay, az = x + offsets[k, 0], y + offsets[k, 1], z + offsets[k, 2]
-        if ax < 0 or ay < 0 or az < 0 or ax >= nx or ay >= ny or az >= nz:
-            continue
-        sp = (ax * ny + ay) * nz + az
-        if not occ[sp]:
-            value = costs[k] + g[sp]
-            if value < best_value:
-                best, best_value = sp, value
-    return best
+    return _best_successor(st, st.vertices[START])[0]

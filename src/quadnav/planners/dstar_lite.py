@@ -57,9 +57,6 @@ __all__ = ["SENSORS", "DStarLite", "DStarLiteResult", "SensorModel", "dstar_lite
 SENSORS: tuple[str, ...] = ("rays14", "sphere", "full")
 """Sensor models by name."""
 
-_OFFSETS = np.ascontiguousarray(NEIGHBOR_OFFSETS, dtype=np.int64)
-_COSTS = np.linalg.norm(_OFFSETS, axis=1)
-
 Voxel = tuple[int, int, int]
 ReplanCallback = Callable[[np.ndarray, Voxel, float], None]
 """``on_replan(known_occupied, s_start, rhs_start)``, called after every search."""
@@ -112,8 +109,9 @@ class SensorModel:
 class DStarLite:
     """The state of D* Lite on one grid: ``g``, ``rhs``, ``km``, ``U`` and the known map.
 
-    Vertices ``s_start``, ``s_goal`` and ``s_last`` are flat C-order voxel
-    indices, as in the kernels; :attr:`position` gives ``s_start`` as a voxel.
+    Vertices ``s_start``, ``s_goal`` and ``s_last`` are flat indices of the grid
+    padded by one voxel on every side, as in the kernels; :meth:`voxel` turns one
+    into a voxel index and :attr:`position` gives ``s_start`` as a voxel.
     Construction runs ``Initialize()``.
 
     Parameters
@@ -133,40 +131,60 @@ class DStarLite:
             raise QuadnavError(f"unknown heuristic {heuristic!r}; "
                                f"expected one of {list(HEURISTICS)}")
         self.heuristic = heuristic
-        self._kind = HEURISTICS[heuristic]
         self.shape = (int(shape[0]), int(shape[1]), int(shape[2]))
-        n = self.shape[0] * self.shape[1] * self.shape[2]
-        self._shape = np.array(self.shape, dtype=np.int64)
-        self.known_occupied = np.zeros(n, dtype=np.bool_)
-        """Flat known occupancy (the robot's map); reshape with :attr:`shape`."""
-        self.g = np.empty(n)
-        self.rhs = np.empty(n)
-        self.km = 0.0
-        self.s_start = self._flat(start)
-        self.s_goal = self._flat(goal)
-        self.s_last = self.s_start
-        self._in_u = np.zeros(n, dtype=np.bool_)
-        self._kk1 = np.empty(n)
-        self._kk2 = np.empty(n)
-        capacity = core.heap_capacity(n)
-        self._hk1 = np.empty(capacity)
-        self._hk2 = np.empty(capacity)
-        self._hn = np.empty(capacity, dtype=np.int64)
-        self._hsize = np.zeros(1, dtype=np.int64)
-        core.initialize(self.g, self.rhs, self._in_u, self._kk1, self._kk2, self._hk1,
-                        self._hk2, self._hn, self._hsize, self.s_start, self.s_goal,
-                        self._shape, self._kind)
+        self._padded = (self.shape[0] + 2, self.shape[1] + 2, self.shape[2] + 2)
+        self._state = core.make_state(self.shape, NEIGHBOR_OFFSETS, HEURISTICS[heuristic])
+        core.initialize(self._state, self._vertex(start), self._vertex(goal))
 
-    def _flat(self, index: IndexLike) -> int:
+    def _vertex(self, index: IndexLike) -> int:
         x, y, z = (int(v) for v in index)
         if not (0 <= x < self.shape[0] and 0 <= y < self.shape[1] and 0 <= z < self.shape[2]):
             raise QuadnavError(f"voxel {[x, y, z]} lies outside the grid {list(self.shape)}")
-        return (x * self.shape[1] + y) * self.shape[2] + z
+        return ((x + 1) * self._padded[1] + y + 1) * self._padded[2] + z + 1
+
+    def _interior(self, values: np.ndarray) -> np.ndarray:
+        return values.reshape(self._padded)[1:-1, 1:-1, 1:-1]
 
     def voxel(self, s: int) -> Voxel:
-        """The voxel index of flat vertex ``s``."""
-        yz = self.shape[1] * self.shape[2]
-        return (s // yz, (s // self.shape[2]) % self.shape[1], s % self.shape[2])
+        """The voxel index of vertex ``s``."""
+        pz = self._padded[2]
+        yz = self._padded[1] * pz
+        return (s // yz - 1, (s // pz) % self._padded[1] - 1, s % pz - 1)
+
+    @property
+    def known_occupied(self) -> np.ndarray:
+        """The robot's map: an ``(nx, ny, nz)`` bool view that follows what it learns."""
+        return self._interior(self._state.known)
+
+    @property
+    def g(self) -> np.ndarray:
+        """``g`` of every voxel, ``(nx, ny, nz)`` (a view)."""
+        return self._interior(self._state.g)
+
+    @property
+    def rhs(self) -> np.ndarray:
+        """``rhs`` of every voxel, ``(nx, ny, nz)`` (a view)."""
+        return self._interior(self._state.rhs)
+
+    @property
+    def km(self) -> float:
+        """``km``: the heuristic's offset for the moves made since Initialize()."""
+        return float(self._state.km[0])
+
+    @property
+    def s_start(self) -> int:
+        """The robot's vertex."""
+        return int(self._state.vertices[core.START])
+
+    @property
+    def s_goal(self) -> int:
+        """The goal's vertex."""
+        return int(self._state.vertices[core.GOAL])
+
+    @property
+    def s_last(self) -> int:
+        """The robot's vertex when ``km`` was last updated."""
+        return int(self._state.vertices[core.LAST])
 
     @property
     def position(self) -> Voxel:
@@ -181,7 +199,7 @@ class DStarLite:
         be ∞ (the loop stops once ``s_start`` is not underconsistent), so the paper
         tests ``rhs(s_start) = ∞`` for "no known path"; so does this class.
         """
-        return float(self.rhs[self.s_start])
+        return float(self._state.rhs[self._state.vertices[core.START]])
 
     def learn_occupied(self, voxels: np.ndarray) -> int:
         """Add ``(k, 3)`` in-grid occupied voxels to the known map and repair around them.
@@ -191,35 +209,23 @@ class DStarLite:
         of voxels that were not known before. Call :meth:`compute_shortest_path` next.
         """
         cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
-        learned, self.km = core.update_changed_vertices(
-            cells, self.known_occupied, self.g, self.rhs, self._in_u, self._kk1, self._kk2,
-            self._hk1, self._hk2, self._hn, self._hsize, self.s_start, self.s_last,
-            self.s_goal, self.km, self._shape, _OFFSETS, _COSTS, self._kind,
-        )
-        if learned:
-            self.s_last = self.s_start
-        return int(learned)
+        return int(core.update_changed_vertices(self._state, cells))
 
     def compute_shortest_path(self) -> int:
         """ComputeShortestPath(); returns the number of vertices expanded."""
-        return int(core.compute_shortest_path(
-            self.known_occupied, self.g, self.rhs, self._in_u, self._kk1, self._kk2,
-            self._hk1, self._hk2, self._hn, self._hsize, self.s_start, self.s_goal,
-            self.km, self._shape, _OFFSETS, _COSTS, self._kind,
-        ))
+        return int(core.compute_shortest_path(self._state))
 
     def next_voxel(self) -> Voxel | None:
         """``argmin_{s'} c(s_start, s') + g(s')`` (first in offset order on ties), or
         None when ``rhs(s_start) = ∞``: no path on the known map."""
         if not math.isfinite(self.rhs_start):
             return None
-        s = core.argmin_successor(self.s_start, self.known_occupied, self.g, self._shape,
-                                  _OFFSETS, _COSTS)
+        s = core.next_vertex(self._state)
         return None if s < 0 else self.voxel(int(s))
 
     def move_to(self, voxel: IndexLike) -> None:
         """Move the robot: ``s_start`` becomes ``voxel``."""
-        self.s_start = self._flat(voxel)
+        self._state.vertices[core.START] = self._vertex(voxel)
 
 
 def dstar_lite(
@@ -279,7 +285,7 @@ def dstar_lite(
     began = time.perf_counter()
     planner = DStarLite(grid.shape, s, t, heuristic)
     planning_s = time.perf_counter() - began
-    known_view = planner.known_occupied.reshape(grid.shape)  # a view: it follows the map
+    known_view = planner.known_occupied  # a view: it follows the map
     expanded = 0
 
     def replan(seen: np.ndarray) -> float:

@@ -3,9 +3,9 @@
 In one process, with random actions drawn beforehand and resets counted in the
 loop: the single env (:class:`QuadnavEnv` on the paper map, raw and through
 ``gymnasium.make``'s wrappers) against ``FrozenLake-v1`` and ``CartPole-v1``
-and against stepping :meth:`NavigationTask.step` directly; the batched env
-(:class:`QuadnavVectorEnv`) against Gymnasium's vectorised ``CartPole-v1`` and
-against raw :meth:`NavigationTask.step_batch`; and the cost of a reset on a
+and against stepping a :class:`NavigationEpisode` directly (the rules, no
+observation); the batched env (:class:`QuadnavVectorEnv`) against Gymnasium's
+vectorised ``CartPole-v1`` and against raw :meth:`EpisodeBatch.step`; and the cost of a reset on a
 fresh random world of each size. Each figure is the median of ``--repeats``
 runs after a warm-up run. Targets: single ≥ 50k steps/s, batched ≥ 1M steps/s.
 
@@ -23,9 +23,8 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-import quadnav  # noqa: F401  (registers the ids)
 from quadnav.envs import QuadnavEnv, QuadnavVectorEnv
-from quadnav.navigation import NavigationTask
+from quadnav.navigation import EpisodeBatch, NavigationEpisode, NavigationTask
 from quadnav.worlds import paper_world
 
 SINGLE_TARGET = 50_000
@@ -59,16 +58,13 @@ def single_loop(env: Any, actions: list[int]) -> Callable[[], int]:
 
 
 def task_loop(task: NavigationTask, actions: list[int]) -> Callable[[], int]:
-    """The same walk by hand with :meth:`NavigationTask.step` and :meth:`observe`."""
+    """The same walk under the rules alone: :class:`NavigationEpisode`, no observation."""
 
     def run() -> int:
-        here = task.start
-        for steps, action in enumerate(actions, 1):
-            outcome = task.step(here, action)
-            task.observe(outcome.next_index)
-            here = outcome.next_index
-            if outcome.collided or outcome.reached_goal or steps % 500 == 0:
-                here = task.start
+        episode = NavigationEpisode(task)
+        for action in actions:
+            if episode.step(action).terminated or episode.done:
+                episode = NavigationEpisode(task)
         return len(actions)
 
     return run
@@ -119,9 +115,9 @@ def main() -> None:
     report("quadnav/PaperMap-v0 via gymnasium.make", wrapped)
     report("peer FrozenLake-v1 (unwrapped)", lake)
     report("peer CartPole-v1 (unwrapped)", pole)
-    report("NavigationTask.step + observe by hand", by_hand)
+    report("NavigationEpisode.step (rules, no observation)", by_hand)
     print(f"  ratios: QuadnavEnv ÷ FrozenLake {ours / lake:.2f}, ÷ CartPole {ours / pole:.2f}, "
-          f"÷ NavigationTask.step {ours / by_hand:.1f}")
+          f"÷ NavigationEpisode.step {ours / by_hand:.2f}")
 
     print("\nbatched env, paper map, random actions, autoreset")
     for num_envs in args.num_envs:
@@ -133,17 +129,19 @@ def main() -> None:
         pole_b = median_rate(
             vector_loop(poles, rng.integers(0, 2, (rounds, num_envs))), args.repeats
         )
-        here = np.tile(np.array(task.start), (num_envs, 1))
+        task.table.fill_all()
+        robots = EpisodeBatch(task.table, num_envs, 500, task.table.start)
 
-        def raw(here: np.ndarray = here, acts: np.ndarray = acts) -> int:
+        def raw(robots: EpisodeBatch = robots, acts: np.ndarray = acts) -> int:
             for batch in acts:
-                task.step_batch(here, batch)
+                robots.step(batch)
+                robots.restart(robots.terminated | robots.truncated)
             return int(acts.size)
 
         raw_b = median_rate(raw, args.repeats)
         report(f"QuadnavVectorEnv num_envs={num_envs}", ours_b, pole_b, BATCHED_TARGET)
         report(f"peer CartPoleVectorEnv num_envs={num_envs}", pole_b)
-        report(f"NavigationTask.step_batch num_envs={num_envs} (no obs)", raw_b)
+        report(f"EpisodeBatch.step num_envs={num_envs} (rules, no obs)", raw_b)
 
     print("\nreset on a fresh random world (generation + voxels + rays), median of 5")
     for size, env_id in (("paper", "quadnav/RandomBlocks-v0"),

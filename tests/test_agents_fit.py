@@ -103,3 +103,19 @@ def test_module_is_in_sync_after_fused_fit() -> None:
 def test_fused_backend_rejects_wide_networks() -> None:
     with pytest.raises(QuadnavError, match="backend='torch'"):
         Fitter(QNetwork(hidden_units=80), np.random.default_rng(0), backend="fused")
+
+
+def test_the_fused_fit_builds_no_torch_optimizer_and_its_state_loads_into_torch_adam() -> None:
+    x, y = paper_rows()
+    fused = fitter("fused", max_epochs=3, loss_tolerance=-1.0, patience=10**6)
+    fused.fit(x, y)
+    assert fused._optimizer is None  # the kernel never needed torch's Adam
+    state = fused.optimizer_state_dict()
+    plain = fitter("torch", max_epochs=3, loss_tolerance=-1.0, patience=10**6)
+    plain.optimizer.load_state_dict(state)  # torch's own loader accepts the layout
+    assert plain.optimizer.state_dict()["param_groups"] == state["param_groups"]
+    resumed = fitter("fused", max_epochs=3, loss_tolerance=-1.0, patience=10**6)
+    resumed.load_optimizer_state(state)
+    assert resumed.steps == fused.steps == 3 * 7
+    for a, b in zip(resumed._exp_avg_sq, fused._exp_avg_sq, strict=True):
+        assert torch.equal(a, b)

@@ -101,34 +101,68 @@ class Fitter:
         self.patience = int(patience)
         self.backend = backend
         self.chunk_epochs = int(chunk_epochs)
-        self.optimizer = torch.optim.Adam(network.parameters(), lr=self.learning_rate,
-                                          betas=(_BETA1, _BETA2), eps=_EPS, foreach=False)
         self._fused = FusedState(INPUT_SIZE, network.hidden1.out_features)
         self.steps = 0
-        self._init_state()
+        """Optimizer steps taken so far (Adam's step count)."""
+        # Adam's moments live here; torch's optimizer, which the fused kernel never
+        # uses, is built only when asked for (its construction imports torch's
+        # compiler stack, seconds of a short run).
+        params = list(network.parameters())
+        self._exp_avg = [torch.zeros_like(p) for p in params]
+        self._exp_avg_sq = [torch.zeros_like(p) for p in params]
+        self._optimizer: torch.optim.Adam | None = None
 
     # ---------------------------------------------------------------- state
-    def _init_state(self) -> None:
-        """Create Adam's state up front (torch would do it lazily) so the fused kernel
-        can work on the same tensors."""
-        for p in self.network.parameters():
-            state = self.optimizer.state[p]
-            if len(state) == 0:
-                state["step"] = torch.tensor(0.0)
-                state["exp_avg"] = torch.zeros_like(p, memory_format=torch.preserve_format)
-                state["exp_avg_sq"] = torch.zeros_like(p, memory_format=torch.preserve_format)
-        self.steps = int(self.optimizer.state[next(self.network.parameters())]["step"].item())
+    @property
+    def optimizer(self) -> torch.optim.Adam:
+        """``torch.optim.Adam(foreach=False)`` over the network, sharing this fitter's
+        moments and step count (built on first use)."""
+        if self._optimizer is None:
+            optimizer = torch.optim.Adam(self.network.parameters(), lr=self.learning_rate,
+                                         betas=(_BETA1, _BETA2), eps=_EPS, foreach=False)
+            for p, m, v in zip(self.network.parameters(), self._exp_avg, self._exp_avg_sq,
+                               strict=True):
+                optimizer.state[p] = {"step": torch.tensor(float(self.steps)),
+                                      "exp_avg": m, "exp_avg_sq": v}
+            self._optimizer = optimizer
+        return self._optimizer
+
+    def optimizer_state_dict(self) -> dict:
+        """Adam's state in :meth:`torch.optim.Optimizer.state_dict`'s layout (loadable
+        by ``torch.optim.Adam`` and by :meth:`load_optimizer_state`)."""
+        count = len(self._exp_avg)
+        return {
+            "state": {i: {"step": torch.tensor(float(self.steps)),
+                          "exp_avg": self._exp_avg[i].clone(),
+                          "exp_avg_sq": self._exp_avg_sq[i].clone()} for i in range(count)},
+            "param_groups": [{
+                "lr": self.learning_rate, "betas": (_BETA1, _BETA2), "eps": _EPS,
+                "weight_decay": 0, "amsgrad": False, "maximize": False, "foreach": False,
+                "capturable": False, "differentiable": False, "fused": None,
+                "decoupled_weight_decay": False, "params": list(range(count))}],
+        }
 
     def load_optimizer_state(self, state_dict: dict) -> None:
-        """Restore Adam's state (from :meth:`torch.optim.Optimizer.state_dict`)."""
-        self.optimizer.load_state_dict(state_dict)
-        self._init_state()
+        """Restore Adam's state (from :meth:`optimizer_state_dict` or a torch Adam's
+        ``state_dict()``)."""
+        states = state_dict["state"]
+        with torch.no_grad():
+            for i, (m, v) in enumerate(zip(self._exp_avg, self._exp_avg_sq, strict=True)):
+                if i in states:
+                    m.copy_(states[i]["exp_avg"])
+                    v.copy_(states[i]["exp_avg_sq"])
+        self.steps = int(float(states[0]["step"])) if 0 in states else 0
+        self._sync_torch_steps()
+
+    def _sync_torch_steps(self) -> None:
+        if self._optimizer is not None:
+            for p in self.network.parameters():
+                self._optimizer.state[p]["step"].fill_(float(self.steps))
 
     def _fused_views(self) -> list[list[np.ndarray]]:
         """The parameters and Adam's moments as numpy views of the torch tensors."""
-        states = [self.optimizer.state[p] for p in self.network.parameters()]
-        return [self.network.numpy_weights(), [s["exp_avg"].numpy() for s in states],
-                [s["exp_avg_sq"].numpy() for s in states]]
+        return [self.network.numpy_weights(), [m.numpy() for m in self._exp_avg],
+                [v.numpy() for v in self._exp_avg_sq]]
 
     # ------------------------------------------------------------------ fit
     def fit(self, inputs: np.ndarray, targets: np.ndarray) -> FitResult:
@@ -175,8 +209,7 @@ class Fitter:
             done += ran
         if fused:
             self._fused.store(views)
-            for p in self.network.parameters():
-                self.optimizer.state[p]["step"].fill_(float(self.steps))
+            self._sync_torch_steps()
         reason = _REASONS.get(code, "max_epochs")
         return FitResult(done, losses[:done].copy(), reason, self.steps - steps_before)
 

@@ -295,7 +295,7 @@ class QLearner:
 
         data = {"state_dict": self.network.state_dict(), "settings": self.settings.to_dict(),
                 "version": __version__, "checkpoint_version": CHECKPOINT_VERSION,
-                "optimizer": self.fitter.optimizer.state_dict()}
+                "optimizer": self.fitter.optimizer_state_dict()}
         with atomic_path(path) as tmp:
             torch.save(data, tmp)
 

@@ -71,6 +71,8 @@ def env_settings(settings: NavigationSettings | None, overrides: Mapping[str, An
 
 def check_action(action: Any, width: int) -> int:
     """``action`` as an int in ``0..width-1``; floats, strings and bools are refused."""
+    if type(action) is int and 0 <= action < width:  # the common case, fast
+        return action
     if isinstance(action, np.ndarray) and action.shape == ():
         action = action[()]
     if isinstance(action, bool | np.bool_) or not isinstance(action, numbers.Integral):

@@ -98,7 +98,7 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         """The shared navigation task."""
         self.batch = EpisodeBatch(task.table, self.num_envs, self.settings.max_steps,
                                   task.table.start)
-        self._blocked = task.table.sensed_blocked[:, self._actions]
+        self._free = ~task.table.sensed_blocked[:, self._actions]
 
     @property
     def collision(self) -> str:
@@ -144,6 +144,7 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         batch.step(self._actions[a])
         reward, collided, reached = batch.reward.copy(), batch.collided.copy(), batch.reached.copy()
         terminated, truncated = batch.terminated.copy(), batch.truncated.copy()
+        # (copies: the batch overwrites its outputs at the next step)
         done = self._prev_done
         if done.any():  # next-step autoreset: this step only restarts them
             batch.restart(done)
@@ -154,8 +155,11 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
 
     def action_masks(self) -> np.ndarray:
         """``(num_envs, actions)`` bool: the moves not known to collide."""
-        return ~(np.take(self._blocked, self.batch.voxel, axis=0)
-                 | self.batch.banned[:, self._actions])
+        mask = np.take(self._free, self.batch.voxel, axis=0)
+        if self.batch.bans.any():
+            allowed = self.batch.allowed
+            mask &= allowed if allowed.shape[1] == mask.shape[1] else allowed[:, self._actions]
+        return mask
 
     def _observe(self) -> np.ndarray:
         # np.take copies rows several times faster than fancy indexing.

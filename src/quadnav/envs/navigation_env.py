@@ -121,6 +121,7 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
             raise EnvArgumentError(f"size must be one of {sorted(SIZES)}, got {size!r}")
         self.size, self.observation, self.render_mode = size, observation, render_mode
         self._actions = action_set(self.settings.include_null_action)
+        self._every_action = self.settings.include_null_action
         self._world: World | None = None
         self._task: NavigationTask | None = None
         self._task_key: tuple[Any, ...] = ()
@@ -206,9 +207,13 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         if episode.done:
             raise EnvArgumentError("the episode has ended; call reset() before step()")
         a = check_action(action, len(self._actions))
-        t = episode.step(int(self._actions[a]))
-        self._visits.append(t.next_voxel)
-        return (self._obs.row(t.next_voxel).copy(), t.reward, t.terminated, t.truncated,
+        t = episode.step(int(self._actions[a]) if not self._every_action else a)
+        v = t.next_voxel
+        self._visits.append(v)
+        table = self._obs
+        if not table.filled[v]:
+            table.fill(v)
+        return (table.obs[v].copy(), t.reward, t.terminated, t.truncated,
                 self._info(t.collided, t.reached_goal))
 
     def action_masks(self) -> np.ndarray:
@@ -217,8 +222,11 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
 
     def _mask(self) -> np.ndarray:
         episode = self._current()
-        v, cols = episode.voxel, self._actions
-        return ~(episode.table.sensed_blocked[v, cols] | episode.banned[cols])
+        blocked = episode.table.sensed_blocked[episode.voxel]
+        mask = np.logical_not(blocked if self._every_action else blocked[self._actions])
+        if episode.bans:
+            mask &= episode.allowed if self._every_action else episode.allowed[self._actions]
+        return mask
 
     def _info(self, collided: bool, reached: bool) -> dict[str, Any]:
         return {"action_mask": self._mask().view(np.int8), "collided": collided,

@@ -6,11 +6,11 @@
 >>> task = NavigationTask.from_world(paper_world(), NavigationSettings(collision="stay"))
 >>> episode = NavigationEpisode(task)
 >>> t = episode.step(26)               # (+1, +1, +1) collides: the robot stays, 26 is banned
->>> t.collided, t.terminated, bool(episode.banned[26])
-(True, False, True)
+>>> t.collided, t.terminated, bool(episode.allowed[26])
+(True, False, False)
 >>> t = episode.step(22)               # (+1, 0, 0) moves and lifts the ban
->>> task.table.index(t.next_voxel), bool(episode.banned[26])
-((3, 2, 2), False)
+>>> task.table.index(t.next_voxel), bool(episode.allowed[26])
+((3, 2, 2), True)
 """
 
 from __future__ import annotations
@@ -20,10 +20,18 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from quadnav.grid import ACTION_COSTS, ACTIONS, IndexLike
-from quadnav.navigation.rules import advance
+from quadnav.navigation.rules import advance, advance_one
 from quadnav.navigation.task import NavigationTask, TransitionTable
 
-__all__ = ["EpisodeBatch", "NavigationEpisode", "TableArrays", "Transition"]
+__all__ = ["EpisodeBatch", "NavigationEpisode", "TableArrays", "Transition", "allowed_of_bans"]
+
+_BITS = np.arange(len(ACTIONS), dtype=np.int64)
+
+
+def allowed_of_bans(bans: int | np.ndarray) -> np.ndarray:
+    """Bool ``(..., 27)``: the moves not banned by the ban bits ``bans`` (bit ``a`` set:
+    move ``a`` collided at the robot's voxel)."""
+    return ((np.asarray(bans, dtype=np.int64)[..., None] >> _BITS) & 1) == 0
 
 
 class TableArrays(Protocol):
@@ -52,7 +60,8 @@ class Transition(NamedTuple):
 
 
 class EpisodeBatch:
-    """``n`` robots stepping on one table, each with its step count and bans.
+    """``n`` robots stepping on one table, each with its step count and bans
+    (:attr:`bans`, ``(n,)`` bit sets; :attr:`allowed` as ``(n, 27)`` booleans).
 
     Parameters
     ----------
@@ -71,7 +80,7 @@ class EpisodeBatch:
         self.table, self.max_steps = table, int(max_steps)
         self.voxel = np.empty(n, dtype=np.int64)
         self.steps = np.zeros(n, dtype=np.int64)
-        self.banned = np.zeros((n, len(ACTIONS)), dtype=bool)
+        self.bans = np.zeros(n, dtype=np.int64)
         self.reward = np.zeros(n, dtype=np.float64)
         self.collided = np.zeros(n, dtype=bool)
         self.reached = np.zeros(n, dtype=bool)
@@ -84,7 +93,12 @@ class EpisodeBatch:
         """Put the robots ``which`` back at their start with a fresh budget and no bans."""
         self.voxel[which] = self.start[which]
         self.steps[which] = 0
-        self.banned[which] = False
+        self.bans[which] = 0
+
+    @property
+    def allowed(self) -> np.ndarray:
+        """``(n, 27)`` bool: False for the moves banned at each robot's voxel."""
+        return allowed_of_bans(self.bans)
 
     def step(self, actions: np.ndarray) -> None:
         """Every robot takes its action (columns of ACTIONS, int64); the outcome is in
@@ -92,7 +106,7 @@ class EpisodeBatch:
         :attr:`truncated` (overwritten by the next step)."""
         t = self.table
         advance(t.next, t.reward, t.collided, t.reached, t.terminal, self.voxel, self.steps,
-                self.banned, actions, self.max_steps, self.reward, self.collided,
+                self.bans, actions, self.max_steps, self.reward, self.collided,
                 self.reached, self.terminated, self.truncated)
 
 
@@ -113,26 +127,24 @@ class NavigationEpisode:
                  max_steps: int | None = None) -> None:
         self.task = task
         self.table: TransitionTable = task.table
-        first = self.table.start if start is None else self.table.flat(start)
-        budget = task.settings.max_steps if max_steps is None else int(max_steps)
-        self._batch = EpisodeBatch(self.table, 1, budget, first)
-        self._action = np.zeros(1, dtype=np.int64)
-        self._allowed = np.zeros(len(ACTIONS), dtype=bool)
-        self._allowed[task.actions] = True
-        self.table.fill(first)
+        self.voxel = self.table.start if start is None else self.table.flat(start)
+        """The robot's flat voxel."""
+        self.max_steps = task.settings.max_steps if max_steps is None else int(max_steps)
+        self.steps = 0
+        """Decisions taken, collisions included."""
+        self.bans = 0
+        """Bit ``a`` set: move ``a`` collided at the current voxel and is banned there."""
+        self._settings_allowed = np.zeros(len(ACTIONS), dtype=bool)
+        self._settings_allowed[task.actions] = True
+        self.table.fill(self.voxel)
         self.collisions = 0
         self.length = 0.0
         """Length of the path flown so far, voxels."""
-        self.path = [first]
+        self.path = [self.voxel]
         """Flat voxels visited, start first (collisions and null moves add none)."""
         self.done = False
         """Whether the last step terminated or truncated the episode."""
         self.reached_goal = False
-
-    @property
-    def voxel(self) -> int:
-        """The robot's flat voxel."""
-        return int(self._batch.voxel[0])
 
     @property
     def index(self) -> tuple[int, int, int]:
@@ -140,18 +152,15 @@ class NavigationEpisode:
         return self.table.index(self.voxel)
 
     @property
-    def steps(self) -> int:
-        """Decisions taken, collisions included."""
-        return int(self._batch.steps[0])
-
-    @property
-    def banned(self) -> np.ndarray:
-        """``(27,)`` bool: moves banned at the current voxel (they collided here)."""
-        return self._batch.banned[0]
+    def allowed(self) -> np.ndarray:
+        """``(27,)`` bool: False for the moves banned at the current voxel."""
+        return allowed_of_bans(self.bans)
 
     def allowed_actions(self) -> np.ndarray:
         """Columns of ACTIONS the settings allow and no ban forbids."""
-        return np.flatnonzero(self._allowed & ~self._batch.banned[0])
+        if self.bans == 0:
+            return np.flatnonzero(self._settings_allowed)
+        return np.flatnonzero(self._settings_allowed & self.allowed)
 
     def voxel_path(self) -> np.ndarray:
         """``(n, 3)`` int64 voxels visited, start first."""
@@ -160,22 +169,19 @@ class NavigationEpisode:
 
     def step(self, action: int) -> Transition:
         """Take ``action`` (a column of ACTIONS) under the task's rules."""
-        batch = self._batch
-        here = int(batch.voxel[0])
-        self._action[0] = action
-        batch.step(self._action)
-        there = int(batch.voxel[0])
-        collided = bool(batch.collided[0])
+        t, here = self.table, self.voxel
+        there, reward, collided, reached, terminated, truncated, self.bans = advance_one(
+            t.next, t.reward, t.collided, t.reached, t.terminal, here, action, self.steps,
+            self.max_steps, self.bans)
+        self.steps += 1
         if collided:
             self.collisions += 1
         elif there != here:
-            if not self.table.filled[there]:
-                self.table.fill(there)
+            if not t.filled[there]:
+                t.fill(there)
+            self.voxel = there
             self.length += float(ACTION_COSTS[action])
             self.path.append(there)
-        terminated, truncated = bool(batch.terminated[0]), bool(batch.truncated[0])
-        reached = bool(batch.reached[0])
         self.done = terminated or truncated
         self.reached_goal = self.reached_goal or reached
-        return Transition(here, int(action), there, float(batch.reward[0]), collided, reached,
-                          terminated, truncated)
+        return Transition(here, action, there, reward, collided, reached, terminated, truncated)

@@ -5,11 +5,11 @@ voxel, the full reward, the collision, goal and terminal flags and whether the
 robot's own rays say the move is blocked. :class:`~quadnav.navigation.NavigationTask`
 stores them in its transition table; every env and agent reads that table.
 
-:func:`advance` applies the episode rule to a batch of robots: it reads the
-table, counts the step, bans a move that collided at the robot's voxel until the
-robot next moves, and flags termination (from the table) and truncation (the
-step budget). The single env, the batched env and the learner all step through
-it, so a rule cannot drift between them.
+:func:`advance_one` applies the episode rule to one robot: it reads the table,
+bans a move that collided at the robot's voxel until the robot next moves, and
+flags termination (from the table) and truncation (the step budget);
+:func:`advance` runs it over a batch. The single env, the batched env and the
+learner all step through it, so a rule cannot drift between them.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from numba import njit
 from quadnav.grid import ACTIONS
 from quadnav.sensing import RAY_DIRECTIONS
 
-__all__ = ["RAY_OF_ACTION", "advance", "fill_rows"]
+__all__ = ["RAY_OF_ACTION", "advance", "advance_one", "fill_rows"]
 
 
 def _ray_of_action() -> np.ndarray:
@@ -93,33 +93,48 @@ def fill_rows(occupied: np.ndarray, goal: np.ndarray, rho: float, goal_reward: f
 
 
 @njit(cache=True)
+def advance_one(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+                reached: np.ndarray, terminal: np.ndarray, voxel: int, action: int, steps: int,
+                max_steps: int, bans: int) -> tuple[int, float, bool, bool, bool, bool, int]:
+    """The episode rule for one robot: action ``action`` (a column of the table) from
+    flat voxel ``voxel`` after ``steps`` steps, with the moves ``bans`` banned there
+    (bit ``a`` set: move ``a`` collided at this voxel).
+
+    ``next_voxel`` … ``terminal`` are the table's ``(voxels, 27)`` arrays. A
+    collision bans its action at the robot's voxel; a move that changes the voxel
+    lifts every ban (a null move keeps them). Truncation: the step budget
+    ``max_steps`` is used up and the step did not terminate. Returns ``(next
+    voxel, reward, collided, reached, terminated, truncated, bans)``.
+    """
+    nv = next_voxel[voxel, action]
+    hit = collided[voxel, action]
+    done = terminal[voxel, action]
+    if hit:
+        bans |= 1 << action
+    elif nv != voxel:
+        bans = 0
+    return (nv, reward[voxel, action], hit, reached[voxel, action], done,
+            steps + 1 >= max_steps and not done, bans)
+
+
+@njit(cache=True)
 def advance(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
             reached: np.ndarray, terminal: np.ndarray, voxel: np.ndarray, steps: np.ndarray,
-            banned: np.ndarray, actions: np.ndarray, max_steps: int, out_reward: np.ndarray,
+            bans: np.ndarray, actions: np.ndarray, max_steps: int, out_reward: np.ndarray,
             out_collided: np.ndarray, out_reached: np.ndarray, out_terminated: np.ndarray,
             out_truncated: np.ndarray) -> None:
-    """One step of every robot ``e``: action ``actions[e]`` (a column of the table)
-    from flat voxel ``voxel[e]``; updates ``voxel``, ``steps`` and ``banned`` in place.
-
-    ``next_voxel`` … ``terminal`` are the table's ``(voxels, 27)`` arrays; the ``out_*``
-    arrays receive each robot's reward and flags. A collision bans its action at the
-    robot's voxel; a move that changes the voxel lifts every ban (a null move keeps
-    them). Truncation: the step budget ``max_steps`` is used up and the step did not
-    terminate.
-    """
+    """:func:`advance_one` for every robot ``e`` of a batch; updates ``voxel``,
+    ``steps`` and ``bans`` in place and writes each robot's reward and flags into
+    the ``out_*`` arrays."""
     for e in range(voxel.shape[0]):
-        v, a = voxel[e], actions[e]
-        nv = next_voxel[v, a]
-        hit = collided[v, a]
-        done = terminal[v, a]
-        steps[e] += 1
-        if hit:
-            banned[e, a] = True
-        elif nv != v:
-            banned[e, :] = False
+        nv, r, hit, got, done, cut, banned = advance_one(
+            next_voxel, reward, collided, reached, terminal, voxel[e], actions[e], steps[e],
+            max_steps, bans[e])
         voxel[e] = nv
-        out_reward[e] = reward[v, a]
+        steps[e] += 1
+        bans[e] = banned
+        out_reward[e] = r
         out_collided[e] = hit
-        out_reached[e] = reached[v, a]
+        out_reached[e] = got
         out_terminated[e] = done
-        out_truncated[e] = steps[e] >= max_steps and not done
+        out_truncated[e] = cut

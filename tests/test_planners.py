@@ -84,17 +84,21 @@ def test_cost_equals_networkx_and_dijkstra(occupied, data):
         with pytest.raises(NoPathError):
             astar(_grid(occupied), start, goal)
         return
-    a = astar(_grid(occupied), start, goal)
+    octile = astar(_grid(occupied), start, goal)  # the default heuristic
+    euclid = astar(_grid(occupied), start, goal, heuristic="euclidean")  # the paper's
     d = dijkstra(_grid(occupied), start, goal)
-    o = astar(_grid(occupied), start, goal, heuristic="octile")
-    assert a.cost == pytest.approx(expected, abs=1e-9)
-    assert d.cost == pytest.approx(expected, abs=1e-9)
-    assert o.cost == pytest.approx(expected, abs=1e-9)
-    assert o.nodes_expanded <= d.nodes_expanded
-    assert path_cost(a.voxel_path) == pytest.approx(a.cost)
-    steps = np.abs(np.diff(a.voxel_path, axis=0))
-    assert steps.max(initial=1) == 1 and (steps.sum(axis=1) > 0).all()
-    assert not occupied[tuple(a.voxel_path.T)].any()
+    for plan in (octile, euclid, d):
+        assert plan.cost == pytest.approx(expected, abs=1e-9), plan.planner
+        assert path_cost(plan.voxel_path) == pytest.approx(plan.cost)
+        steps = np.abs(np.diff(plan.voxel_path, axis=0))
+        assert steps.max(initial=1) == 1 and (steps.sum(axis=1) > 0).all()
+        assert not occupied[tuple(plan.voxel_path.T)].any()
+        assert plan.voxel_path[0].tolist() == list(start)
+        assert plan.voxel_path[-1].tolist() == list(goal)
+    # A tighter consistent heuristic never expands more voxels (ties aside, which go
+    # to the deeper node in both).
+    assert octile.nodes_expanded <= d.nodes_expanded
+    assert euclid.nodes_expanded <= d.nodes_expanded
 
 
 def test_octile_heuristic_is_exact_on_an_empty_grid():

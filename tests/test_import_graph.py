@@ -10,6 +10,7 @@ which never run.
 from __future__ import annotations
 
 import ast
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -83,6 +84,7 @@ def _imports(module: str, path: Path) -> set[str]:
     return {n for n in names if n == ROOT or n.startswith(ROOT + ".")}
 
 
+@functools.cache
 def _stage_graph() -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {}
     for module, path in MODULES.items():
@@ -138,7 +140,8 @@ def test_the_parser_sees_lazy_imports_and_skips_type_checking(tmp_path):
 def test_the_stage_graph_has_no_cycle():
     graph = _stage_graph()
     assert {"worlds", "grid", "planners", "worldgen"} <= set(graph)
-    assert _find_cycle(graph) is None, f"import cycle between stages: {_find_cycle(graph)}"
+    cycle = _find_cycle(graph)
+    assert cycle is None, f"import cycle between stages: {' → '.join(cycle or [])}"
 
 
 @pytest.mark.parametrize("stage", PIPELINE)
@@ -160,6 +163,7 @@ def test_worlds_loads_neither_grid_planners_nor_gymnasium():
     assert out.strip() == "[]"
 
 
+@pytest.mark.slow  # about 5 s on an idle machine: one fresh import of every module
 def test_every_module_imports_on_its_own():
     # Each module is imported into a fresh set of quadnav modules (third-party
     # ones stay loaded), so a cycle that only bites in one import order shows.

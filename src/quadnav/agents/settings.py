@@ -25,6 +25,7 @@ from typing import Any, Literal
 
 from quadnav.errors import QuadnavError
 from quadnav.navigation import PAPER_COLLISION_REWARD, NavigationSettings, NavigationTask
+from quadnav.navigation.settings import setting_help as _help
 from quadnav.worlds import World
 
 __all__ = ["APPROACHES", "BACKENDS", "PRESETS", "WARMUPS", "LearnerSettings"]
@@ -42,10 +43,6 @@ Backend = Literal["fused", "torch"]
 _COLLISION_OF = {"standard": "end", "persistent": "stay"}
 _APPROACH_OF = {rule: approach for approach, rule in _COLLISION_OF.items()}
 _NAVIGATION_FIELDS = frozenset(f.name for f in fields(NavigationSettings))
-
-
-def _help(text: str) -> dict[str, str]:
-    return {"help": text}
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ __all__ = [
     "PAPER_RHO",
     "NavigationSettings",
     "SettingsError",
+    "setting_help",
 ]
 
 PAPER_RHO = 100.0
@@ -50,7 +51,8 @@ class SettingsError(QuadnavError, ValueError):
     """A settings field has a value outside its documented range."""
 
 
-def _help(text: str) -> dict[str, str]:
+def setting_help(text: str) -> dict[str, str]:
+    """A settings field's metadata: the help text the CLI shows for its option."""
     return {"help": text}
 
 
@@ -58,22 +60,22 @@ def _help(text: str) -> dict[str, str]:
 class NavigationSettings:
     """The navigation problem's constants; the defaults are the paper's."""
 
-    resolution: float = field(default=PAPER_RESOLUTION_M, metadata=_help(
+    resolution: float = field(default=PAPER_RESOLUTION_M, metadata=setting_help(
         "voxel size in m (paper: 0.25)"))
-    margin: float = field(default=PAPER_MARGIN_M, metadata=_help(
+    margin: float = field(default=PAPER_MARGIN_M, metadata=setting_help(
         "obstacle inflation in m (paper: 0.2)"))
-    ray_range: int = field(default=PAPER_RAY_RANGE, metadata=_help(
+    ray_range: int = field(default=PAPER_RAY_RANGE, metadata=setting_help(
         "length R of each of the 14 rays in voxels (paper: 20)"))
-    rho: float = field(default=PAPER_RHO, metadata=_help("reward scale rho (paper: 100)"))
-    goal_reward: float = field(default=PAPER_GOAL_REWARD, metadata=_help(
+    rho: float = field(default=PAPER_RHO, metadata=setting_help("reward scale rho (paper: 100)"))
+    goal_reward: float = field(default=PAPER_GOAL_REWARD, metadata=setting_help(
         "reward of the move that reaches the goal (paper: 100)"))
-    collision_reward: float = field(default=PAPER_COLLISION_REWARD, metadata=_help(
+    collision_reward: float = field(default=PAPER_COLLISION_REWARD, metadata=setting_help(
         "reward of a move into an obstacle (paper: -100)"))
-    max_steps: int = field(default=PAPER_MAX_STEPS, metadata=_help(
+    max_steps: int = field(default=PAPER_MAX_STEPS, metadata=setting_help(
         "decisions per episode at most (paper: 500)"))
-    include_null_action: bool = field(default=True, metadata=_help(
+    include_null_action: bool = field(default=True, metadata=setting_help(
         "allow the null move (0, 0, 0) (paper: yes)"))
-    collision: Collision = field(default="end", metadata=_help(
+    collision: Collision = field(default="end", metadata=setting_help(
         "what a collision does: 'end' the episode or 'stay' in place and ban the move"))
 
     def __post_init__(self) -> None:

@@ -186,6 +186,9 @@ def safe_trajectory(
     is safe, a trajectory whose desired acceleration exceeds
     ``max_acceleration_m_s2`` is slowed down as a whole: acceleration grows with
     the square of a time scaling, which leaves the curve itself unchanged.
+
+    At most ``max_rounds`` refinements; the result always describes the trajectory
+    it returns (the last one built and checked), even when the rounds run out.
     """
     points = np.asarray(path, dtype=float)
     kept = np.asarray(keep, dtype=np.int64)
@@ -193,11 +196,12 @@ def safe_trajectory(
     if len(kept) < 2:
         return SafeTrajectory(min_snap(points[kept], speed), points[kept], kept, speed, True,
                               world.distance_to_blocks(points[kept[0]]), 0.0)
-    safe = False
-    for _ in range(max_rounds):
+    for round_ in range(max_rounds + 1):
         kept = _merge_close_indices(points, kept)
         trajectory = min_snap(points[kept], speed)
         check = _check(world, trajectory, clearance_m)
+        if round_ == max_rounds:
+            break
         if check.unsafe:
             added = [(kept[p] + kept[p + 1]) // 2 for p in check.unsafe
                      if kept[p + 1] - kept[p] > 1]
@@ -205,11 +209,9 @@ def safe_trajectory(
                 break
             kept = np.union1d(kept, added)
             continue
-        safe = True
         if check.peak_acceleration_m_s2 <= max_acceleration_m_s2 * (1 + 1e-6):
             break
         # 1 % below the exact factor so that sampling does not leave it just above.
         speed *= 0.99 * float(np.sqrt(max_acceleration_m_s2 / check.peak_acceleration_m_s2))
-        safe = False
-    return SafeTrajectory(trajectory, points[kept], kept, speed, safe, check.min_clearance_m,
-                          check.peak_acceleration_m_s2)
+    return SafeTrajectory(trajectory, points[kept], kept, speed, not check.unsafe,
+                          check.min_clearance_m, check.peak_acceleration_m_s2)

@@ -1,0 +1,59 @@
+"""safe_trajectory's result describes the trajectory it returns, whatever round it stops in."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from quadnav.flight import SafeTrajectory, block_distances, prune_waypoints, safe_trajectory
+from quadnav.flight.trajectory import SAMPLE_DT_S, duration_s
+from quadnav.grid import VoxelGrid
+from quadnav.planners import astar
+from quadnav.worlds import paper_world
+
+WORLD = paper_world()
+CLEARANCE_M = 0.30
+
+
+@pytest.fixture(scope="module")
+def paper_path() -> tuple[np.ndarray, np.ndarray]:
+    grid = VoxelGrid.from_world(WORLD)
+    plan = astar(grid, (2, 2, 2), (16, 8, 6), start_point=WORLD.start, goal_point=WORLD.goal)
+    return plan.metric_path, prune_waypoints(grid, plan.metric_path)
+
+
+def _assert_self_consistent(path: np.ndarray, result: SafeTrajectory) -> None:
+    """Speed, waypoints and figures are those of ``result.trajectory`` itself."""
+    trajectory = result.trajectory
+    np.testing.assert_array_equal(result.waypoints, path[result.keep])
+    np.testing.assert_allclose(trajectory.points, result.waypoints)  # type: ignore[attr-defined]
+    lengths = np.linalg.norm(np.diff(result.waypoints, axis=0), axis=1)
+    assert duration_s(trajectory) == pytest.approx(lengths.sum() / result.speed_m_s)
+    times = np.append(np.arange(0.0, duration_s(trajectory), SAMPLE_DT_S),
+                      duration_s(trajectory))
+    flats = [trajectory.update(t) for t in times]  # type: ignore[attr-defined]
+    points = np.array([f["x"] for f in flats])
+    clearance = float(block_distances(WORLD, points).min())
+    peak = max(float(np.linalg.norm(f["x_ddot"])) for f in flats)
+    assert result.min_clearance_m == pytest.approx(clearance)
+    assert result.peak_acceleration_m_s2 == pytest.approx(peak)
+    inside = np.all((points >= WORLD.lower) & (points <= WORLD.upper), axis=1).all()
+    assert result.safe == bool(inside and clearance >= CLEARANCE_M)
+
+
+@pytest.mark.parametrize("max_rounds", [1, 2, 3, 4, 6])
+def test_result_describes_its_trajectory_when_the_rounds_run_out(paper_path, max_rounds) -> None:
+    # With few rounds the refinement stops mid-way: after restoring waypoints, or after
+    # slowing a safe trajectory down to the acceleration limit.
+    path, keep = paper_path
+    result = safe_trajectory(WORLD, path, keep, 1.0, CLEARANCE_M, max_acceleration_m_s2=3.0,
+                             max_rounds=max_rounds)
+    _assert_self_consistent(path, result)
+
+
+def test_enough_rounds_give_a_safe_trajectory_within_the_limit(paper_path) -> None:
+    path, keep = paper_path
+    result = safe_trajectory(WORLD, path, keep, 1.0, CLEARANCE_M, max_acceleration_m_s2=3.0)
+    _assert_self_consistent(path, result)
+    assert result.safe and result.speed_m_s < 1.0
+    assert result.peak_acceleration_m_s2 <= 3.0

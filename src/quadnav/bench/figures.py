@@ -35,10 +35,14 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
     """Per family, a box per method of the successful rows' cost ÷ A* optimum
     (every row drawn as a point over it)."""
     families, methods = _order(rows)
-    fig, axes = new_figure(1, len(families), figsize=(max(4.0, 3.2 * len(families)), 4.2),
+    cols = min(len(families), 4)
+    nrows = math.ceil(len(families) / cols)
+    fig, axes = new_figure(nrows, cols, figsize=(max(4.0, 3.4 * cols), 3.9 * nrows),
                            squeeze=False, sharey=True)
+    for ax in axes.flat[len(families):]:
+        ax.set_visible(False)
     rng = np.random.default_rng(0)  # jitter of the points only
-    for ax, family in zip(axes[0], families, strict=True):
+    for ax, family in zip(axes.flat, families, strict=False):
         for x, method in enumerate(methods):
             ratios = [r.cost_ratio for r in rows if r.family == family and r.method == method
                       and r.success and math.isfinite(r.cost_ratio)]
@@ -56,7 +60,8 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
         ax.set_xticks(range(len(methods)), methods, rotation=35, ha="right", fontsize=8)
         ax.set_title(family)
         ax.grid(axis="y", alpha=0.3)
-    axes[0][0].set_ylabel("travelled cost ÷ A* optimum (successful rows)")
+    for row in axes:
+        row[0].set_ylabel("cost ÷ A* optimum (successes)")
     fig.suptitle("Cost ratio per family and method")
     fig.tight_layout()
     return fig
@@ -83,7 +88,7 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
     ax.set_ylim(0, 105)
     ax.set_ylabel("episodes reaching the goal (%)")
     ax.set_title("Success per family and method (dark: with no collision)")
-    ax.legend(fontsize=8, ncols=min(len(methods), 4), loc="lower right")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     return fig
@@ -101,7 +106,7 @@ def gallery_figure(worlds: Sequence[tuple[str, World]],
     from matplotlib.lines import Line2D
 
     count = max(len(worlds), 1)
-    cols = min(columns, count)
+    cols = min(columns if count <= 6 else 4, count)
     nrows = math.ceil(count / cols)
     fig, _ = new_figure(figsize=(5.0 * cols, 4.3 * nrows + 0.6))
     fig.clf()

@@ -16,7 +16,7 @@ from quadnav.worlds import World
 
 __all__ = ["GALLERY_WORLDS", "REPORT_FILES", "write_report"]
 
-GALLERY_WORLDS = 6
+GALLERY_WORLDS = 8
 """Worlds in the gallery: the first of each family, then the next ones, up to this many."""
 REPORT_FILES = ("summary.md", "summary.csv", "cost_ratio.png", "success.png", "gallery.png")
 

@@ -188,22 +188,15 @@ def _search(
 
 
 @numba.njit(cache=True)
-def _search_kernel(
-    occupied: np.ndarray,
-    start: int,
-    goal: int,
-    heuristic_weight: float,
-    heuristic_kind: int,
-    offsets: np.ndarray,
-    costs: np.ndarray,
-) -> tuple[np.ndarray, float, int]:
-    state, g, parent, expanded = _search(
-        occupied, start, goal, heuristic_weight, heuristic_kind, offsets, costs)
-    _, ny, nz = occupied.shape
+def _trace_path(parent: np.ndarray, state: np.ndarray, shape: tuple[int, int, int],
+                start: int, goal: int) -> np.ndarray:
+    """The flat voxel path from ``start`` to ``goal`` through the padded ``parent``
+    links of a search; empty when the search did not reach (close) ``goal``."""
+    _, ny, nz = shape
     py, pz = ny + 2, nz + 2
     s, t = _padded(start, ny, nz), _padded(goal, ny, nz)
     if state[t] != CLOSED:
-        return np.empty(0, dtype=np.int64), np.inf, expanded
+        return np.empty(0, dtype=np.int64)
     length = 1
     node = t
     while node != s:
@@ -215,25 +208,7 @@ def _search_kernel(
         x, y, z = node // (py * pz) - 1, (node // pz) % py - 1, node % pz - 1
         path[i] = (x * ny + y) * nz + z
         node = parent[node]
-    return path, g[t], expanded
-
-
-@numba.njit(cache=True)
-def _cost_to_go_kernel(
-    occupied: np.ndarray, goal: int, offsets: np.ndarray, costs: np.ndarray
-) -> np.ndarray:
-    # The grid graph is undirected with symmetric step costs, so one Dijkstra from the
-    # goal gives every voxel's cost to it.
-    _, g, _, _ = _search(occupied, goal, -1, 0.0, 0, offsets, costs)
-    nx, ny, nz = occupied.shape
-    py, pz = ny + 2, nz + 2
-    out = np.empty((nx, ny, nz))
-    for i in range(nx):
-        for j in range(ny):
-            base = ((i + 1) * py + j + 1) * pz + 1
-            for k in range(nz):
-                out[i, j, k] = g[base + k]
-    return out
+    return path
 
 
 def _check_size(shape: tuple[int, ...]) -> None:
@@ -260,10 +235,12 @@ def search_occupancy(
     _check_size(shape)
     s = int(np.ravel_multi_index(tuple(int(v) for v in start), shape))
     t = int(np.ravel_multi_index(tuple(int(v) for v in goal), shape))
-    flat, cost, expanded = _search_kernel(
+    state, g, parent, expanded = _search(
         np.ascontiguousarray(occupied, dtype=np.bool_), s, t, float(heuristic_weight),
         HEURISTICS[heuristic], NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS,
     )
+    flat = _trace_path(parent, state, shape, s, t)
+    cost = g[_padded(t, shape[1], shape[2])] if len(flat) else np.inf
     path = np.stack(np.unravel_index(flat, shape), axis=1).astype(np.int64)
     return path, float(cost), int(expanded)
 
@@ -315,9 +292,13 @@ def cost_to_go(grid_or_occupancy: VoxelGrid | np.ndarray, goal: IndexLike) -> np
         grid = VoxelGrid(occupancy, np.zeros(3), 1.0)
     t = grid.check_free(goal, "goal")
     _check_size(grid.shape)
-    flat = int(np.ravel_multi_index(t, grid.shape))
-    return _cost_to_go_kernel(np.ascontiguousarray(grid.occupied, dtype=np.bool_), flat,
-                              NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS)
+    # The grid graph is undirected with symmetric step costs, so one Dijkstra from the
+    # goal gives every voxel's cost to it.
+    _, g, _, _ = _search(np.ascontiguousarray(grid.occupied, dtype=np.bool_),
+                         int(np.ravel_multi_index(t, grid.shape)), -1, 0.0, 0,
+                         NEIGHBOR_OFFSETS, _NEIGHBOR_COSTS)
+    nx, ny, nz = grid.shape
+    return g.reshape(nx + 2, ny + 2, nz + 2)[1:-1, 1:-1, 1:-1].copy()
 
 
 def _plan(

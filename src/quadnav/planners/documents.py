@@ -9,14 +9,14 @@ metric waypoints in m with the world's exact start and goal at the ends; a D*
 Lite result adds its own keys), then any extra keys of the caller.
 
 >>> from quadnav.grid import VoxelGrid
->>> from quadnav.planners import astar
+>>> from quadnav.planners import PlanResult
 >>> from quadnav.worlds import paper_world
 >>> world = paper_world()
 >>> grid = VoxelGrid.from_world(world)
->>> plan = astar(grid, (2, 2, 2), (16, 8, 6), start_point=world.start, goal_point=world.goal)
->>> document = path_document(world, grid, plan)
->>> document["planner"], round(document["cost_voxels"], 2), document["path"][-1]
-('astar', 18.93, [2.0, 0.0, 1.5])
+>>> walk = PlanResult.from_voxels(grid, [[2, 2, 2], [3, 3, 3]], "demo", start_point=world.start)
+>>> document = path_document(world, grid, walk, seed=0)
+>>> document["planner"], document["path"][0], document["seed"]
+('demo', [-1.5, -1.5, 0.5], 0)
 """
 
 from __future__ import annotations

@@ -146,6 +146,8 @@ def test_bad_registry_arguments_raise_at_once():
         generate_world("random", max_tries=0)
     with pytest.raises(InfeasibleWorldError, match="seed must be"):
         generate_world("random", seed=1.5)  # type: ignore[arg-type]
+    with pytest.raises(InfeasibleWorldError, match="seed must be an integer >= 0"):
+        world_suite(2, "walls", seed=-1)
     with pytest.raises(QuadnavError, match="suite size"):
         world_suite(-1)
     with pytest.raises(QuadnavError, match="already registered"):

@@ -9,6 +9,7 @@ from quadnav.cli.options import (
     add_endpoint_options,
     apply_endpoints,
     finite_float,
+    nonnegative_int,
     positive_int,
 )
 from quadnav.errors import QuadnavError
@@ -42,7 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     new.add_argument("--size", default="paper", metavar="SIZE",
                      help=f"one of {', '.join(SIZES)} or WxDxH in m, e.g. 12x8x3 "
                           f"(default: paper, 5x4x2 m)")
-    new.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    new.add_argument("--seed", type=nonnegative_int, default=0,
+                     help="random seed (default: 0)")
     new.add_argument("--max-tries", type=positive_int, default=1000,
                      help="generator budget of tries (default: 1000)")
     paper = new.add_argument_group("--kind random only (the paper's generator)")

@@ -80,6 +80,12 @@ def _family(name: str) -> FamilyGenerator:
     return FAMILIES[name]
 
 
+def _check_seed(seed: object) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InfeasibleWorldError(
+            f"seed must be an integer >= 0 or a numpy Generator, got {seed!r}")
+
+
 def generate_world(
     family: str = "random",
     size: str | WorldSize = "paper",
@@ -97,10 +103,8 @@ def generate_world(
     spec = resolve_size(size)
     if not isinstance(max_tries, int | np.integer) or max_tries < 1:
         raise InfeasibleWorldError(f"max_tries must be an integer >= 1, got {max_tries!r}")
-    if not isinstance(seed, np.random.Generator) and (
-        isinstance(seed, bool) or not isinstance(seed, int | np.integer)
-    ):
-        raise InfeasibleWorldError(f"seed must be an integer or a numpy Generator, got {seed!r}")
+    if not isinstance(seed, np.random.Generator):
+        _check_seed(seed)
     rng = np.random.default_rng(seed)
     world = generator(spec, rng, max_tries=int(max_tries))
     label = "rng" if isinstance(seed, np.random.Generator) else str(seed)
@@ -129,6 +133,7 @@ def world_suite(
     spec = resolve_size(size)
     if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 0:
         raise QuadnavError(f"suite size must be an integer >= 0, got {count!r}")
+    _check_seed(seed)
     children = np.random.SeedSequence(seed).spawn(int(count))
     return [
         replace(

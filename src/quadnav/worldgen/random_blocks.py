@@ -50,7 +50,8 @@ def random_block(
 ) -> World:
     """A random world of ``num_blocks`` square pillars with a start and a goal.
 
-    Arguments follow the paper's ``World.random_block`` (defaults are its values).
+    Arguments follow the paper's ``World.random_block`` (defaults are its values;
+    docs/design.md, "Worlds", says where quadnav departs from the original).
     Pillars are ``block_width`` × ``block_width`` × ``block_height`` m standing on
     the floor, fully inside the bounds, with centres at least
     ``2·sqrt(2·w²) + 2r + 2m`` apart. Start and goal keep ``r + m`` from every

@@ -3,11 +3,12 @@
 A world document is ``{"bounds": {"extents": [xmin, xmax, ymin, ymax, zmin, zmax]},
 "blocks": [{"extents": [...], "color": [r, g, b]}, ...], "start": [x, y, z],
 "goal": [x, y, z]}`` in metres, so that files are interchangeable with RotorPy's
-``World.from_file``. As in RotorPy, ``start`` and ``goal`` are optional (its own
-worlds have none; commands take ``--start X Y Z --goal X Y Z``), and an optional
-``family`` names the generator of the world. Reading a document is lenient where
-flightsim and RotorPy are: a block that sticks out of the bounds is clipped to
-them and one wholly outside is dropped, each with a :class:`QuadnavWarning`.
+``World.from_file`` (docs/design.md, "Worlds"). As in RotorPy, ``start`` and
+``goal`` are optional (its own worlds have none; commands take ``--start X Y Z
+--goal X Y Z``), and an optional ``family`` names the generator of the world.
+Reading a document is lenient where flightsim and RotorPy are: a block that
+sticks out of the bounds is clipped to them and one wholly outside is dropped,
+each with a :class:`QuadnavWarning`.
 
 >>> world = paper_world()
 >>> world.size_m

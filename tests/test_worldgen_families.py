@@ -11,6 +11,8 @@ import math
 import networkx as nx
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from oracles import grid_graph
 from quadnav.errors import InfeasibleWorldError
@@ -64,6 +66,20 @@ def test_larger_sizes_and_explicit_ones(family, size):
         world = generate_world(family, size, seed)
         _check(world, family)
         assert world.size_m == SIZES[size].size_m if size in SIZES else (7.0, 5.0, 2.5)
+
+
+@settings(max_examples=100)
+@given(family=st.sampled_from(PROCEDURAL), seed=st.integers(0, 2**32 - 1),
+       sides=st.tuples(st.floats(3.0, 12.0), st.floats(2.0, 12.0), st.floats(2.0, 4.0)),
+       swap=st.booleans())
+def test_any_size_above_the_minimum_gives_a_valid_world(family, seed, sides, swap):
+    length, width, height = (round(s, 2) for s in sides)
+    width = min(width, length)
+    if swap:  # the family frame turns to the longer side
+        length, width = width, length
+    world = generate_world(family, f"{length}x{width}x{height}", seed)
+    _check(world, family)
+    assert world.size_m == (length, width, height)
 
 
 @pytest.mark.parametrize("family", PROCEDURAL)

@@ -402,3 +402,13 @@ def test_generalist_adapter_against_its_contract(tmp_path, monkeypatch):
         ("generalist", 0, "budget"), ("generalist", 0, "budget")]
     # Two moves, (1, 1, 1) -> (3, 2, 1), then the wall (voxels x = 4..7) for the other 28.
     assert (rows[0].steps, rows[0].collisions) == (30, 28)
+
+
+def test_endpoint_in_an_obstacle_is_refused_before_any_row(tmp_path, capsys):
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    pillars().with_endpoints((1.0, 1.0, 0.5), (1.875, 1.875, 0.625)).to_file(folder / "bad.json")
+    assert main(["bench", "--worlds", str(folder), "--output-dir", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "world 'bad'" in err and "start" in err
+    assert not (tmp_path / "out").exists()

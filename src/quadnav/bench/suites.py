@@ -243,5 +243,12 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise BenchError(f"--worlds {text!r} names these worlds more than once: {repeated}")
+    for w in worlds:  # a start or goal in an obstacle fails here, not rows later in a worker
+        grid = VoxelGrid.from_world(w.world, resolution, margin)
+        for what, point in (("start", w.world.start), ("goal", w.world.goal)):
+            try:
+                grid.check_free_point(point, what)
+            except QuadnavError as exc:
+                raise BenchError(f"world {w.name!r} ({w.source}): {exc}") from None
     return worlds
 

@@ -316,6 +316,9 @@ def test_cli_writes_results_summary_and_figures(tmp_path, capsys):
     assert ("| corridor | astar | full map | 1 | 1 | 100 % | 100 % | 1.000 | 1.000 | 1.000 "
             in printed)
     assert "4 rows computed, 0 kept" in printed
+    summary = (out / "summary.md").read_text()
+    assert "| method | corridor | pillars |" in summary
+    assert "| astar | 100 % (100 %) · 1.00 | 100 % (100 %) · 1.00 |" in summary
     for name in ("results.csv", "summary.md", "summary.csv", "cost_ratio.png", "success.png",
                  "gallery.png", "bench.json", "worlds/corridor.json",
                  "paths/pillars/dstar-lite_s0.json"):

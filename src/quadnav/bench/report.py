@@ -10,7 +10,12 @@ import numpy as np
 
 from quadnav.bench.figures import cost_ratio_figure, gallery_figure, success_figure
 from quadnav.bench.runner import BenchRow, _safe, path_file
-from quadnav.bench.summary import summarize, summary_csv_text, summary_markdown
+from quadnav.bench.summary import (
+    matrix_markdown,
+    summarize,
+    summary_csv_text,
+    summary_markdown,
+)
 from quadnav.io import atomic_write_text
 from quadnav.worlds import World
 
@@ -35,7 +40,8 @@ def write_report(output_dir: str | Path, rows: Sequence[BenchRow]) -> list[Path]
 
     out = Path(output_dir)
     summaries = summarize(rows)
-    atomic_write_text(out / "summary.md", summary_markdown(summaries))
+    atomic_write_text(out / "summary.md", summary_markdown(summaries) + "\n"
+                      + matrix_markdown(summaries))
     atomic_write_text(out / "summary.csv", summary_csv_text(summaries))
     save_figure(cost_ratio_figure(rows), out / "cost_ratio.png")
     save_figure(success_figure(rows), out / "success.png")

@@ -17,7 +17,13 @@ import numpy as np
 
 from quadnav.bench.runner import BenchRow
 
-__all__ = ["MethodSummary", "summarize", "summary_csv_text", "summary_markdown"]
+__all__ = [
+    "MethodSummary",
+    "matrix_markdown",
+    "summarize",
+    "summary_csv_text",
+    "summary_markdown",
+]
 
 
 @dataclass(frozen=True)
@@ -113,6 +119,26 @@ def summary_markdown(summaries: Sequence[MethodSummary]) -> str:
         + (" Clean flights: RotorPy flights with no collision that stop at the goal, "
            "per row." if flight else ""),
     ]
+    return "\n".join(lines) + "\n"
+
+
+def matrix_markdown(summaries: Sequence[MethodSummary]) -> str:
+    """Methods × families in one Markdown table; each cell ``success % (strict %) ·
+    median cost ratio``."""
+    families = list(dict.fromkeys(s.family for s in summaries))
+    methods = list(dict.fromkeys(s.method for s in summaries))
+    cells = {(s.method, s.family): s for s in summaries}
+    lines = ["| method | " + " | ".join(families) + " |",
+             "|---|" + "---|" * len(families)]
+    for method in methods:
+        row = []
+        for family in families:
+            s = cells.get((method, family))
+            row.append("" if s is None else f"{_pct(s.success)} ({_pct(s.success_strict)}) · "
+                       f"{_num(s.cost_ratio_median, 2)}")
+        lines.append(f"| {method} | " + " | ".join(row) + " |")
+    lines += ["", "Each cell: success (strict success, no collision) · median cost ÷ A* "
+              "optimum over the successful rows."]
     return "\n".join(lines) + "\n"
 
 

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from quadnav.errors import MissingEndpointError, QuadnavError, QuadnavWarning, WorldFormatError
 from quadnav.grid import VoxelGrid
@@ -179,6 +181,31 @@ def test_blocks_past_the_bounds_are_clipped_and_outside_ones_dropped_with_one_wa
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert World.from_dict(world.to_dict(), name="maze") == world
+
+
+_coordinate = st.floats(-2.0, 4.0, allow_nan=False).map(lambda v: round(v, 2))
+
+
+@given(boxes=st.lists(st.tuples(*[_coordinate] * 6), max_size=6))
+def test_clipping_keeps_each_block_s_part_inside_the_bounds(boxes):
+    bounds = (0.0, 2.0, 0.0, 1.5, -0.5, 1.0)
+    extents = [tuple(v for k in range(3) for v in sorted(b[2 * k: 2 * k + 2])) for b in boxes]
+    extents = [e for e in extents if all(e[2 * k] < e[2 * k + 1] for k in range(3))]
+    doc = {"bounds": {"extents": list(bounds)}, "blocks": [{"extents": list(e)} for e in extents]}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        world = World.from_dict(doc)
+    expected = []
+    for e in extents:
+        cut = tuple(max(e[i], bounds[i]) if i % 2 == 0 else min(e[i], bounds[i]) for i in range(6))
+        if all(cut[2 * k] < cut[2 * k + 1] for k in range(3)):
+            expected.append(cut)
+    assert [b.extents for b in world.blocks] == expected
+    dropped = len(extents) - len(expected)
+    clipped = sum(1 for e in extents if e not in expected) - dropped
+    # One warning for the clipped blocks, one for the dropped, none when neither.
+    assert len(caught) == (clipped > 0) + (dropped > 0)
+    assert all(issubclass(w.category, QuadnavWarning) for w in caught)
 
 
 def test_blocks_inside_the_bounds_give_no_warning():

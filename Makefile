@@ -45,6 +45,7 @@ bench: install
 	$(BIN)/python benchmarks/bench_learner.py --torch-episodes 10
 	$(BIN)/python benchmarks/bench_flight.py
 	$(BIN)/python benchmarks/bench_bench.py
+	$(BIN)/python benchmarks/bench_worldgen.py --seeds 10
 
 clean:
 	rm -rf $(VENV) runs

@@ -415,3 +415,22 @@ def test_endpoint_in_an_obstacle_is_refused_before_any_row(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "world 'bad'" in err and "start" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_registered_full_map_planner_is_a_method(tmp_path):
+    from quadnav.bench.methods import METHODS
+    from quadnav.planners import astar
+    from quadnav.planners.registry import PLANNERS, Planner, register_planner
+
+    def euclidean(request):
+        return astar(request.grid, request.start, request.goal, heuristic="euclidean")
+
+    register_planner(Planner("astar-euclidean", euclidean, "A*, the paper's heuristic"))
+    try:
+        rows = run_bench(bench_worlds(corridor(), pillars()), [make_method("astar-euclidean")],
+                         tmp_path).rows
+    finally:
+        del PLANNERS["astar-euclidean"]
+        METHODS.pop("astar-euclidean", None)
+    assert [(r.method, r.success, r.cost_ratio) for r in rows] == [
+        ("astar-euclidean", 1, 1.0), ("astar-euclidean", 1, 1.0)]

@@ -9,7 +9,8 @@ step budget; it returns what the robot did as an :class:`Episode`.
 Built in (:data:`METHODS`; ``make_method("NAME[:OPTION]")``):
 
 ``astar``, ``dijkstra``
-    Full knowledge of the map: the optimum, planned once.
+    Full knowledge of the map: the optimum, planned once. Every planner of
+    :mod:`quadnav.planners.registry` that knows the map is a method by its name.
 ``dstar-lite``, ``dstar-lite-sphere``
     D* Lite with limited perception, sensing the learner's 14 rays (``OPTION``:
     the range R in voxels, default 20) or every voxel within R.
@@ -53,7 +54,7 @@ from quadnav.bench.problem import Episode, Method, Problem
 from quadnav.bench.suites import BenchError
 from quadnav.errors import NoPathError
 from quadnav.grid import ACTIONS, action_set
-from quadnav.planners import PlanResult, astar, dijkstra, dstar_lite
+from quadnav.planners import dstar_lite
 from quadnav.sensing import PAPER_RAY_RANGE
 
 __all__ = [
@@ -80,17 +81,19 @@ def _stopped(problem: Problem) -> Episode:
 # ---------------------------------------------------------------------- planners
 @dataclass(frozen=True)
 class FullMapPlanner:
-    """A planner with full knowledge of the map (A*, Dijkstra): one search, then the path."""
+    """A planner of :mod:`quadnav.planners.registry` that knows the whole map (A*,
+    Dijkstra, ...): one search, then its path."""
 
     name: str
-    planner: Callable[..., PlanResult]
 
     def settings(self) -> str:
         return "full map"
 
     def run(self, problem: Problem, seed: int) -> Episode:
+        from quadnav.planners.registry import PlanRequest, run_planner
+
         try:
-            plan = self.planner(problem.grid, problem.start, problem.goal)
+            plan = run_planner(self.name, PlanRequest(problem.grid, problem.start, problem.goal))
         except NoPathError:
             return _stopped(problem)
         if plan.num_steps > problem.max_steps:
@@ -224,11 +227,18 @@ def _no_option(name: str, option: str | None) -> None:
         raise BenchError(f"method {name!r} takes no option, got {name}:{option}")
 
 
-def _planner(name: str, planner: Callable[..., PlanResult]) -> MethodFactory:
+def _planner(name: str) -> MethodFactory:
     def make(option: str | None, agent: str | None) -> Method:
         _no_option(name, option)
-        return FullMapPlanner(name, planner)
+        return FullMapPlanner(name)
     return make
+
+
+def _full_map_planners() -> list[str]:
+    """Names of the registered planners that know the whole map."""
+    from quadnav.planners.registry import PLANNERS
+
+    return [p.name for p in PLANNERS.values() if p.knows_map]
 
 
 def _dstar(sensor: str) -> MethodFactory:
@@ -271,8 +281,7 @@ def _sb3(option: str | None, agent: str | None) -> Method:
 
 
 METHODS: dict[str, MethodFactory] = {
-    "astar": _planner("astar", astar),
-    "dijkstra": _planner("dijkstra", dijkstra),
+    **{name: _planner(name) for name in _full_map_planners()},
     "dstar-lite": _dstar("rays14"),
     "dstar-lite-sphere": _dstar("sphere"),
     "paper-standard": _learner("standard"),
@@ -295,6 +304,8 @@ def register_method(name: str, factory: MethodFactory, *, replace: bool = False)
 def make_method(spec: str, agent: str | None = None) -> Method:
     """The method ``NAME`` or ``NAME:OPTION`` names (``agent``: the ``--agent`` path)."""
     name, _, option = spec.strip().partition(":")
+    if name not in METHODS and name in _full_map_planners():  # registered after this import
+        METHODS[name] = _planner(name)
     if name not in METHODS:
         raise BenchError(f"unknown method {name!r}; expected one of {sorted(METHODS)}")
     return METHODS[name](option or None, agent)

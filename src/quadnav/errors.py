@@ -11,6 +11,7 @@ __all__ = [
     "NoPathError",
     "QuadnavError",
     "QuadnavWarning",
+    "SizeLimitError",
     "WorldFormatError",
 ]
 
@@ -37,6 +38,11 @@ class NoPathError(QuadnavError):
 
 class MissingEndpointError(QuadnavError, ValueError):
     """A world without a start or goal (RotorPy's worlds have none) met a task that needs it."""
+
+
+class SizeLimitError(QuadnavError, ValueError):
+    """A command would build more than its size limits allow (:mod:`quadnav.limits`);
+    the message names the flag that raises the limit."""
 
 
 class QuadnavWarning(UserWarning):

@@ -1,16 +1,82 @@
-"""Atomic file output: a file is either written whole or left as it was."""
+"""Atomic file output: a file is either written whole or left as it was, and a
+command's several outputs are published together or not at all.
+
+:func:`atomic_path` writes one file through a temporary beside it;
+:func:`staged_files` and :func:`staged_directory` stage several outputs in a
+hidden folder beside their targets and move them into place only when every one
+was written. Errors name the target, never the hidden temporary.
+"""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_path", "atomic_write_text", "read_json", "write_json"]
+from quadnav.errors import QuadnavError
+
+__all__ = [
+    "OutputError",
+    "atomic_path",
+    "atomic_write_text",
+    "check_output_dir",
+    "check_output_file",
+    "read_json",
+    "staged_directory",
+    "staged_files",
+    "write_json",
+]
+
+
+class OutputError(QuadnavError, ValueError):
+    """An output path that cannot be written: empty, a folder, the wrong format."""
+
+
+def check_output_file(path: str | os.PathLike[str], option: str = "-o/--output",
+                      suffixes: Sequence[str] | None = None) -> Path:
+    """``path`` as a :class:`~pathlib.Path`, refused before any work if it cannot be
+    the file a command writes: empty, an existing folder, under a file, or (with
+    ``suffixes``, e.g. ``(".png", ".pdf")``) of another format.
+
+    >>> check_output_file("a.xyz", suffixes=(".png",))
+    Traceback (most recent call last):
+    ...
+    quadnav.io.OutputError: -o/--output 'a.xyz': expected a .png file
+    """
+    text = os.fspath(path)
+    if not text.strip():
+        raise OutputError(f"{option} {text!r}: expected a file name")
+    target = Path(text)
+    if target.is_dir():
+        raise OutputError(f"{option} {text!r} is a folder; expected a file name")
+    if suffixes is not None and target.suffix.lower() not in suffixes:
+        raise OutputError(f"{option} {text!r}: expected a {' or '.join(suffixes)} file")
+    for parent in target.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"{option} {text!r}: {str(parent)!r} is not a folder")
+            break
+    return target
+
+
+def check_output_dir(path: str | os.PathLike[str], option: str = "--output-dir") -> Path:
+    """``path`` as a :class:`~pathlib.Path`, refused if it cannot be a folder."""
+    text = os.fspath(path)
+    if not text.strip():
+        raise OutputError(f"{option} {text!r}: expected a folder name")
+    target = Path(text)
+    for parent in (target, *target.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"{option} {text!r}: {str(parent)!r} is not a folder")
+            break
+    return target
 
 
 @contextmanager
@@ -22,11 +88,16 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
     format from the name (matplotlib, imageio) still work.
     """
     target = Path(path)
+    if not os.fspath(path).strip():
+        raise OutputError(f"output file name {os.fspath(path)!r} is empty")
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(
-        prefix=f".{target.name}.", suffix=target.suffix if suffix is None else suffix,
-        dir=target.parent,
-    )
+    try:
+        fd, tmp_name = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=target.suffix if suffix is None else suffix,
+            dir=target.parent,
+        )
+    except OSError as exc:
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
     os.close(fd)
     tmp = Path(tmp_name)
     try:
@@ -34,9 +105,96 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
         # mkstemp makes the file private (0600); give it the mode a plain open() would.
         os.chmod(tmp, 0o666 & ~_current_umask())
         os.replace(tmp, target)
+    except OSError as exc:
+        # The user asked for ``target``; the hidden temporary means nothing to them.
+        if exc.filename is not None and str(exc.filename) == str(tmp):
+            raise type(exc)(exc.errno, exc.strerror, str(target)) from None
+        if exc.filename2 is not None and str(exc.filename2) == str(target):
+            raise type(exc)(exc.errno, exc.strerror, str(target)) from None
+        raise
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+@contextmanager
+def staged_files(
+    *targets: str | os.PathLike[str] | None,
+) -> Iterator[tuple[Path | None, ...]]:
+    """Yield one staging path per target (``None`` stays ``None``); when the body
+    succeeds, move them all into place, otherwise leave every target as it was.
+
+    The staging paths live in a hidden folder beside each target, with the
+    target's own name (writers that infer the format from the suffix still
+    work). An ``OSError`` of the body names the target, not the staging path.
+
+    >>> import tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> with staged_files(out / "a.json", None, out / "a.png") as (j, none, png):
+    ...     _ = j.write_text("{}"); _ = png.write_bytes(b"")
+    >>> sorted(p.name for p in out.iterdir())
+    ['a.json', 'a.png']
+    """
+    paths = [None if t is None else Path(t) for t in targets]
+    for path in paths:
+        if path is not None:
+            check_output_file(path, "output")
+    stages: dict[Path, Path] = {}
+    staged: list[Path | None] = []
+    try:
+        for path in paths:
+            if path is None:
+                staged.append(None)
+                continue
+            parent = path.parent
+            if parent not in stages:
+                parent.mkdir(parents=True, exist_ok=True)
+                stages[parent] = Path(tempfile.mkdtemp(prefix=".quadnav-", dir=parent))
+            staged.append(stages[parent] / path.name)
+        try:
+            yield tuple(staged)
+        except OSError as exc:
+            for path, stage in zip(paths, staged, strict=True):
+                if stage is not None and path is not None and exc.filename is not None \
+                        and str(exc.filename).startswith(str(stage)):
+                    raise type(exc)(exc.errno or errno.EIO, exc.strerror, str(path)) from None
+            raise
+        missing = [str(p) for p, st in zip(paths, staged, strict=True)
+                   if st is not None and not st.exists()]
+        if missing:
+            raise OutputError(f"nothing was written to {', '.join(missing)}")
+        for path, stage in zip(paths, staged, strict=True):
+            if path is not None and stage is not None:
+                os.replace(stage, path)
+    finally:
+        for stage_dir in stages.values():
+            shutil.rmtree(stage_dir, ignore_errors=True)
+
+
+@contextmanager
+def staged_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a hidden staging folder beside folder ``target``; when the body
+    succeeds, move every file written there into ``target`` (created if need be),
+    otherwise leave ``target`` as it was. ``OSError`` names ``target``'s files."""
+    out = check_output_dir(target, "output folder")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        try:
+            yield stage
+        except OSError as exc:
+            name = exc.filename
+            if name is not None and str(name).startswith(str(stage)):
+                shown = str(out) + str(name)[len(str(stage)):]
+                raise type(exc)(exc.errno or errno.EIO, exc.strerror, shown) from None
+            raise
+        if not out.exists():
+            os.rename(stage, out)
+            return
+        for item in sorted(stage.iterdir()):
+            os.replace(item, out / item.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def _current_umask() -> int:
@@ -59,8 +217,6 @@ def write_json(path: str | os.PathLike[str], data: Any) -> None:
 def read_json(path: str | os.PathLike[str]) -> Any:
     """Read a JSON document, raising :class:`~quadnav.errors.QuadnavError` subclasses
     with a one-line message for a missing file or malformed JSON."""
-    from quadnav.errors import QuadnavError
-
     source = Path(path)
     if not source.is_file():
         raise QuadnavError(f"file not found: {str(source)!r}")
@@ -72,3 +228,8 @@ def read_json(path: str | os.PathLike[str]) -> Any:
         ) from None
     except UnicodeDecodeError:
         raise QuadnavError(f"{str(source)!r} is not a UTF-8 text file") from None
+    except RecursionError:
+        raise QuadnavError(f"{str(source)!r} is nested too deeply to be a quadnav "
+                           "document") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise QuadnavError(f"{str(source)!r} is not a usable JSON document: {exc}") from None

@@ -15,17 +15,28 @@ import typing
 from typing import TYPE_CHECKING, Any, TypeVar, Union, get_args, get_origin
 
 from quadnav.errors import QuadnavError
+from quadnav.limits import (
+    DEFAULT_MAX_DRAWN_BLOCKS,
+    DEFAULT_MAX_MEMORY_GB,
+    DEFAULT_MAX_VOXELS,
+    Limits,
+)
 
 if TYPE_CHECKING:
+    from quadnav.agents import LearnerSettings
     from quadnav.worlds import World
 
 __all__ = [
     "add_dataclass_arguments",
     "add_endpoint_options",
+    "add_limit_options",
     "apply_endpoints",
+    "check_learner_size",
     "dataclass_from_args",
     "finite_float",
+    "limits_from_args",
     "nonnegative_int",
+    "positive_float",
     "positive_int",
 ]
 
@@ -41,6 +52,51 @@ def finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
     return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite float > 0."""
+    value = finite_float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
+def add_limit_options(parser: argparse.ArgumentParser, *, blocks: bool = False) -> None:
+    """Add ``--max-voxels`` and ``--max-memory-gb`` (and with ``blocks``,
+    ``--max-blocks``): the size limits of :mod:`quadnav.limits` that every command
+    checks its arguments against before it builds anything."""
+    group = parser.add_argument_group(
+        "size limits", "checked before anything is built; the defaults keep a command "
+                       "under about 4 GB of memory")
+    group.add_argument("--max-voxels", type=positive_int, default=DEFAULT_MAX_VOXELS,
+                       metavar="N", help=f"refuse a grid of more voxels "
+                                         f"(default: {DEFAULT_MAX_VOXELS:,})")
+    group.add_argument("--max-memory-gb", type=positive_float, default=DEFAULT_MAX_MEMORY_GB,
+                       metavar="GB", help="refuse what would need more memory for its "
+                                          f"arrays, GB (default: {DEFAULT_MAX_MEMORY_GB:g})")
+    if blocks:
+        group.add_argument("--max-blocks", type=positive_int, default=DEFAULT_MAX_DRAWN_BLOCKS,
+                           metavar="N", help="refuse to draw more blocks, ~4 s per 20,000 "
+                                             f"(default: {DEFAULT_MAX_DRAWN_BLOCKS:,})")
+
+
+def limits_from_args(args: argparse.Namespace) -> Limits:
+    """The :class:`~quadnav.limits.Limits` of the options :func:`add_limit_options` added."""
+    return Limits(max_voxels=getattr(args, "max_voxels", DEFAULT_MAX_VOXELS),
+                  max_memory_gb=getattr(args, "max_memory_gb", DEFAULT_MAX_MEMORY_GB),
+                  max_blocks=getattr(args, "max_blocks", DEFAULT_MAX_DRAWN_BLOCKS))
+
+
+def check_learner_size(world: World, settings: LearnerSettings, limits: Limits,
+                       runs: int = 1) -> None:
+    """Refuse (one line, exit 2) a learner past the size limits, before building it;
+    ``runs`` learners train at once (``reproduce --jobs``)."""
+    from quadnav.limits import check_learner
+
+    check_learner(world.lower, world.upper, settings.navigation.resolution, limits,
+                  hidden_units=settings.hidden_units, batch_size=settings.batch_size,
+                  max_epochs=settings.max_epochs, runs=runs)
 
 
 def _int_at_least(text: str, minimum: int) -> int:

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args, positive_int
+from quadnav.cli.options import (
+    add_dataclass_arguments,
+    add_limit_options,
+    check_learner_size,
+    dataclass_from_args,
+    limits_from_args,
+    positive_int,
+)
 from quadnav.cli.world import load_world
 from quadnav.experiments.reproduce import reproduce
 
@@ -48,6 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             help=f"preset of the {approach} runs only (default: --preset); e.g. the "
                  "original experiment is --standard-preset original-code")
     add_dataclass_arguments(parser, LearnerSettings, exclude=("collision",))
+    add_limit_options(parser)
     parser.set_defaults(handler=_reproduce)
 
 
@@ -60,8 +68,12 @@ def _reproduce(args: argparse.Namespace) -> int:
                for a in ("standard", "persistent")}
     settings = {a: dataclass_from_args(LearnerSettings.preset(name), args)
                 for a, name in presets.items()}
+    for approach_settings in settings.values():
+        check_learner_size(world, approach_settings, limits_from_args(args),
+                           runs=min(args.jobs, 2 * args.seeds))
     result = reproduce(args.seeds, settings, args.output_dir, world=world, jobs=args.jobs,
-                       progress=not args.no_progress, preset=presets, engine=args.engine)
+                       progress=not args.no_progress, preset=presets, engine=args.engine,
+                       resume=args.resume, overwrite=args.overwrite)
     print(summary_markdown(result.summaries, result.optimal.cost), end="")
     print(f"wrote {result.output_dir}/ (loss.png, success.png, best_paths.png, overview.png, "
           "summary.csv, summary.md, runs.csv and one folder per run)")

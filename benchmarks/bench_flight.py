@@ -96,7 +96,7 @@ def bench_paper_stages(speed: float) -> None:
     points = timed("validate", validate_path, grid, world, plan.metric_path)
     keep = timed("prune", prune_waypoints, grid, points)
     safe = timed("trajectory", safe_trajectory, world, points, keep, settings.speed_m_s,
-                 settings.robot_radius_m + settings.tracking_margin_m,
+                 settings.collision_radius_m + settings.tracking_margin_m,
                  settings.max_acceleration_m_s2)
     data = timed("simulate", simulate_flight, world, safe.trajectory, settings)
     result = timed("judge", judge, world, data, path=points, waypoints=safe.waypoints,

@@ -187,7 +187,9 @@ def test_csv_round_trip(paper_flight: FlightResult, tmp_path) -> None:
     assert table.shape == (len(data), len(CSV_COLUMNS))
     np.testing.assert_allclose(table[:, 0], data.time_s, rtol=1e-8)
     np.testing.assert_allclose(table[:, 1:4], data.position_m, rtol=1e-8, atol=1e-9)
-    np.testing.assert_allclose(table[:, -4], data.cmd_thrust_n, rtol=1e-8)
+    np.testing.assert_allclose(table[:, CSV_COLUMNS.index("cmd_thrust_n")], data.cmd_thrust_n,
+                               rtol=1e-8)
+    np.testing.assert_array_equal(table[:, -3:], 0.0)  # still air: the wind columns are zero
     assert sorted(p.name for p in tmp_path.iterdir()) == ["flight.csv"]  # no temp files
 
 

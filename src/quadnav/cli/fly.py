@@ -6,7 +6,6 @@ See docs/design.md, "Flight".
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -37,10 +36,13 @@ load_path_document = read_path_document
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     fly = subparsers.add_parser(
-        "fly", help="fly a path through RotorPy (Crazyflie, min-snap, SE(3) control)",
+        "fly", help="fly a path through RotorPy (Crazyflie or Hummingbird, min-snap, SE(3) "
+                    "control, optional wind)",
         description="Fly a planned path in the RotorPy simulator and judge it: collision "
                     "with the blocks for the robot radius, stopped at the goal, flight time "
-                    "and distance. Exit code 0 for a clean flight, 1 for a flight that "
+                    "and distance. --vehicle picks RotorPy's parameter set (crazyflie, "
+                    "hummingbird; the robot radius follows it), --wind one of its wind "
+                    "models. Exit code 0 for a clean flight, 1 for a flight that "
                     "collides or misses the goal, 2 for bad input.")
     fly.add_argument("world", help="world JSON file or 'fixed'")
     source = fly.add_mutually_exclusive_group(required=True)
@@ -123,7 +125,7 @@ def _fly(args: argparse.Namespace) -> int:
         "source": label,
         "resolution_m": grid.resolution,
         "margin_m": grid.margin,
-        "settings": dataclasses.asdict(settings),
+        "settings": settings.to_dict(),
         "result": result.to_dict(),
     })
     print(f"{label}: {result.verdict()}")

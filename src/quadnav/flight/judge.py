@@ -27,7 +27,8 @@ class FlightResult:
     Attributes
     ----------
     collided
-        Whether the flown trajectory came within ``robot_radius_m`` of a block
+        Whether the flown trajectory came within the robot radius
+        (:attr:`FlightSettings.collision_radius_m`) of a block
         (or left the bounds).
     first_collision_m
         The first colliding flown point, m, or ``None``.
@@ -51,6 +52,8 @@ class FlightResult:
         Length of the path that was flown (or of the waypoints when flown directly), m.
     min_clearance_m
         Smallest distance from a flown position to a block, m.
+    mean_tracking_error_m, max_tracking_error_m
+        Mean and largest distance from the flown to the desired position, m.
     exit_status
         RotorPy's reason for stopping: ``COMPLETE``, ``COLLISION``, ``TIMEOUT``...
     path, waypoints
@@ -82,6 +85,8 @@ class FlightResult:
     data: FlightData
     settings: FlightSettings
     trajectory_safe: bool | None = None
+    mean_tracking_error_m: float = float("nan")
+    max_tracking_error_m: float = float("nan")
 
     @property
     def success(self) -> bool:
@@ -98,7 +103,8 @@ class FlightResult:
                 f"at goal {'yes' if self.at_goal else 'no'} (error {self.goal_error_m:.3f} m, "
                 f"speed {self.final_speed_m_s:.3f} m/s), flight time {self.flight_time_s:.2f} s, "
                 f"distance {self.flight_distance_m:.2f} m, min clearance "
-                f"{self.min_clearance_m:.3f} m, mean speed {self.trajectory_speed_m_s:.2f} m/s, "
+                f"{self.min_clearance_m:.3f} m, tracking error {self.mean_tracking_error_m:.3f} m "
+                f"mean, mean speed {self.trajectory_speed_m_s:.2f} m/s, "
                 f"planning {self.planning_time_s * 1e3:.1f} ms, "
                 f"{len(self.waypoints)} waypoints, RotorPy exit {self.exit_status}"
                 + ("" if self.trajectory_safe is not False
@@ -120,6 +126,8 @@ class FlightResult:
             "trajectory_speed_m_s": self.trajectory_speed_m_s,
             "path_length_m": self.path_length_m,
             "min_clearance_m": self.min_clearance_m,
+            "mean_tracking_error_m": self.mean_tracking_error_m,
+            "max_tracking_error_m": self.max_tracking_error_m,
             "exit_status": self.exit_status,
             "trajectory_safe": self.trajectory_safe,
             "num_waypoints": len(self.waypoints),
@@ -162,12 +170,13 @@ def judge(
 ) -> FlightResult:
     """Judge a recorded flight in ``world`` (see the module docstring)."""
     positions = data.position_m
-    hits = collision_points(world, positions, settings.robot_radius_m)
+    hits = collision_points(world, positions, settings.collision_radius_m)
     first = None if len(hits) == 0 else (float(hits[0, 0]), float(hits[0, 1]), float(hits[0, 2]))
     goal_error = float(np.linalg.norm(positions[-1] - np.asarray(world.goal)))
     speed = float(np.linalg.norm(data.velocity_m_s[-1]))
     at_goal = goal_error <= settings.goal_tolerance_m and speed <= settings.rest_speed_m_s
     clearance = block_distances(world, positions).min(initial=np.inf)
+    tracking = data.tracking_error_m
     return FlightResult(
         collided=first is not None,
         first_collision_m=first,
@@ -187,4 +196,6 @@ def judge(
         data=data,
         settings=settings,
         trajectory_safe=trajectory_safe,
+        mean_tracking_error_m=float(tracking.mean()) if len(tracking) else float("nan"),
+        max_tracking_error_m=float(tracking.max()) if len(tracking) else float("nan"),
     )

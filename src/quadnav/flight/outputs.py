@@ -42,11 +42,13 @@ CSV_COLUMNS: tuple[str, ...] = (
     "vx_des_m_s", "vy_des_m_s", "vz_des_m_s",
     "cmd_rotor1_rad_s", "cmd_rotor2_rad_s", "cmd_rotor3_rad_s", "cmd_rotor4_rad_s",
     "cmd_thrust_n", "cmd_mx_n_m", "cmd_my_n_m", "cmd_mz_n_m",
+    "wind_x_m_s", "wind_y_m_s", "wind_z_m_s",
 )
-"""Columns of the flight CSV: state, desired flat outputs and commands, SI units."""
+"""Columns of the flight CSV: state, desired flat outputs, commands and wind, SI units."""
 
 ARM_DRAWN_M = 0.15
-"""Drawn arm length of the quadrotor in the animation, m (the Crazyflie's is 0.043 m)."""
+"""Shortest drawn arm length of the quadrotor in the animation, m (the Crazyflie's is
+0.043 m, drawn ×3.5; the Hummingbird's 0.17 m arms are drawn to scale)."""
 
 
 def write_csv(data: FlightData, path: str | os.PathLike[str]) -> None:
@@ -55,7 +57,7 @@ def write_csv(data: FlightData, path: str | os.PathLike[str]) -> None:
         data.time_s, data.position_m, data.velocity_m_s, data.quaternion,
         data.angular_velocity_rad_s, data.rotor_speeds_rad_s, data.desired_position_m,
         data.desired_velocity_m_s, data.cmd_motor_speeds_rad_s, data.cmd_thrust_n,
-        data.cmd_moment_n_m,
+        data.cmd_moment_n_m, data.wind_m_s,
     ])
     buffer = io.StringIO()
     np.savetxt(buffer, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
@@ -103,7 +105,7 @@ def _draw_top_view(ax: Any, world: World, result: FlightResult, *, flown: bool =
                    legend: bool = True) -> None:
     from matplotlib.patches import FancyBboxPatch, Rectangle
 
-    radius = result.settings.robot_radius_m
+    radius = result.settings.collision_radius_m
     for i, block in enumerate(world.blocks):
         x0, x1, y0, y1 = block.extents[:4]
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=(*block.color, 0.45), lw=0))
@@ -187,7 +189,7 @@ def write_animation(
 
     One frame per ``1 / fps`` s of simulated time, fewer when that exceeds
     ``max_frames`` (the video then plays faster than real time). The arms are
-    drawn :data:`ARM_DRAWN_M` long, turned by the flown attitude, with a trail;
+    drawn at least :data:`ARM_DRAWN_M` long, turned by the flown attitude, with a trail;
     a top view beside the 3D view shows the clearance to the blocks (the dashed
     outline is the robot radius). ``size_px`` should be multiples of 16 for mp4.
     """
@@ -211,15 +213,18 @@ def write_animation(
                          animated=True)
     trail, = ax.plot([], [], [], color="tab:blue", lw=2, label="flown", animated=True)
     arms = [ax.plot([], [], [], color="k", lw=2.5, animated=True)[0] for _ in range(2)]
+    arm_m = max(ARM_DRAWN_M, result.settings.vehicle_model.arm_m)
+    scale = arm_m / result.settings.vehicle_model.arm_m
     body, = ax.plot([], [], [], ls="none", marker="o", ms=5, color="tab:orange",
-                    mec="k", label="quadrotor (arms ×3.5)", animated=True)
+                    mec="k", label=f"{result.settings.vehicle}" + (
+                        "" if scale == 1.0 else f" (arms ×{scale:.1f})"), animated=True)
     ax.legend(loc="upper left", fontsize=6)
     ax.view_init(elev=35, azim=-60)
     title = fig.suptitle("", fontsize=10, animated=True)
     # The view never moves: draw the world once and blit the moving artists over it.
     fig.canvas.draw()
     background = fig.canvas.copy_from_bbox(fig.bbox)
-    tips = ARM_DRAWN_M / np.sqrt(2) * np.array([[1, 1, 0], [-1, -1, 0], [1, -1, 0], [-1, 1, 0]])
+    tips = arm_m / np.sqrt(2) * np.array([[1, 1, 0], [-1, -1, 0], [1, -1, 0], [-1, 1, 0]])
     rotations = Rotation.from_quat(data.quaternion[steps]).as_matrix()
     suffix = Path(path).suffix.lower()
     options: dict[str, Any] = (

@@ -46,7 +46,7 @@ def fly_path(
 
     The path is checked (:func:`~quadnav.flight.validate_path`), pruned
     (:func:`~quadnav.flight.prune_waypoints`) and turned into a min-snap
-    trajectory that keeps ``robot_radius_m + tracking_margin_m`` from the blocks
+    trajectory that keeps the robot radius + ``tracking_margin_m`` from the blocks
     and asks for at most ``max_acceleration_m_s2``
     (:func:`~quadnav.flight.safe_trajectory`); RotorPy flies it and
     :func:`~quadnav.flight.judge` gives the verdict.
@@ -60,7 +60,7 @@ def fly_path(
     path
         ``(n, 3)`` metric points (m) from the world's start to its goal.
     settings
-        Speed, robot radius and tolerances (:class:`FlightSettings`).
+        Vehicle, wind, speed, robot radius and tolerances (:class:`FlightSettings`).
     search_time_s
         Wall time the planner took, added to ``planning_time_s``.
     progress
@@ -79,7 +79,7 @@ def fly_path(
     began = time.perf_counter()
     keep = prune_waypoints(grid, points)
     safe = safe_trajectory(world, points, keep, settings.speed_m_s,
-                           settings.robot_radius_m + settings.tracking_margin_m,
+                           settings.collision_radius_m + settings.tracking_margin_m,
                            settings.max_acceleration_m_s2)
     planning_s = search_time_s + time.perf_counter() - began
     data = simulate_flight(world, safe.trajectory, settings, progress=progress)

@@ -1,27 +1,32 @@
-"""Flying a trajectory in RotorPy: SE(3) control of the Crazyflie model.
+"""Flying a trajectory in RotorPy: SE(3) control of a RotorPy vehicle, in still air or wind.
 
 This module is glue around RotorPy's own pieces: its :func:`rotorpy.simulate.simulate`
 loop (fixed step, its hover-at-the-end exit and its collision stop), the
-:class:`~rotorpy.vehicles.multirotor.Multirotor` with the Crazyflie 2.0
-parameters, the geometric controller :class:`~rotorpy.controllers.quadrotor_control.SE3Control`
-(Lee, Leok & McClamroch 2010) and its :class:`~rotorpy.world.World` built from the
-same JSON document as :class:`quadnav.worlds.World`.
+:class:`~rotorpy.vehicles.multirotor.Multirotor` with a vehicle's parameters
+(:mod:`quadnav.flight.vehicles`: the Crazyflie 2.0 by default, or the AscTec
+Hummingbird), the geometric controller :class:`~rotorpy.controllers.quadrotor_control.SE3Control`
+(Lee, Leok & McClamroch 2010), a wind model (:mod:`quadnav.flight.wind`) and its
+:class:`~rotorpy.world.World` built from the same JSON document as
+:class:`quadnav.worlds.World`.
 
-The flight is deterministic: no wind, and the controller reads the true state.
-RotorPy's IMU and motion-capture models are given zero noise (their readings
-are not used), so every recorded array is the same from run to run.
+The flight is deterministic: the controller reads the true state, RotorPy's IMU
+and motion-capture models are given zero noise (their readings are not used),
+and random wind is drawn from ``wind_seed``, so every recorded array is the same
+from run to run.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
 from quadnav.errors import QuadnavError
 from quadnav.flight.trajectory import duration_s
+from quadnav.flight.vehicles import Vehicle, get_vehicle
+from quadnav.flight.wind import WindSpec, make_wind, parse_wind
 from quadnav.worlds import World
 
 __all__ = ["FlightData", "FlightSettings", "hover_state", "simulate_flight"]
@@ -37,8 +42,20 @@ class FlightSettings:
 
     speed_m_s: float = field(default=1.0, metadata=_help("mean speed of the trajectory, m/s"))
     """Mean speed of the min-snap trajectory, m/s (RotorPy's ``v_avg``)."""
-    robot_radius_m: float = field(default=0.25, metadata=_help("robot radius of the judge, m"))
-    """A flown position closer than this to a block is a collision, m."""
+    vehicle: str = field(default="crazyflie", metadata=_help(
+        "RotorPy vehicle: crazyflie or hummingbird"))
+    """The RotorPy parameter set flown (:data:`quadnav.flight.vehicles.VEHICLES`)."""
+    robot_radius_m: float | None = field(default=None, metadata=_help(
+        "robot radius of the judge, m; unset (None): the vehicle's, crazyflie 0.25, "
+        "hummingbird 0.27"))
+    """A flown position closer than this to a block is a collision, m; ``None``: the
+    vehicle's own (:attr:`collision_radius_m`)."""
+    wind: str = field(default="none", metadata=_help(
+        "wind: none, constant:VX,VY,VZ (m/s), sinusoid:AX,AY,AZ[:FX,FY,FZ[:PX,PY,PZ]] "
+        "(m/s, Hz, s) or dryden:MX,MY,MZ[:SX,SY,SZ] (mean and gust intensity, m/s)"))
+    """A RotorPy wind model (:func:`quadnav.flight.wind.parse_wind`)."""
+    wind_seed: int = field(default=0, metadata=_help("seed of random (dryden) wind"))
+    """Seed of the Dryden gusts (ignored by the other winds)."""
     goal_tolerance_m: float = field(default=0.05, metadata=_help("goal distance at the end, m"))
     """The flight must end this close to the goal, m."""
     rest_speed_m_s: float = field(default=0.05, metadata=_help("speed counted as at rest, m/s"))
@@ -65,6 +82,12 @@ class FlightSettings:
     """The simulation gives up this long after the trajectory ends if not yet settled, s."""
 
     def __post_init__(self) -> None:
+        get_vehicle(self.vehicle)
+        parse_wind(self.wind)
+        if isinstance(self.wind_seed, bool) or not isinstance(self.wind_seed, int) or not (
+                0 <= self.wind_seed < 2**32):
+            raise QuadnavError(
+                f"wind_seed must be an integer in [0, 2**32), got {self.wind_seed!r}")
         for name in ("speed_m_s", "sim_rate_hz", "max_acceleration_m_s2"):
             value = getattr(self, name)
             if not (value > 0 and (math.isfinite(value) or name == "max_acceleration_m_s2")):
@@ -72,8 +95,35 @@ class FlightSettings:
         for name in ("robot_radius_m", "goal_tolerance_m", "rest_speed_m_s",
                      "tracking_margin_m", "settle_time_s"):
             value = getattr(self, name)
+            if value is None and name == "robot_radius_m":
+                continue
             if not (math.isfinite(value) and value >= 0):
                 raise QuadnavError(f"{name} must be a number >= 0, got {value!r}")
+
+    @property
+    def vehicle_model(self) -> Vehicle:
+        """The vehicle flown (:class:`~quadnav.flight.vehicles.Vehicle`)."""
+        return get_vehicle(self.vehicle)
+
+    @property
+    def collision_radius_m(self) -> float:
+        """The robot radius in force: ``robot_radius_m``, or else the vehicle's, m."""
+        if self.robot_radius_m is None:
+            return self.vehicle_model.robot_radius_m
+        return float(self.robot_radius_m)
+
+    @property
+    def wind_spec(self) -> WindSpec:
+        """The parsed wind (:class:`~quadnav.flight.wind.WindSpec`)."""
+        return parse_wind(self.wind)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The settings as flown, for the record: the robot radius resolved, the wind spelt
+        out in full (defaults filled in)."""
+        record = {f.name: getattr(self, f.name) for f in fields(self)}
+        record["robot_radius_m"] = self.collision_radius_m
+        record["wind"] = str(self.wind_spec)
+        return record
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,6 +150,8 @@ class FlightData:
         ``(N,)`` commanded collective thrust, N.
     cmd_moment_n_m
         ``(N, 3)`` commanded body moment, N·m.
+    wind_m_s
+        ``(N, 3)`` wind velocity, m/s.
     exit_status
         RotorPy's reason for stopping (``ExitStatus`` name, e.g. ``"COMPLETE"``).
     """
@@ -115,30 +167,38 @@ class FlightData:
     cmd_motor_speeds_rad_s: np.ndarray
     cmd_thrust_n: np.ndarray
     cmd_moment_n_m: np.ndarray
+    wind_m_s: np.ndarray
     exit_status: str
 
     def __len__(self) -> int:
         return len(self.time_s)
 
+    @property
+    def tracking_error_m(self) -> np.ndarray:
+        """``(N,)`` distance from the flown to the desired position at each step, m."""
+        error: np.ndarray = np.linalg.norm(self.position_m - self.desired_position_m, axis=1)
+        return error
 
-def hover_state(point: np.ndarray | tuple[float, float, float]) -> dict[str, np.ndarray]:
+
+def hover_state(
+    point: np.ndarray | tuple[float, float, float], vehicle: str = "crazyflie"
+) -> dict[str, np.ndarray]:
     """RotorPy initial state hovering at ``point`` (m): level, at rest, rotors at hover speed.
 
     >>> state = hover_state((0.0, 0.0, 1.0))
     >>> state["rotor_speeds"].round(1).tolist()  # sqrt(m g / (4 k_eta)) for the Crazyflie
     [1788.6, 1788.6, 1788.6, 1788.6]
+    >>> hover_state((0.0, 0.0, 1.0), "hummingbird")["rotor_speeds"].round(1).tolist()
+    [469.2, 469.2, 469.2, 469.2]
     """
-    from rotorpy.vehicles.crazyflie_params import quad_params
-
-    weight = quad_params["mass"] * 9.81
-    hover = math.sqrt(weight / (quad_params["num_rotors"] * quad_params["k_eta"]))
+    model = get_vehicle(vehicle)
     return {
         "x": np.array(point, dtype=float),
         "v": np.zeros(3),
         "q": np.array([0.0, 0.0, 0.0, 1.0]),
         "w": np.zeros(3),
         "wind": np.zeros(3),
-        "rotor_speeds": np.full(quad_params["num_rotors"], hover),
+        "rotor_speeds": np.full(model.params["num_rotors"], model.hover_rotor_speed_rad_s()),
     }
 
 
@@ -167,8 +227,10 @@ def simulate_flight(
 ) -> FlightData:
     """Fly a RotorPy trajectory from a hover at its start and record the flight.
 
-    The loop is RotorPy's: it stops when the vehicle hovers at the trajectory's
-    end (``COMPLETE``), when it comes within ``settings.robot_radius_m`` of a
+    The vehicle and the wind are ``settings.vehicle`` and ``settings.wind``
+    (a fresh wind object per flight, seeded by ``settings.wind_seed``). The loop
+    is RotorPy's: it stops when the vehicle hovers at the trajectory's end
+    (``COMPLETE``), when it comes within ``settings.collision_radius_m`` of a
     block or leaves the bounds (``COLLISION``), when it runs away, or
     ``settle_time_s`` after the trajectory's end (``TIMEOUT``). ``progress``
     shows a tqdm bar of simulated time on stderr.
@@ -178,16 +240,16 @@ def simulate_flight(
     from rotorpy.sensors.external_mocap import MotionCapture
     from rotorpy.sensors.imu import Imu
     from rotorpy.simulate import simulate
-    from rotorpy.vehicles.crazyflie_params import quad_params
     from rotorpy.vehicles.multirotor import Multirotor
-    from rotorpy.wind.default_winds import NoWind
     from rotorpy.world import World as RotorpyWorld
 
     settings = settings or FlightSettings()
+    params = settings.vehicle_model.params
     start = trajectory.update(0.0)["x"]
-    initial = hover_state(start)
-    vehicle = Multirotor(quad_params, initial_state=initial)
-    controller = SE3Control(quad_params)
+    initial = hover_state(start, settings.vehicle)
+    vehicle = Multirotor(params, initial_state=initial)
+    controller = SE3Control(params)
+    wind = make_wind(settings.wind, dt_s=1.0 / settings.sim_rate_hz, seed=settings.wind_seed)
     quiet = {"initial_bias": np.zeros(3), "noise_density": np.zeros(3),
              "random_walk": np.zeros(3)}
     imu = Imu(accelerometer_params=quiet, gyroscope_params=dict(quiet),
@@ -211,9 +273,9 @@ def simulate_flight(
         followed = _ProgressTrajectory(trajectory, bar)
     try:
         time, state, control, flat, *_rest, exit_status, _camera = simulate(
-            RotorpyWorld(world.to_dict()), initial, vehicle, controller, followed, NoWind(),
+            RotorpyWorld(world.to_dict()), initial, vehicle, controller, followed, wind,
             imu, mocap, NullEstimator(), t_final, 1.0 / settings.sim_rate_hz,
-            settings.robot_radius_m, False, terminate=None,
+            settings.collision_radius_m, False, terminate=None,
         )
     finally:
         if bar is not None:
@@ -230,5 +292,6 @@ def simulate_flight(
         cmd_motor_speeds_rad_s=np.asarray(control["cmd_motor_speeds"], dtype=float),
         cmd_thrust_n=np.asarray(control["cmd_thrust"], dtype=float).reshape(-1),
         cmd_moment_n_m=np.asarray(control["cmd_moment"], dtype=float),
+        wind_m_s=np.asarray(state["wind"], dtype=float),
         exit_status=exit_status.name,
     )

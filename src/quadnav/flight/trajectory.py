@@ -183,7 +183,7 @@ def safe_trajectory(
     between the piece's two ends (by index); pieces between neighbouring path
     waypoints cannot be split further. ``clearance_m`` is the distance to keep
     from every block (robot radius plus a tracking margin). Once the geometry
-    is safe, a trajectory whose desired acceleration exceeds
+    is safe (or no piece can be split further), a trajectory whose desired acceleration exceeds
     ``max_acceleration_m_s2`` is slowed down as a whole: acceleration grows with
     the square of a time scaling, which leaves the curve itself unchanged.
 
@@ -202,13 +202,13 @@ def safe_trajectory(
         check = _check(world, trajectory, clearance_m)
         if round_ == max_rounds:
             break
-        if check.unsafe:
-            added = [(kept[p] + kept[p + 1]) // 2 for p in check.unsafe
-                     if kept[p + 1] - kept[p] > 1]
-            if not added:
-                break
+        added = [(kept[p] + kept[p + 1]) // 2 for p in check.unsafe
+                 if kept[p + 1] - kept[p] > 1]
+        if added:
             kept = np.union1d(kept, added)
             continue
+        # The geometry is as safe as the path allows (a trajectory that cannot keep the
+        # clearance is still slowed: a larger vehicle's tracking lag needs it most).
         if check.peak_acceleration_m_s2 <= max_acceleration_m_s2 * (1 + 1e-6):
             break
         # 1 % below the exact factor so that sampling does not leave it just above.

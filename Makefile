@@ -29,7 +29,7 @@ test: lint
 # results, docs/design.md "Departures"), then flies the best learned path of each approach through RotorPy.
 demo: install
 	$(BIN)/quadnav reproduce --seeds 2 --jobs 2 --standard-preset original-code \
-		--output-dir $(DEMO_DIR)
+		--output-dir $(DEMO_DIR) --overwrite
 	$(BIN)/quadnav fly fixed --run $(DEMO_DIR)/standard-original-code-paper-seed0 --video \
 		-o $(DEMO_DIR)/flight-standard
 	$(BIN)/quadnav fly fixed --run $(DEMO_DIR)/persistent-paper-seed0 --video \

@@ -97,3 +97,19 @@ def test_reproduce_rejects_bad_input_before_running(tmp_path) -> None:
     with pytest.raises(QuadnavError, match="episodes"):
         reproduce(1, LearnerSettings.paper(episodes=0), tmp_path / "b", world=TINY)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_rerun_refuses_resumes_or_overwrites(tmp_path) -> None:
+    first = reproduce(1, FAST, tmp_path, world=TINY)
+    with pytest.raises(QuadnavError, match="--resume keeps"):
+        reproduce(1, FAST, tmp_path, world=TINY)
+    # one run interrupted: its folder becomes .partial with the state of episode 4
+    done = tmp_path / "persistent-tiny-seed0"
+    done.rename(done.with_name(done.name + ".partial"))
+    kept = reproduce(1, FAST, tmp_path, world=TINY, resume=True)
+    assert _scores(tmp_path / "runs.csv") == _scores(first.output_dir / "runs.csv")
+    for a in ("standard", "persistent"):
+        assert all(x.same_outcome(y) for x, y in zip(first.runs[a][0].records,
+                                                     kept.runs[a][0].records, strict=True))
+    again = reproduce(1, FAST, tmp_path, world=TINY, overwrite=True)
+    assert _scores(tmp_path / "runs.csv") == _scores(again.output_dir / "runs.csv")

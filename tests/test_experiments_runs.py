@@ -36,7 +36,8 @@ def test_run_folder_contents(tmp_path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == [folder.name]  # no .partial left
     names = {p.name for p in folder.iterdir()}
     assert names == {"settings.json", "episodes.csv", "epochs.csv", "best_path.json",
-                     "checkpoint.pt", "loss.png", "success.png", "best_path.png"}
+                     "checkpoint.pt", "training_state.pt", "loss.png", "success.png",
+                     "best_path.png"}
     for png in ("loss.png", "success.png", "best_path.png"):
         assert (folder / png).read_bytes()[:8] == PNG_MAGIC
 
@@ -115,7 +116,7 @@ def test_rerun_replaces_the_old_folder(tmp_path) -> None:
     train_run(TINY, settings, 0, tmp_path)
     stale = tmp_path / "persistent-tiny-seed0" / "stale.txt"
     stale.write_text("from an older run")
-    train_run(TINY, settings, 0, tmp_path)
+    train_run(TINY, settings, 0, tmp_path, overwrite=True)
     assert not stale.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["persistent-tiny-seed0"]
 

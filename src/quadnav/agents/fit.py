@@ -127,6 +127,10 @@ class Fitter:
             self._optimizer = optimizer
         return self._optimizer
 
+    def moments(self) -> list[torch.Tensor]:
+        """Adam's first moments, then its second moments (the tensors themselves)."""
+        return [*self._exp_avg, *self._exp_avg_sq]
+
     def optimizer_state_dict(self) -> dict:
         """Adam's state in :meth:`torch.optim.Optimizer.state_dict`'s layout (loadable
         by ``torch.optim.Adam`` and by :meth:`load_optimizer_state`)."""

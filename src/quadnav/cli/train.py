@@ -9,12 +9,15 @@ import sys
 from quadnav.cli.options import (
     add_dataclass_arguments,
     add_endpoint_options,
+    add_limit_options,
     apply_endpoints,
+    check_learner_size,
     dataclass_from_args,
+    limits_from_args,
     nonnegative_int,
 )
 from quadnav.cli.world import load_world
-from quadnav.experiments.runs import RunResult, execute_run, prepare_run
+from quadnav.experiments.runs import RunResult, TrainingDivergedError, execute_run, prepare_run
 
 __all__ = ["register", "summary_lines"]
 
@@ -43,8 +46,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--approach", choices=APPROACHES, default=None,
                        help="collision rule: 'standard' ends the episode, 'persistent' stays "
                             "and bans the move (default: the preset's, standard)")
+    again = train.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="continue an interrupted run from its last completed episode (the "
+                            "result equals an unbroken run's); a complete run is kept")
+    again.add_argument("--overwrite", action="store_true",
+                       help="replace a complete or interrupted run of the same name")
     add_dataclass_arguments(train, LearnerSettings, exclude=("collision",))
     add_endpoint_options(train)
+    add_limit_options(train)
     train.set_defaults(handler=_train)
 
 
@@ -76,13 +86,18 @@ def _train(args: argparse.Namespace) -> int:
     settings = dataclass_from_args(LearnerSettings.preset(args.preset), args)
     if args.approach is not None:
         settings = settings.replace(approach=args.approach)
+    check_learner_size(world, settings, limits_from_args(args))
     run = prepare_run(world, settings, args.seed, args.output_dir, preset=args.preset)
     try:
-        result = execute_run(run, progress=not args.no_progress)
+        result = execute_run(run, progress=not args.no_progress, resume=args.resume,
+                             overwrite=args.overwrite)
     except KeyboardInterrupt:
-        print(f"quadnav train: the episodes run so far are in {run.folder}.partial/",
-              file=sys.stderr)
+        print(f"quadnav train: the episodes run so far are in {run.folder}.partial/; "
+              "rerun with --resume to continue", file=sys.stderr)
         raise
+    except TrainingDivergedError as error:
+        print(f"quadnav train: {error}", file=sys.stderr)
+        return 1
     for line in summary_lines(result):
         print(line)
     return 0

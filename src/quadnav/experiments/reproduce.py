@@ -35,7 +35,7 @@ from quadnav.errors import QuadnavError
 from quadnav.experiments import figures
 from quadnav.experiments.metrics import mean_std
 from quadnav.experiments.records import best_path_document
-from quadnav.experiments.runs import RunResult, make_task, prepare_run, train_run
+from quadnav.experiments.runs import RunResult, make_task, prepare_run, run_name, train_run
 from quadnav.io import atomic_write_text
 from quadnav.planners import PlanResult, astar
 from quadnav.worlds import World
@@ -174,9 +174,11 @@ def _one_torch_thread() -> Iterator[None]:
 
 
 def _run_one(world: World, settings: LearnerSettings, seed: int, output_dir: Path,
-             progress: bool, preset: str) -> RunResult:
+             progress: bool, preset: str, resume: bool = False,
+             overwrite: bool = False) -> RunResult:
     with _one_torch_thread():
-        return train_run(world, settings, seed, output_dir, progress=progress, preset=preset)
+        return train_run(world, settings, seed, output_dir, progress=progress, preset=preset,
+                         resume=resume, overwrite=overwrite)
 
 
 def _run_on_ray(calls: list[tuple], jobs: int) -> Iterator[RunResult]:
@@ -209,6 +211,8 @@ def reproduce(
     progress: bool = False,
     preset: str | Mapping[str, str] = "paper",
     engine: Literal["process", "ray"] = "process",
+    resume: bool = False,
+    overwrite: bool = False,
 ) -> Reproduction:
     """Train both approaches for seeds ``0 .. seeds-1``; write figures and the summary.
 
@@ -236,6 +240,10 @@ def reproduce(
     preset
         Name of the preset ``settings`` started from, or per approach
         (recorded in each run and in the table).
+    resume, overwrite
+        Runs already in ``output_dir``: kept (complete) or continued (interrupted)
+        with ``resume``, replaced with ``overwrite``; otherwise they are refused
+        before any run starts.
     """
     from tqdm import tqdm
 
@@ -262,19 +270,28 @@ def reproduce(
     optimal = astar(task.grid, task.start, task.goal, start_point=world.start,
                     goal_point=world.goal)
     plan = [(a, seed) for seed in range(seeds) for a in APPROACHES]
+    if not (resume or overwrite):  # refuse before any run starts, not in a worker
+        for a, seed in plan:
+            folder = out / run_name(a, world.name, seed, presets[a])
+            for there in (folder, folder.with_name(folder.name + ".partial")):
+                if there.exists():
+                    raise QuadnavError(f"{str(there)!r} holds a run already; --resume keeps "
+                                       "or continues the runs there, --overwrite replaces them")
+    again = (resume, overwrite)
     results: dict[tuple[str, int], RunResult] = {}
     bar = tqdm(total=len(plan), desc="reproduce", unit="run", disable=not progress)
     try:
         if engine == "ray":
             for key, result in zip(plan, _run_on_ray(
-                    [(world, per_approach[a], seed, out, False, presets[a]) for a, seed in plan],
+                    [(world, per_approach[a], seed, out, False, presets[a], *again)
+                     for a, seed in plan],
                     jobs), strict=True):
                 results[key] = result
                 bar.update(1)
         elif jobs == 1:
             for a, seed in plan:
                 results[a, seed] = _run_one(world, per_approach[a], seed, out, progress,
-                                            presets[a])
+                                            presets[a], *again)
                 bar.update(1)
         else:
             import multiprocessing
@@ -282,7 +299,7 @@ def reproduce(
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
                 futures = {key: pool.submit(_run_one, world, per_approach[key[0]], key[1], out,
-                                            False, presets[key[0]]) for key in plan}
+                                            False, presets[key[0]], *again) for key in plan}
                 for key in plan:
                     results[key] = futures[key].result()
                     bar.update(1)

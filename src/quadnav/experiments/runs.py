@@ -16,10 +16,18 @@ holds:
 ``loss.png``, ``success.png``, ``best_path.png``
     the paper's three figures.
 
+``training_state.pt``
+    the learner's whole training state (:mod:`quadnav.agents.training_state`):
+    what ``--resume`` continues from, and what a finished run is reloaded from.
+
 The run is built in ``<name>.partial`` beside its final place and renamed when
-complete, so a folder with the run's name is always whole. ``episodes.csv`` is
-rewritten (atomically) after every episode and ``epochs.csv`` every few seconds,
-so an interrupted run keeps its data in the ``.partial`` folder.
+complete, so a folder with the run's name is always whole. The training state
+and ``episodes.csv`` are rewritten (atomically) after every episode and
+``epochs.csv`` every few seconds, so an interrupted run, even one killed with
+SIGKILL, keeps its episodes in the ``.partial`` folder, and ``resume=True``
+continues it from its last completed episode to the same records and weights as
+an unbroken run (the wall-time columns aside). A run whose fit diverges (a
+non-finite loss) stops with :class:`TrainingDivergedError` and publishes nothing.
 """
 
 from __future__ import annotations
@@ -54,12 +62,18 @@ if TYPE_CHECKING:
     from quadnav.agents import EpisodeRecord, LearnerSettings, QLearner
 
 __all__ = [
-    "PreparedRun", "RunResult", "execute_run", "make_task", "prepare_run", "run_name", "train_run",
+    "STATE_FILE", "PreparedRun", "RunResult", "TrainingDivergedError", "execute_run",
+    "load_run_result", "make_task", "prepare_run", "run_name", "train_run",
 ]
 
 
 EPOCHS_CHECKPOINT_S = 5.0
 """During a run, ``epochs.csv`` is rewritten at most this often (s); at the end, always."""
+STATE_FILE = "training_state.pt"
+
+
+class TrainingDivergedError(QuadnavError):
+    """The fit's loss became NaN or infinite: the run is stopped and nothing is published."""
 
 
 def run_name(approach: str, world_name: str, seed: int, preset: str = "paper") -> str:
@@ -243,6 +257,8 @@ def train_run(
     progress: bool = False,
     on_episode: Callable[[EpisodeRecord], None] | None = None,
     preset: str = "paper",
+    resume: bool = False,
+    overwrite: bool = False,
 ) -> RunResult:
     """Train one learner on ``world`` and write its run folder under ``output_dir``.
 
@@ -264,35 +280,74 @@ def train_run(
     preset
         Name of the preset ``settings`` started from (recorded; in the folder
         name unless ``"paper"``).
+    resume, overwrite
+        What to do with a run already there: see :func:`execute_run`.
     """
     return execute_run(prepare_run(world, settings, seed, output_dir, preset=preset),
-                       progress=progress, on_episode=on_episode)
+                       progress=progress, on_episode=on_episode, resume=resume,
+                       overwrite=overwrite)
 
 
 def execute_run(run: PreparedRun, *, progress: bool = False,
-                on_episode: Callable[[EpisodeRecord], None] | None = None) -> RunResult:
-    """Train a :func:`prepare_run` result and write its folder (see :func:`train_run`)."""
+                on_episode: Callable[[EpisodeRecord], None] | None = None,
+                resume: bool = False, overwrite: bool = False) -> RunResult:
+    """Train a :func:`prepare_run` result and write its folder (see :func:`train_run`).
+
+    A complete run already in the folder is returned as it is with ``resume``,
+    replaced with ``overwrite``, and otherwise refused; an interrupted one
+    (``<name>.partial``) is continued with ``resume``, started over with
+    ``overwrite``, and otherwise refused.
+    """
     from tqdm import tqdm
 
+    from quadnav.agents.training_state import (
+        load_training_state,
+        restore_training_state,
+        save_training_state,
+    )
+
     staging = run.folder.with_name(run.folder.name + ".partial")
-    if staging.exists():
+    if (run.folder / "settings.json").is_file() and not overwrite:
+        if resume and not (run.folder / STATE_FILE).is_file():
+            raise QuadnavError(f"{str(run.folder)!r} holds a complete run without a training "
+                               "state (an older quadnav's); --overwrite replaces it")
+        if resume:
+            return load_run_result(run.folder, run.settings.approach, run.seed, run.optimal_cost)
+        raise QuadnavError(f"{str(run.folder)!r} holds a complete run; --overwrite replaces it, "
+                           "--resume keeps it")
+    if staging.exists() and not (resume and (staging / STATE_FILE).is_file()):
+        if not overwrite:
+            raise QuadnavError(f"{str(staging)!r} holds an interrupted run; --resume continues "
+                               "it, --overwrite starts over")
         shutil.rmtree(staging)
-    staging.mkdir(parents=True)
-    write_json(staging / "settings.json",
-               _settings_document(run.world, run.settings, run.seed, run.optimal_cost,
-                                  run.preset))
     learner = run.learner
-    bar = tqdm(total=run.settings.episodes, desc=run.folder.name, unit="ep",
+    if staging.exists():  # resume: the state of the last completed episode
+        for stale in staging.glob(".*"):  # temporary files of writes a kill cut short
+            stale.unlink()
+        restore_training_state(learner, load_training_state(staging / STATE_FILE))
+    else:
+        staging.mkdir(parents=True)
+        write_json(staging / "settings.json",
+                   _settings_document(run.world, run.settings, run.seed, run.optimal_cost,
+                                      run.preset))
+    done_before = len(learner.records)
+    bar = tqdm(total=run.settings.episodes, initial=done_before, desc=run.folder.name, unit="ep",
                disable=not progress, leave=True, dynamic_ncols=True)
-    successes = 0
+    successes = sum(bool(r.reached_goal) for r in learner.records)
     bookkeeping_s = 0.0  # time spent here, left out of the run's wall time
     epochs_written = time.perf_counter()
 
     def after_episode(record: EpisodeRecord) -> None:
         nonlocal successes, bookkeeping_s, epochs_written
         entered = time.perf_counter()
+        if not np.isfinite(record.final_loss) and record.epochs > 0:
+            raise TrainingDivergedError(
+                f"the fit diverged in episode {record.episode} (loss {record.final_loss}); "
+                f"nothing was written: try a smaller --learning-rate "
+                f"(now {run.settings.learning_rate:g})")
         successes += bool(record.reached_goal)
         done = len(learner.records)
+        save_training_state(learner, staging / STATE_FILE)
         write_episodes_csv(staging / "episodes.csv", learner.records)
         if entered - epochs_written >= EPOCHS_CHECKPOINT_S:  # it grows to ~10^4 rows
             write_epochs_csv(staging / "epochs.csv", learner.epoch_losses, learner.records)
@@ -307,10 +362,11 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
     began = time.perf_counter()
     try:
         try:
-            learner.train(run.settings.episodes, callback=after_episode)
+            learner.train(run.settings.episodes - done_before, callback=after_episode)
         finally:
             bar.close()
         wall = time.perf_counter() - began - bookkeeping_s
+        wall += sum(r.seconds for r in learner.records[:done_before])
         records = list(learner.records)
         losses = np.asarray(learner.epoch_losses, dtype=float)
         best = None if learner.best_path is None else np.asarray(learner.best_path)
@@ -321,15 +377,30 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
                 run.world, run.task.grid, best, planner=f"qlearning-{run.settings.approach}",
                 seed=run.seed, episode=_best_episode(records, best)))
         learner.save_checkpoint(staging / "checkpoint.pt")
+        save_training_state(learner, staging / STATE_FILE)
         _write_figures(staging, run, records, losses, best)
     except KeyboardInterrupt:
-        raise  # keep the .partial folder: its CSVs hold the episodes run so far
+        raise  # keep the .partial folder: its state continues with --resume
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
     _publish(staging, run.folder)
     return RunResult(run.folder, run.settings.approach, run.seed, tuple(records), losses,
                      best, run.optimal_cost, wall)
+
+
+def load_run_result(folder: str | Path, approach: str, seed: int,
+                    optimal_cost: float) -> RunResult:
+    """The :class:`RunResult` of a complete run folder, from its training state (its
+    wall time is the sum of its episodes' times)."""
+    from quadnav.agents.training_state import load_training_state, records_of
+
+    state = load_training_state(Path(folder) / STATE_FILE)
+    records = tuple(records_of(state["records"]))
+    best = state["best_path"]
+    return RunResult(Path(folder), approach, seed, records, state["epoch_losses"].numpy(),
+                     None if best is None else best.numpy().astype(np.int64), optimal_cost,
+                     float(sum(r.seconds for r in records)))
 
 
 def _best_episode(records: list[EpisodeRecord], best: np.ndarray) -> int | None:

@@ -55,6 +55,7 @@ from quadnav.bench.suites import BenchError
 from quadnav.errors import NoPathError
 from quadnav.grid import ACTIONS, action_set
 from quadnav.planners import dstar_lite
+from quadnav.planners.dstar_lite import warm_up as warm_up_dstar_lite
 from quadnav.sensing import PAPER_RAY_RANGE
 
 __all__ = [
@@ -114,6 +115,7 @@ class DStarLiteMethod:
         return f"sensor={self.sensor} R={self.sensor_range}"
 
     def run(self, problem: Problem, seed: int) -> Episode:
+        warm_up_dstar_lite()  # so that a worker's first row times planning, not kernel loading
         try:
             result = dstar_lite(problem.grid, problem.start, problem.goal, sensor=self.sensor,
                                 sensor_range=self.sensor_range, max_steps=problem.max_steps)

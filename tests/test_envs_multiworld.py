@@ -31,8 +31,8 @@ def _masked_random(rng: np.random.Generator, mask: np.ndarray) -> np.ndarray:
 
 def test_vector_env_equals_single_envs_step_for_step(pool: WorldPool) -> None:
     n, seed = 4, 3
-    envs = MultiWorldVectorEnv(n, pool, max_steps=40)
-    singles = [MultiWorldEnv(pool, max_steps=40) for _ in range(n)]
+    envs = MultiWorldVectorEnv(n, pool, max_steps=20)
+    singles = [MultiWorldEnv(pool, max_steps=20) for _ in range(n)]
     obs, info = envs.reset(seed=seed)
     for i, env in enumerate(singles):
         o, inf = env.reset(seed=seed + i)

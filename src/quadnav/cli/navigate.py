@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from quadnav import __version__
 from quadnav.cli.options import (
     add_endpoint_options,
     apply_endpoints,
@@ -46,8 +45,8 @@ def _navigate(args: argparse.Namespace) -> int:
 
     from quadnav.agents.generalist import load_generalist
     from quadnav.grid import VoxelGrid
-    from quadnav.io import write_json
     from quadnav.planners import PlanResult, astar
+    from quadnav.planners.documents import write_path_document
 
     world = apply_endpoints(load_world(args.world), args)
     grid = VoxelGrid.from_world(world, args.resolution, args.margin)
@@ -78,19 +77,10 @@ def _navigate(args: argparse.Namespace) -> int:
                 label="A* optimal (full map)")
         ax.legend(loc="upper left", fontsize=8)
         save_figure(fig, png)
-    write_json(output, {
-        "quadnav_version": __version__,
-        "world": world.to_dict(),
-        "resolution_m": grid.resolution,
-        "margin_m": grid.margin,
-        **result.to_dict(),
-        "agent": str(args.agent),
-        "reached_goal": episode.reached_goal,
-        "collisions": episode.collisions,
-        "steps": episode.steps,
-        "optimal_cost_voxels": optimum.cost,
-        "cost_ratio": ratio,
-    })
+    write_path_document(output, world, grid, result, agent=str(args.agent),
+                        reached_goal=episode.reached_goal, collisions=episode.collisions,
+                        steps=episode.steps, optimal_cost_voxels=optimum.cost,
+                        cost_ratio=ratio)
     verdict = "reached the goal" if episode.reached_goal else "did not reach the goal"
     print(f"generalist: {verdict} in {episode.steps} steps (budget {budget}), "
           f"{episode.collisions} collisions, cost {result.cost:.4f} voxels "

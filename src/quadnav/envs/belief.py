@@ -27,10 +27,9 @@ offset    size   content
 511       1      visits of the current voxel, ``min(visits, 16) / 16``
 ========  =====  =====================================================
 
-The move rule (next voxel, collision, goal, reward) is
-:func:`quadnav.envs.belief.move`, the rule of
-:meth:`quadnav.navigation.NavigationTask.step` compiled for a batch; the tests
-hold it step for step against :class:`~quadnav.envs.QuadnavEnv`.
+The move rule (next voxel, collision, goal, reward) is the shared one,
+:func:`quadnav.navigation.rules.fill_rows`, applied by :func:`move`; the tests
+hold it step for step against the rule of ``NavigationTask``.
 """
 
 from __future__ import annotations
@@ -42,6 +41,7 @@ import numpy as np
 
 from quadnav.grid import ACTIONS, action_set
 from quadnav.navigation import PAPER_COLLISION_REWARD, PAPER_GOAL_REWARD
+from quadnav.navigation.rules import fill_rows
 from quadnav.sensing import RAY_DIRECTIONS
 
 __all__ = [
@@ -105,25 +105,39 @@ def _blocked(pool: PoolArrays, w: int, i: int, j: int, k: int) -> bool:
     return pool.occupied[pool.offset[w] + _flat(s, i, j, k)] != 0
 
 
+_CENTRE = 13
+"""Flat index of the centre voxel (1, 1, 1) of a 3 × 3 × 3 block."""
+_NO_RAY = np.full(1, -1, dtype=np.int64)
+
+
 @numba.njit(cache=True)
 def move(pool: PoolArrays, w: int, here: np.ndarray, goal: np.ndarray, a: int,
          rho: float) -> tuple[int, int, int, bool, bool, float]:
-    """One move of the paper's rule: ``(i, j, k, collided, reached, reward)``.
+    """One move by the shared rule: ``(i, j, k, collided, reached, reward)``.
 
-    A move into an occupied or out-of-grid voxel collides, leaves the robot in
-    place and earns −100; reaching the goal earns +100; any other move earns the
-    progress reward ``ρ·(Dc − Dn)/Dc`` (distances to the goal in voxels).
+    The rule is :func:`quadnav.navigation.rules.fill_rows`, the kernel that fills
+    every task's transition table, run on the robot's 3 × 3 × 3 neighbourhood (the
+    move's target marked occupied when it is an obstacle or outside the world; the
+    goal in the block's coordinates), so the rule cannot drift from
+    :class:`~quadnav.envs.QuadnavEnv`'s.
     """
-    i, j, k = here[0] + MOVES[a, 0], here[1] + MOVES[a, 1], here[2] + MOVES[a, 2]
-    if _blocked(pool, w, i, j, k):
-        return here[0], here[1], here[2], True, False, _COLLISION_REWARD
-    if i == goal[0] and j == goal[1] and k == goal[2]:
-        return i, j, k, False, True, _GOAL_REWARD
-    dc = np.sqrt(float((here[0] - goal[0]) ** 2 + (here[1] - goal[1]) ** 2
-                       + (here[2] - goal[2]) ** 2))
-    dn = np.sqrt(float((i - goal[0]) ** 2 + (j - goal[1]) ** 2 + (k - goal[2]) ** 2))
-    reward = rho * (dc - dn) / dc if dc > 0.0 else 0.0
-    return i, j, k, False, False, reward
+    ti, tj, tk = here[0] + MOVES[a, 0], here[1] + MOVES[a, 1], here[2] + MOVES[a, 2]
+    block = np.zeros((3, 3, 3), dtype=np.bool_)
+    block[MOVES[a, 0] + 1, MOVES[a, 1] + 1, MOVES[a, 2] + 1] = _blocked(pool, w, ti, tj, tk)
+    local_goal = goal - here + 1
+    rows = np.full(1, _CENTRE, dtype=np.int64)
+    rays = np.zeros((1, 14), dtype=np.uint8)
+    nxt = np.empty((27, 1), dtype=np.int64)
+    reward = np.empty((27, 1), dtype=np.float64)
+    collided = np.empty((27, 1), dtype=np.bool_)
+    reached = np.empty((27, 1), dtype=np.bool_)
+    terminal = np.empty((27, 1), dtype=np.bool_)
+    sensed = np.empty((27, 1), dtype=np.bool_)
+    fill_rows(block, local_goal, rho, _GOAL_REWARD, _COLLISION_REWARD, False, MOVES[a:a + 1],
+              _NO_RAY, rows, rays, nxt, reward, collided, reached, terminal, sensed)
+    v = nxt[_CENTRE, 0]
+    return (here[0] + v // 9 - 1, here[1] + (v // 3) % 3 - 1, here[2] + v % 3 - 1,
+            collided[_CENTRE, 0], reached[_CENTRE, 0], reward[_CENTRE, 0])
 
 
 # --------------------------------------------------------------- perception
@@ -220,41 +234,57 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
     observe(pool, state, e, rays, ray_range, obs, mask)
 
 
-def _step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
+@numba.njit(cache=True)
+def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: float,
+             ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
+             mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+             reached: np.ndarray, truncated: np.ndarray) -> None:
+    """Step robot ``e``: move, sense, observe; its reward and flags.
+
+    A terminated robot is not reset here: the env resets it (drawing its next world
+    from its own random generator) and overwrites its rows.
+    """
+    w = state.world[e]
+    p = state.pos[e]
+    i, j, k, hit, done, r = move(pool, w, p, state.goal[e], action, rho)
+    reward[e], collided[e], reached[e] = r, hit, done
+    state.steps[e] += 1
+    if hit:
+        # A bump is sensed too: the target is known to be occupied (when inside).
+        s = pool.shape[w]
+        ti, tj, tk = p[0] + MOVES[action, 0], p[1] + MOVES[action, 1], p[2] + MOVES[action, 2]
+        if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
+            v = _flat(s, ti, tj, tk)
+            state.belief[e, v] = (state.belief[e, v] & 0xFC) | OCCUPIED
+    p[0], p[1], p[2] = i, j, k
+    rays = np.empty(14, dtype=np.int64)
+    sense(pool, state, e, ray_range, rays)
+    observe(pool, state, e, rays, ray_range, obs[e], mask[e])
+    ended = done or (hit and not stay_on_collision)
+    truncated[e] = (not ended) and state.steps[e] >= max_steps
+
+
+@numba.njit(cache=True, parallel=True)
+def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
                ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
                mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
                reached: np.ndarray, truncated: np.ndarray) -> None:
-    """Step every robot once (in parallel): move, sense, observe; flags per robot.
-
-    Terminated robots are not reset here: the env resets them (drawing their next
-    world from its own random generator) and overwrites their rows.
-    """
+    """:func:`step_one` for every robot, in parallel."""
     for e in numba.prange(len(actions)):
-        w = state.world[e]
-        p = state.pos[e]
-        i, j, k, hit, done, r = move(pool, w, p, state.goal[e], actions[e], rho)
-        reward[e], collided[e], reached[e] = r, hit, done
-        state.steps[e] += 1
-        rays = np.empty(14, dtype=np.int64)
-        if hit:
-            # A bump is sensed too: the target is known to be occupied (when inside).
-            s = pool.shape[w]
-            ti, tj, tk = p[0] + MOVES[actions[e], 0], p[1] + MOVES[actions[e], 1], \
-                p[2] + MOVES[actions[e], 2]
-            if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
-                v = _flat(s, ti, tj, tk)
-                state.belief[e, v] = (state.belief[e, v] & 0xFC) | OCCUPIED
-        p[0], p[1], p[2] = i, j, k
-        sense(pool, state, e, ray_range, rays)
-        observe(pool, state, e, rays, ray_range, obs[e], mask[e])
-        ended = done or (hit and not stay_on_collision)
-        truncated[e] = (not ended) and state.steps[e] >= max_steps
+        step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision, max_steps,
+                 obs, mask, reward, collided, reached, truncated)
 
 
-step_batch = numba.njit(cache=True, parallel=True)(_step_batch)
-step_batch_serial = numba.njit(cache=True)(_step_batch)
-""":func:`step_batch` on one thread: for a few robots, where starting threads costs more
-than it saves (and competes with the BLAS threads of the agent's forward pass)."""
+@numba.njit(cache=True)
+def step_batch_serial(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
+                      ray_range: int, stay_on_collision: bool, max_steps: int,
+                      obs: np.ndarray, mask: np.ndarray, reward: np.ndarray,
+                      collided: np.ndarray, reached: np.ndarray, truncated: np.ndarray) -> None:
+    """:func:`step_one` for every robot on one thread: for a few robots, where starting
+    threads costs more than it saves (and competes with the agent's BLAS threads)."""
+    for e in range(len(actions)):
+        step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision, max_steps,
+                 obs, mask, reward, collided, reached, truncated)
 
 
 @numba.njit(cache=True, parallel=True)

@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,7 +22,7 @@ from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.sensing import PAPER_RAY_RANGE
 
-__all__ = ["EvaluationResult", "GeneralistAgent", "GeneralistEpisode"]
+__all__ = ["EvaluationResult", "GeneralistAgent", "GeneralistEpisode", "evaluate_policy"]
 
 
 @dataclass(frozen=True)
@@ -128,27 +129,33 @@ class GeneralistAgent:
     def evaluate(self, pool: WorldPool, max_steps: int = 500,
                  ray_range: int = PAPER_RAY_RANGE) -> EvaluationResult:
         """One greedy episode per world of ``pool`` (from its start), all in one batch."""
-        n = len(pool)
-        robots = _Robots(pool, n, "stay", max_steps, ray_range, 100.0)
-        rng = np.random.default_rng(0)
-        for e in range(n):
-            robots.reset(e, rng, {"world": e})
-        active = np.ones(n, dtype=bool)
-        reached = np.zeros(n, dtype=bool)
-        collisions = np.zeros(n, dtype=np.int64)
-        steps = np.zeros(n, dtype=np.int64)
-        cost = np.zeros(n, dtype=np.float64)
-        for _ in range(max_steps):
-            before = robots.state.pos.copy()
-            actions = self.act(robots.obs, robots.mask)
-            robots.step(actions)
-            moved = np.linalg.norm(robots.state.pos - before, axis=1)
-            collisions += active & robots.collided
-            steps += active
-            cost += np.where(active, moved, 0.0)
-            newly = active & robots.reached
-            reached |= newly
-            active &= ~newly
-            if not active.any():
-                break
-        return EvaluationResult(reached, collisions, steps, cost)
+        return evaluate_policy(self.act, pool, max_steps, ray_range)
+
+
+def evaluate_policy(act: Callable[[np.ndarray, np.ndarray], np.ndarray], pool: WorldPool,
+                    max_steps: int = 500, ray_range: int = PAPER_RAY_RANGE) -> EvaluationResult:
+    """One episode of the policy ``act(obs, mask) -> moves`` on each world of ``pool``
+    (from its start, collisions leave the robot in place), all robots in one batch."""
+    n = len(pool)
+    robots = _Robots(pool, n, "stay", max_steps, ray_range, 100.0)
+    rng = np.random.default_rng(0)
+    for e in range(n):
+        robots.reset(e, rng, {"world": e})
+    active = np.ones(n, dtype=bool)
+    reached = np.zeros(n, dtype=bool)
+    collisions = np.zeros(n, dtype=np.int64)
+    steps = np.zeros(n, dtype=np.int64)
+    cost = np.zeros(n, dtype=np.float64)
+    for _ in range(max_steps):
+        before = robots.state.pos.copy()
+        robots.step(np.asarray(act(robots.obs, robots.mask), dtype=np.int64))
+        moved = np.linalg.norm(robots.state.pos - before, axis=1)
+        collisions += active & robots.collided
+        steps += active
+        cost += np.where(active, moved, 0.0)
+        newly = active & robots.reached
+        reached |= newly
+        active &= ~newly
+        if not active.any():
+            break
+    return EvaluationResult(reached, collisions, steps, cost)

@@ -168,6 +168,12 @@ def train_generalist(settings: GeneralistSettings, output_dir: str | Path, *,
     else:
         write_json(settings_path, doc)
     torch.set_num_threads(settings.threads)
+    # The env's kernels on one thread: on a busy machine numba's threads and torch's
+    # spinning OpenMP threads starve each other (a round took 100x longer); stepping
+    # the robots is a small share of a round anyway.
+    import numba
+
+    numba.set_num_threads(1)
     pool_path = out / "pool.npz"
     if pool is None:
         if pool_path.exists():

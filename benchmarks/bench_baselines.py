@@ -1,0 +1,118 @@
+"""SB3 baselines on the generalist's env, for a fixed wall time each, evaluated zero-shot.
+
+    .venv/bin/python benchmarks/bench_baselines.py --minutes 5 --out runs/baselines
+
+Each of DQN, PPO and MaskablePPO trains on ``SB3VecEnv(MultiWorldVectorEnv(...))``
+over the same training pool as the generalist (``generate_worlds(1000, seed=0)``,
+collision ends the episode, 500 steps) for ``--minutes`` of wall time, then flies
+one greedy masked episode on each unseen evaluation world (seeds from 10**6 on),
+collisions leaving the robot in place, as the generalist is evaluated. The settings
+below are the ones that learn here (SB3's defaults reach 0 % on PaperMap-v0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadnav.agents.generalist.agent import evaluate_policy
+from quadnav.envs.multiworld import MultiWorldVectorEnv
+from quadnav.envs.pool import WorldPool, generate_worlds
+from quadnav.envs.sb3 import SB3VecEnv
+
+SETTINGS: dict[str, dict[str, Any]] = {
+    # 64 robots x 128 steps per update; entropy bonus keeps it exploring.
+    "ppo": {"n_steps": 128, "batch_size": 2048, "n_epochs": 4, "learning_rate": 3e-4,
+            "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.01,
+            "policy_kwargs": {"net_arch": [256, 256]}},
+    "maskable-ppo": {"n_steps": 128, "batch_size": 2048, "n_epochs": 4, "learning_rate": 3e-4,
+                     "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.01,
+                     "policy_kwargs": {"net_arch": [256, 256]}},
+    # A large replay buffer, a slow target and one gradient step per 64 transitions.
+    "dqn": {"buffer_size": 200_000, "learning_starts": 10_000, "batch_size": 256,
+            "learning_rate": 1e-4, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
+            "target_update_interval": 500, "exploration_fraction": 0.3,
+            "exploration_final_eps": 0.05, "policy_kwargs": {"net_arch": [256, 256]}},
+}
+NUM_ENVS = {"ppo": 64, "maskable-ppo": 64, "dqn": 64}
+
+
+class _WallClock:
+    """An SB3 callback that stops training after ``seconds``."""
+
+    def __new__(cls, seconds: float) -> Any:
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        class Stop(BaseCallback):
+            def _on_training_start(self) -> None:
+                self.begin = time.perf_counter()
+
+            def _on_step(self) -> bool:
+                return time.perf_counter() - self.begin < seconds
+
+        return Stop()
+
+
+def train_and_evaluate(method: str, pool: WorldPool, eval_pool: WorldPool, minutes: float,
+                       seed: int) -> dict[str, Any]:
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3 import DQN, PPO
+
+    cls = {"ppo": PPO, "maskable-ppo": MaskablePPO, "dqn": DQN}[method]
+    venv = SB3VecEnv(MultiWorldVectorEnv(NUM_ENVS[method], pool, collision="end"))
+    venv.seed(seed)
+    model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0, **SETTINGS[method])
+    begin = time.perf_counter()
+    model.learn(total_timesteps=10**9, callback=_WallClock(60 * minutes))
+    wall = time.perf_counter() - begin
+
+    def act(obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        if method == "maskable-ppo":
+            actions, _ = model.predict(obs, deterministic=True, action_masks=mask != 0)
+            return np.asarray(actions)
+        import torch
+
+        with torch.no_grad():
+            t = torch.from_numpy(obs)
+            if method == "dqn":
+                q = model.q_net(t).numpy()
+            else:
+                dist = model.policy.get_distribution(t)
+                q = dist.distribution.logits.numpy()
+        q[mask == 0] = -np.inf
+        return np.argmax(q, axis=1)
+
+    result = evaluate_policy(act, eval_pool, max_steps=500)
+    return {"method": method, "train_wall_s": round(wall, 1),
+            "timesteps": int(model.num_timesteps), "strict_success": result.strict_success,
+            "success": float(result.reached.mean()),
+            "collisions_per_episode": float(result.collisions.mean())}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--minutes", type=float, default=5.0)
+    parser.add_argument("--methods", nargs="+", default=["dqn", "ppo", "maskable-ppo"])
+    parser.add_argument("--eval-count", type=int, default=140)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=None)
+    args = parser.parse_args()
+    pool = WorldPool.from_worlds(generate_worlds(1000, seed=0))
+    eval_pool = WorldPool.from_worlds(generate_worlds(args.eval_count, seed=10**6))
+    rows = []
+    for method in args.methods:
+        row = train_and_evaluate(method, pool, eval_pool, args.minutes, args.seed)
+        print(json.dumps(row), flush=True)
+        rows.append(row)
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        (Path(args.out) / "baselines.json").write_text(json.dumps(rows, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

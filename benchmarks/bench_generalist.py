@@ -1,0 +1,145 @@
+"""The generalist's env and agent: steps/s against Gymnasium's own vector env, decision
+times, and zero-shot success against D* Lite (rays14) on unseen worlds of every family.
+
+    .venv/bin/python benchmarks/bench_generalist.py env          # steps/s, 1,000+ worlds
+    .venv/bin/python benchmarks/bench_generalist.py decisions    # single and batched
+    .venv/bin/python benchmarks/bench_generalist.py eval --agent default --count 20
+
+``eval`` uses world seeds from 10**6 on (training pools use seeds below), the paper's
+resolution and margin, and the bench's budget: max(500, 10 × the optimal steps).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from quadnav.envs.multiworld import MultiWorldEnv, MultiWorldVectorEnv
+from quadnav.envs.pool import DEFAULT_SIZES, WorldPool, generate_worlds
+
+
+def bench_env(worlds: int, num_envs: int, steps: int) -> None:
+    import gymnasium
+
+    t = time.perf_counter()
+    pool = WorldPool.from_worlds(generate_worlds(worlds, seed=0))
+    print(f"pool: {len(pool)} worlds (all families x {len(DEFAULT_SIZES)} sizes), "
+          f"{pool.arrays.occupied.size / 1e6:.1f}M voxels, "
+          f"built in {time.perf_counter() - t:.1f} s")
+    rng = np.random.default_rng(0)
+    for collision in ("stay", "end"):
+        envs = MultiWorldVectorEnv(num_envs, pool, collision=collision)
+        envs.reset(seed=0)
+        envs.step(np.zeros(num_envs, dtype=np.int64))
+        actions = rng.integers(26, size=(steps, num_envs))
+        t = time.perf_counter()
+        for a in actions:
+            envs.step(a)
+        rate = steps * num_envs / (time.perf_counter() - t)
+        print(f"MultiWorldVectorEnv, {num_envs} robots, collision={collision}, random moves: "
+              f"{rate / 1e6:.2f}M steps/s")
+    # The peer: Gymnasium's own vector env over the same single env and pool.
+    peer_envs = 16
+    sync = gymnasium.vector.SyncVectorEnv(
+        [lambda: MultiWorldEnv(pool, collision="stay") for _ in range(peer_envs)],
+        autoreset_mode=gymnasium.vector.AutoresetMode.SAME_STEP)
+    sync.reset(seed=0)
+    actions = rng.integers(26, size=(200, peer_envs))
+    t = time.perf_counter()
+    for a in actions:
+        sync.step(a)
+    peer = 200 * peer_envs / (time.perf_counter() - t)
+    print(f"gymnasium SyncVectorEnv of MultiWorldEnv, {peer_envs} envs: {peer / 1e3:.0f}k steps/s"
+          f" (batched / peer: {rate / peer:.0f}x for collision=end)")
+
+
+def bench_decisions(agent_path: str) -> None:
+    from quadnav.agents.generalist import load_generalist
+    from quadnav.navigation import NavigationTask
+    from quadnav.worlds import paper_world
+
+    agent = load_generalist(agent_path)
+    task = NavigationTask.from_world(paper_world())
+    episodes = [agent.run_episode(task, 500) for _ in range(20)]
+    per = sum(e.decision_seconds for e in episodes) / sum(e.steps for e in episodes)
+    print(f"single decision (sense, belief, network, argmax): {per * 1e3:.3f} ms")
+    pool = WorldPool.from_worlds(generate_worlds(64, seed=10**6))
+    for n in (1024, 4096):
+        envs = MultiWorldVectorEnv(n, pool, collision="stay")
+        obs, info = envs.reset(seed=0)
+        agent.act(obs, info["action_mask"])
+        t = time.perf_counter()
+        for _ in range(20):
+            a = agent.act(obs, info["action_mask"])
+            obs, _, _, _, info = envs.step(a)
+        rate = 20 * n / (time.perf_counter() - t)
+        print(f"batched decisions + env steps, {n} robots: {rate / 1e3:.0f}k decisions/s")
+
+
+def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str] | None,
+               dstar: bool) -> None:
+    from quadnav import worldgen
+    from quadnav.agents.generalist import load_generalist
+    from quadnav.grid import VoxelGrid
+    from quadnav.planners import astar, dstar_lite
+
+    agent = load_generalist(agent_path)
+    print("| family | size | worlds | generalist strict success | cost ratio | collisions/ep |"
+          " D* Lite strict success | D* Lite cost ratio | D* Lite collisions/ep |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for family in families or sorted(worldgen.FAMILIES):
+        for size in sizes:
+            rows = []
+            for k in range(count):
+                world = worldgen.generate_world(family, size, 10**6 + k)
+                grid = VoxelGrid.from_world(world)
+                start = grid.check_free_point(world.start, "start")
+                goal = grid.check_free_point(world.goal, "goal")
+                opt = astar(grid, start, goal)
+                budget = max(500, 10 * opt.num_steps)
+                task = type("T", (), {"grid": grid, "start": start, "goal": goal})()
+                ep = agent.run_episode(task, budget)
+                row = [ep.reached_goal and ep.collisions == 0, ep.cost / opt.cost if
+                       ep.reached_goal else np.nan, ep.collisions]
+                if dstar:
+                    d = dstar_lite(grid, start, goal, sensor="rays14", max_steps=budget)
+                    row += [d.reached_goal and d.collisions == 0,
+                            d.cost_ratio if d.reached_goal else np.nan, d.collisions]
+                rows.append(row)
+            a = np.array(rows, dtype=float)
+            cells = [f"{100 * a[:, 0].mean():.0f} %", f"{np.nanmean(a[:, 1]):.3f}",
+                     f"{a[:, 2].mean():.2f}"]
+            if dstar:
+                cells += [f"{100 * a[:, 3].mean():.0f} %", f"{np.nanmean(a[:, 4]):.3f}",
+                          f"{a[:, 5].mean():.2f}"]
+            print(f"| {family} | {size} | {count} | " + " | ".join(cells) + " |", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    sub = parser.add_subparsers(dest="what", required=True)
+    env = sub.add_parser("env")
+    env.add_argument("--worlds", type=int, default=1000)
+    env.add_argument("--num-envs", type=int, default=1024)
+    env.add_argument("--steps", type=int, default=100)
+    dec = sub.add_parser("decisions")
+    dec.add_argument("--agent", default="default")
+    ev = sub.add_parser("eval")
+    ev.add_argument("--agent", default="default")
+    ev.add_argument("--count", type=int, default=20)
+    ev.add_argument("--sizes", nargs="+", default=["paper", "medium", "large"])
+    ev.add_argument("--families", nargs="+", default=None)
+    ev.add_argument("--no-dstar", action="store_true")
+    args = parser.parse_args()
+    if args.what == "env":
+        bench_env(args.worlds, args.num_envs, args.steps)
+    elif args.what == "decisions":
+        bench_decisions(args.agent)
+    else:
+        bench_eval(args.agent, args.count, args.sizes, args.families, not args.no_dstar)
+
+
+if __name__ == "__main__":
+    main()

@@ -267,7 +267,8 @@ def test_empty_directory_and_bad_methods_are_errors(tmp_path, capsys):
         (["--worlds", str(tmp_path / "empty")], "holds no *.json"),
         (["--worlds", "random:paper:1", "--methods", "astar,teleport"], "unknown method"),
         (["--worlds", "random:paper:1", "--methods", "astar,astar"], "distinct"),
-        (["--worlds", "random:paper:1", "--methods", "sb3"], "needs --agent"),
+        (["--worlds", "random:paper:1", "--methods", "sb3"], "needs a model zip"),
+        (["--worlds", "random:paper:1", "--methods", "sb3:missing.zip"], "not found"),
         (["--worlds", "random:paper:1", "--methods", "paper-standard:fancy"], "preset"),
         (["--worlds", "random:paper:1", "--methods", "dstar-lite:0"], "sensor range"),
     ]:
@@ -345,6 +346,8 @@ def test_sb3_policy_rolls_out_in_the_env(tmp_path):
     assert [r.method for r in rows] == ["sb3", "sb3"]
     assert rows[1].success == 0 and rows[0].steps <= 50
     assert rows[0].settings == "agent=dqn.zip"
+    named = make_method(f"sb3:{tmp_path / 'dqn.zip'}")
+    assert named.name == f"sb3:{tmp_path / 'dqn.zip'}" and named.settings() == "agent=dqn.zip"
     again = run_bench(bench_worlds(pillars()), [method], tmp_path / "again", max_steps=50).rows
     assert again[0].outcome() == rows[0].outcome()
     with pytest.raises(BenchError, match="not a Stable-Baselines3 model"):

@@ -25,14 +25,16 @@ Built in (:data:`METHODS`; ``make_method("NAME[:OPTION]")``):
     voxel and goes on; both stop when the policy loops (a null move or a
     revisited voxel: a deterministic policy would repeat it until the budget).
 ``sb3``
-    A Stable-Baselines3 policy zip (``--agent PATH``; DQN, PPO or sb3-contrib's
+    A Stable-Baselines3 policy zip (``--agent PATH``, or ``sb3:PATH`` to run
+    several side by side; DQN, PPO or sb3-contrib's
     MaskablePPO, told apart by the zip's policy class) rolled out
     deterministically in :class:`~quadnav.envs.QuadnavEnv` on that world with the
     observation it was trained on (``paper`` or ``egocentric``, read from its
     observation space) and ``collision="stay"``.
 ``generalist``
     The generalist agent of :mod:`quadnav.agents.generalist`
-    (``load_generalist(--agent or "default")``), through :class:`AgentMethod`.
+    (``load_generalist(PATH or --agent or "default")`` for ``generalist[:PATH]``),
+    through :class:`AgentMethod`.
 
 New agents plug in with :func:`register_method`; any object with
 ``run_episode(task, max_steps)`` returning an episode-like object
@@ -271,15 +273,18 @@ def _learner(approach: str) -> MethodFactory:
 
 
 def _generalist(option: str | None, agent: str | None) -> Method:
-    _no_option("generalist", option)
-    return generalist_method(agent)
+    # generalist:PATH names its own weights, so that several can run side by side.
+    method = generalist_method(option or agent)
+    if option is not None:
+        method.name = f"generalist:{option}"
+    return method
 
 
 def _sb3(option: str | None, agent: str | None) -> Method:
-    _no_option("sb3", option)
-    if agent is None:
-        raise BenchError("method 'sb3' needs --agent PATH (a Stable-Baselines3 model zip)")
-    return SB3Method(agent)
+    path = option or agent
+    if path is None:
+        raise BenchError("method 'sb3' needs a model zip: --agent PATH or sb3:PATH")
+    return SB3Method(path, name="sb3" if option is None else f"sb3:{option}")
 
 
 METHODS: dict[str, MethodFactory] = {

@@ -21,11 +21,10 @@ import csv
 import dataclasses
 import io
 import math
-import multiprocessing
 import re
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -37,6 +36,7 @@ from quadnav.bench.problem import Episode, Method, Problem
 from quadnav.bench.suites import BenchError, BenchWorld
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M
 from quadnav.io import atomic_write_text, read_json, write_json
+from quadnav.processes import process_pool
 
 __all__ = [
     "FLIGHT_COLUMNS",
@@ -254,8 +254,8 @@ def _serial(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow
 
 
 def _pool(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow, np.ndarray]]]:
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+    # An interrupt cancels the queued rows and stops the running ones at once.
+    with process_pool(jobs) as pool:
         pending: dict[Future, int] = {pool.submit(_call, *c): i for i, c in enumerate(calls)}
         try:
             while pending:

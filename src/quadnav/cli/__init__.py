@@ -2,19 +2,31 @@
 
 Each command lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``handler`` to a function
-``(args) -> int`` returning the exit code. Errors a user can act on
-(:class:`~quadnav.errors.QuadnavError`, unreadable files) become one line on
-stderr and exit code 2, never a traceback.
+``(args) -> int`` returning the exit code. The contract of every command:
+
+- exit code 0 on success, 1 for a reported failure (a flight that collides, a
+  training that diverges), 2 for bad input, 130 when interrupted (Ctrl-C or
+  SIGTERM, which is treated as Ctrl-C);
+- errors a user can act on (:class:`~quadnav.errors.QuadnavError`, unreadable
+  files) are one line on stderr naming the problem, never a traceback;
+- sizes are checked before anything is built (:mod:`quadnav.limits`);
+- outputs are published together or not at all (:mod:`quadnav.io`);
+- ``--quiet`` silences progress bars and information lines (errors and
+  warnings still print).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import io
+import signal
 import sys
+import threading
 import warnings
-from collections.abc import Callable, Sequence
-from typing import TextIO
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TextIO
 
 from quadnav import __version__
 from quadnav.errors import QuadnavError, QuadnavWarning
@@ -51,26 +63,81 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers.required = True
     for name in COMMAND_MODULES:
         importlib.import_module(f"quadnav.cli.{name}").register(subparsers)
+    for command in _leaf_parsers(parser):
+        command.add_argument("-q", "--quiet", action="store_true",
+                             help="no progress bars and no information lines on stdout "
+                                  "(errors and warnings still print)")
     return parser
 
 
+def _leaf_parsers(parser: argparse.ArgumentParser) -> Iterator[argparse.ArgumentParser]:
+    """The parsers of runnable commands (``world new``, ``plan``, ...)."""
+    actions = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not actions and parser.prog != "quadnav":
+        yield parser
+    for action in actions:
+        for sub in dict.fromkeys(action.choices.values()):
+            yield from _leaf_parsers(sub)
+
+
+def _command_name(args: argparse.Namespace) -> str:
+    """``world show``, ``plan``, ``generalist train``: what error lines start with."""
+    sub = getattr(args, f"{args.command}_command", None)
+    return args.command if sub is None else f"{args.command} {sub}"
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt in the main thread, so ``kill`` stops a
+    command the way Ctrl-C does: queued work cancelled, the same message, exit 130."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _quiet(args: argparse.Namespace) -> contextlib.AbstractContextManager[Any]:
+    """Switch off the progress options of a ``--quiet`` command and swallow its stdout."""
+    if not getattr(args, "quiet", False):
+        return contextlib.nullcontext()
+    if hasattr(args, "no_progress"):
+        args.no_progress = True
+    if hasattr(args, "progress"):
+        args.progress = False
+    return contextlib.redirect_stdout(io.StringIO())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 1 a reported failure, 2 bad input)."""
+    """Run the CLI; returns the exit code (0 ok, 1 a reported failure, 2 bad input,
+    130 interrupted)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    command = _command_name(args)
     try:
-        with warnings.catch_warnings():
-            warnings.showwarning = _one_line_warning(args.command)
+        with _sigterm_as_interrupt(), warnings.catch_warnings(), _quiet(args):
+            warnings.showwarning = _one_line_warning(command)
             code: int = args.handler(args)
     except QuadnavError as exc:
-        print(f"quadnav {args.command}: error: {exc}", file=sys.stderr)
+        print(f"quadnav {command}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
         name = exc.filename if exc.filename is not None else ""
-        print(f"quadnav {args.command}: error: {exc.strerror or exc}: {name!r}", file=sys.stderr)
+        print(f"quadnav {command}: error: {exc.strerror or exc}: {name!r}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"quadnav {command}: error: out of memory; lower --max-memory-gb or "
+              "--max-voxels, or ask for less", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"quadnav {args.command}: interrupted", file=sys.stderr)
+        print(f"quadnav {command}: interrupted", file=sys.stderr)
         return 130
     return code
 

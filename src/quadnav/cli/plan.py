@@ -7,12 +7,16 @@ from pathlib import Path
 
 from quadnav.cli.options import (
     add_endpoint_options,
+    add_limit_options,
     apply_endpoints,
     finite_float,
+    limits_from_args,
     positive_int,
 )
 from quadnav.cli.world import load_world
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.io import OutputError, check_output_file, staged_files
+from quadnav.limits import ASTAR_BYTES_PER_VOXEL, DSTAR_BYTES_PER_VOXEL, check_grid
 from quadnav.planners import DStarLiteResult, PlanResult
 from quadnav.planners.documents import write_path_document
 from quadnav.planners.registry import PLANNERS, PlanRequest, run_planner
@@ -46,26 +50,36 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plan.add_argument("--sensor-range", type=positive_int, default=PAPER_RAY_RANGE,
                       help="dstar-lite sensor range, voxels (default: 20, the paper's)")
     add_endpoint_options(plan)
+    add_limit_options(plan)
     plan.set_defaults(handler=_plan)
 
 
 def _plan(args: argparse.Namespace) -> int:
+    output = check_output_file(args.output if args.output is not None
+                               else f"{Path(args.world).stem}_{args.planner}.json")
+    if output.suffix.lower() == ".png":
+        raise OutputError(f"-o/--output {str(output)!r}: expected the path JSON's name "
+                          "(the PNG goes beside it)")
     world = apply_endpoints(load_world(args.world), args)
+    check_grid(world.lower, world.upper, args.resolution, limits_from_args(args),
+               bytes_per_voxel=DSTAR_BYTES_PER_VOXEL if args.planner == "dstar-lite"
+               else ASTAR_BYTES_PER_VOXEL, what=f"the grid and {args.planner}'s arrays")
     grid = VoxelGrid.from_world(world, args.resolution, args.margin)
     request = PlanRequest(grid, grid.check_free_point(world.start, "start"),
                           grid.check_free_point(world.goal, "goal"), world.start, world.goal,
                           heuristic=args.heuristic, sensor=args.sensor,
                           sensor_range=args.sensor_range)
-    output = Path(args.output or f"{Path(args.world).stem}_{args.planner}.json")
     png = None if args.no_png else output.with_suffix(".png")
     result = run_planner(args.planner, request)
-    if isinstance(result, DStarLiteResult):
-        label = f"dstar-lite ({args.sensor}, R={args.sensor_range})"
-        summary = _describe_navigation(label, result, world, grid, png)
-    else:
-        summary = _describe_plan(args.planner, result, world, grid, png)
-    # The PNG (if any) is written first: a failure there leaves no JSON behind.
-    write_path_document(output, world, grid, result)
+    # The JSON and the PNG are published together or not at all.
+    with staged_files(output, png) as (staged_json, staged_png):
+        if isinstance(result, DStarLiteResult):
+            label = f"dstar-lite ({args.sensor}, R={args.sensor_range})"
+            summary = _describe_navigation(label, result, world, grid, staged_png)
+        else:
+            summary = _describe_plan(args.planner, result, world, grid, staged_png)
+        assert staged_json is not None
+        write_path_document(staged_json, world, grid, result)
     print(summary)
     print(f"wrote {output}" + ("" if png is None else f" and {png}"))
     return 0

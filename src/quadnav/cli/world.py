@@ -7,17 +7,27 @@ from pathlib import Path
 
 from quadnav.cli.options import (
     add_endpoint_options,
+    add_limit_options,
     apply_endpoints,
     finite_float,
+    limits_from_args,
     nonnegative_int,
     positive_int,
 )
 from quadnav.errors import QuadnavError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.io import check_output_file
+from quadnav.limits import check_blocks, check_grid
 from quadnav.worldgen import FAMILIES, SIZES, generate_world, random_block, resolve_size
 from quadnav.worlds import World, paper_world
 
-__all__ = ["load_world", "register"]
+__all__ = ["FIGURE_SUFFIXES", "load_world", "register"]
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+"""Picture formats ``world show -o`` writes (matplotlib's, by the file's suffix)."""
+
+_SHOW_BYTES_PER_VOXEL = 50
+"""``world show --inflated``: the grid and, per occupied voxel, its index and centre."""
 
 
 def load_world(spec: str) -> World:
@@ -61,13 +71,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     show = sub.add_parser("show", help="draw a world as a 3D PNG")
     show.add_argument("world", help="world JSON file or 'fixed'")
-    show.add_argument("-o", "--output", default=None, help="output PNG (default: WORLD.png)")
+    show.add_argument("-o", "--output", default=None,
+                      help="output picture, .png, .pdf, .svg or .jpg (default: WORLD.png)")
     show.add_argument("--inflated", action="store_true", help="draw the inflated voxels")
     show.add_argument("--resolution", type=finite_float, default=PAPER_RESOLUTION_M,
                       help="voxel size for --inflated, m (default: 0.25)")
     show.add_argument("--margin", type=finite_float, default=PAPER_MARGIN_M,
                       help="inflation margin for --inflated, m (default: 0.2)")
     add_endpoint_options(show)
+    add_limit_options(show, blocks=True)
     show.set_defaults(handler=_show)
 
 
@@ -75,6 +87,7 @@ _PAPER_ONLY = ("blocks", "block_width", "block_height", "robot_radius", "margin"
 
 
 def _new(args: argparse.Namespace) -> int:
+    check_output_file(args.output)
     if args.kind == "fixed":
         world = paper_world()
     elif args.kind == "random" and any(getattr(args, k) is not None for k in _PAPER_ONLY):
@@ -104,9 +117,15 @@ def _new(args: argparse.Namespace) -> int:
 def _show(args: argparse.Namespace) -> int:
     from quadnav.plots import plot_world, save_figure
 
+    output = args.output if args.output is not None else f"{Path(args.world).stem}.png"
+    check_output_file(output, suffixes=FIGURE_SUFFIXES)
     world = apply_endpoints(load_world(args.world), args, required=False)
+    limits = limits_from_args(args)
+    check_blocks(len(world.blocks), limits, f"world {world.name!r}")
+    if args.inflated:
+        check_grid(world.lower, world.upper, args.resolution, limits,
+                   bytes_per_voxel=_SHOW_BYTES_PER_VOXEL, what="the inflated voxels")
     grid = VoxelGrid.from_world(world, args.resolution, args.margin) if args.inflated else None
-    output = args.output or f"{Path(args.world).stem}.png"
     save_figure(plot_world(world, grid=grid, show_inflated=args.inflated), output)
     print(f"wrote {output}")
     return 0

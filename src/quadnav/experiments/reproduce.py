@@ -23,7 +23,6 @@ import dataclasses
 import io
 import math
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -294,10 +293,10 @@ def reproduce(
                                             presets[a], *again)
                 bar.update(1)
         else:
-            import multiprocessing
+            from quadnav.processes import process_pool
 
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+            # An interrupt cancels the queued runs and stops the running ones at once.
+            with process_pool(jobs) as pool:
                 futures = {key: pool.submit(_run_one, world, per_approach[key[0]], key[1], out,
                                             False, presets[key[0]], *again) for key in plan}
                 for key in plan:

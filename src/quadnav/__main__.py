@@ -1,0 +1,7 @@
+"""``python -m quadnav``: the ``quadnav`` command."""
+
+import sys
+
+from quadnav.cli import main
+
+sys.exit(main())

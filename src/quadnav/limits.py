@@ -9,7 +9,8 @@ and a ``MemoryError``. The defaults keep a command under about 4 GB:
 
 - :data:`DEFAULT_MAX_VOXELS` grid voxels (``--max-voxels``);
 - :data:`DEFAULT_MAX_MEMORY_GB` of estimated arrays (``--max-memory-gb``);
-- :data:`DEFAULT_MAX_DRAWN_BLOCKS` blocks in a 3D picture (``--max-blocks``).
+- :data:`DEFAULT_MAX_DRAWN_BLOCKS` blocks in a 3D picture (``--max-blocks``);
+- :data:`DEFAULT_MAX_SIM_STEPS` steps of a RotorPy flight (``--max-sim-steps``).
 
 The voxel count is the one :meth:`quadnav.grid.VoxelGrid.from_world` builds,
 ``prod(ceil(extent / resolution))``, computed in floating point so that absurd
@@ -35,12 +36,14 @@ __all__ = [
     "ASTAR_BYTES_PER_VOXEL",
     "DEFAULT_MAX_DRAWN_BLOCKS",
     "DEFAULT_MAX_MEMORY_GB",
+    "DEFAULT_MAX_SIM_STEPS",
     "DEFAULT_MAX_VOXELS",
     "DSTAR_BYTES_PER_VOXEL",
     "GRID_BYTES_PER_VOXEL",
     "LEARNER_BYTES_PER_VOXEL",
     "Limits",
     "check_blocks",
+    "check_flight",
     "check_grid",
     "check_learner",
     "check_memory",
@@ -58,6 +61,9 @@ numba, a command stays under about 4 GB."""
 
 DEFAULT_MAX_DRAWN_BLOCKS = 20_000
 """Blocks drawn in one 3D picture at most (about 4 s with matplotlib)."""
+
+DEFAULT_MAX_SIM_STEPS = 1_000_000
+"""Simulation steps of one flight at most: 10^4 s at 100 Hz, ~0.4 GB of records."""
 
 GRID_BYTES_PER_VOXEL = 1
 """The occupancy grid: one bool per voxel."""
@@ -92,6 +98,8 @@ class Limits:
     """Estimated arrays at most, GB (``--max-memory-gb``)."""
     max_blocks: int = DEFAULT_MAX_DRAWN_BLOCKS
     """Blocks drawn in one picture at most (``--max-blocks``)."""
+    max_sim_steps: int = DEFAULT_MAX_SIM_STEPS
+    """Simulation steps of a flight at most (``--max-sim-steps``)."""
 
     @property
     def max_bytes(self) -> float:
@@ -199,3 +207,31 @@ def check_blocks(count: int, limits: Limits, what: str = "the picture") -> None:
         raise SizeLimitError(
             f"{what} would draw {count:,} blocks, more than --max-blocks "
             f"{limits.max_blocks:,} (about 4 s per 20,000); raise --max-blocks")
+
+
+def check_flight(length_m: float, speed_m_s: float, max_acceleration_m_s2: float,
+                 sim_rate_hz: float, settle_time_s: float, limits: Limits) -> float:
+    """Refuse a flight whose simulation would take more than ``limits.max_sim_steps``
+    steps; returns the shortest possible flight time, s.
+
+    The trajectory flies ``length_m`` at ``speed_m_s`` at most, from rest to rest
+    with at most ``max_acceleration_m_s2`` (which needs ``2 sqrt(L / a)`` at
+    least), and the simulation runs ``settle_time_s`` beyond it at
+    ``sim_rate_hz``: a lower bound, known before the trajectory is solved.
+
+    >>> round(check_flight(5.0, 1.0, 3.0, 100.0, 5.0, Limits()), 3)
+    10.0
+    """
+    length = max(float(length_m), 0.0)
+    duration = length / speed_m_s
+    if math.isfinite(max_acceleration_m_s2):
+        duration = max(duration, 2.0 * math.sqrt(length / max_acceleration_m_s2))
+    duration += settle_time_s
+    steps = duration * sim_rate_hz
+    if not steps <= limits.max_sim_steps:
+        raise SizeLimitError(
+            f"the flight would take at least {steps:,.0f} simulation steps ({duration:,.0f} s "
+            f"of flight at {sim_rate_hz:g} Hz), more than --max-sim-steps "
+            f"{limits.max_sim_steps:,}; ask for a higher --max-acceleration-m-s2 or --speed, "
+            "a lower --sim-rate-hz, or raise --max-sim-steps")
+    return duration

@@ -15,15 +15,18 @@ from quadnav import __version__
 from quadnav.cli.options import (
     add_dataclass_arguments,
     add_endpoint_options,
+    add_limit_options,
     apply_endpoints,
     dataclass_from_args,
     finite_float,
+    limits_from_args,
 )
 from quadnav.cli.world import load_world
 from quadnav.errors import QuadnavError
-from quadnav.flight import FlightSettings, fly_path
+from quadnav.flight import FlightSettings, fly_path, validate_path
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.io import write_json
+from quadnav.io import check_output_dir, staged_directory, write_json
+from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_flight, check_grid
 from quadnav.planners.documents import read_path_document
 from quadnav.planners.registry import PLANNERS
 from quadnav.worlds import World
@@ -53,8 +56,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fly.add_argument("--speed", type=finite_float, default=1.0,
                      help="mean speed asked of the trajectory, m/s; lowered when it would "
                           "need more than --max-acceleration-m-s2 (default: 1.0)")
-    fly.add_argument("-o", "--output", metavar="OUT_DIR", default=None,
+    fly.add_argument("--output-dir", metavar="OUT_DIR", default=None,
                      help="output folder (default: WORLD_flight)")
+    fly.add_argument("-o", "--output", dest="output_dir", help=argparse.SUPPRESS)
     fly.add_argument("--video", action="store_true", help="write flight.mp4")
     fly.add_argument("--gif", action="store_true", help="write flight.gif")
     fly.add_argument("--fps", type=finite_float, default=None,
@@ -68,6 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fly.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_dataclass_arguments(fly, FlightSettings, exclude=("speed_m_s",))
     add_endpoint_options(fly)
+    add_limit_options(fly, sim_steps=True)
     fly.set_defaults(handler=_fly)
 
 
@@ -94,6 +99,9 @@ def _plan_now(planner: str, world: World, grid: VoxelGrid) -> tuple[np.ndarray, 
 
 
 def _fly(args: argparse.Namespace) -> int:
+    out = check_output_dir(args.output_dir if args.output_dir is not None
+                           else f"{Path(args.world).stem}_flight")
+    limits = limits_from_args(args)
     world = apply_endpoints(load_world(args.world), args)
     settings = dataclass_from_args(FlightSettings(speed_m_s=args.speed), args)
     if args.max_frames < 2:
@@ -108,26 +116,35 @@ def _fly(args: argparse.Namespace) -> int:
                                f"(did any episode reach the goal?)")
         document = load_path_document(source, world)
         label = str(source)
-    grid = VoxelGrid.from_world(world, *_grid_settings(args, document))
+    resolution, margin = _grid_settings(args, document)
+    check_grid(world.lower, world.upper, resolution, limits,
+               bytes_per_voxel=ASTAR_BYTES_PER_VOXEL)
+    grid = VoxelGrid.from_world(world, resolution, margin)
     if document is not None:
         path, search_s = document["path"], float(document.get("time_s", 0.0) or 0.0)
     else:
         path, search_s = _plan_now(args.planner, world, grid)
         label = f"{args.planner} (planned now)"
 
+    points = validate_path(grid, world, path)
+    length_m = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    check_flight(length_m, settings.speed_m_s, settings.max_acceleration_m_s2,
+                 settings.sim_rate_hz, settings.settle_time_s, limits)
+
     progress = not args.no_progress
     result = fly_path(world, grid, path, settings, search_time_s=search_s, progress=progress)
-    out = Path(args.output or f"{Path(args.world).stem}_flight")
-    written = _write_outputs(args, world, result, out, progress)
-    write_json(out / "flight.json", {
-        "quadnav_version": __version__,
-        "world": world.to_dict(),
-        "source": label,
-        "resolution_m": grid.resolution,
-        "margin_m": grid.margin,
-        "settings": settings.to_dict(),
-        "result": result.to_dict(),
-    })
+    # flight.json, flight.csv and the figures are published together or not at all.
+    with staged_directory(out) as stage:
+        written = _write_outputs(args, world, result, stage, progress)
+        write_json(stage / "flight.json", {
+            "quadnav_version": __version__,
+            "world": world.to_dict(),
+            "source": label,
+            "resolution_m": grid.resolution,
+            "margin_m": grid.margin,
+            "settings": settings.to_dict(),
+            "result": result.to_dict(),
+        })
     print(f"{label}: {result.verdict()}")
     print(f"wrote {out}/ ({', '.join(['flight.json', *written])})")
     return 0 if result.success else 1

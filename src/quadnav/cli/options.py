@@ -18,6 +18,7 @@ from quadnav.errors import QuadnavError
 from quadnav.limits import (
     DEFAULT_MAX_DRAWN_BLOCKS,
     DEFAULT_MAX_MEMORY_GB,
+    DEFAULT_MAX_SIM_STEPS,
     DEFAULT_MAX_VOXELS,
     Limits,
 )
@@ -62,10 +63,12 @@ def positive_float(text: str) -> float:
     return value
 
 
-def add_limit_options(parser: argparse.ArgumentParser, *, blocks: bool = False) -> None:
+def add_limit_options(parser: argparse.ArgumentParser, *, blocks: bool = False,
+                      sim_steps: bool = False) -> None:
     """Add ``--max-voxels`` and ``--max-memory-gb`` (and with ``blocks``,
-    ``--max-blocks``): the size limits of :mod:`quadnav.limits` that every command
-    checks its arguments against before it builds anything."""
+    ``--max-blocks``, with ``sim_steps``, ``--max-sim-steps``): the size limits of
+    :mod:`quadnav.limits` that every command checks its arguments against before it
+    builds anything."""
     group = parser.add_argument_group(
         "size limits", "checked before anything is built; the defaults keep a command "
                        "under about 4 GB of memory")
@@ -79,13 +82,18 @@ def add_limit_options(parser: argparse.ArgumentParser, *, blocks: bool = False) 
         group.add_argument("--max-blocks", type=positive_int, default=DEFAULT_MAX_DRAWN_BLOCKS,
                            metavar="N", help="refuse to draw more blocks, ~4 s per 20,000 "
                                              f"(default: {DEFAULT_MAX_DRAWN_BLOCKS:,})")
+    if sim_steps:
+        group.add_argument("--max-sim-steps", type=positive_int, default=DEFAULT_MAX_SIM_STEPS,
+                           metavar="N", help="refuse a flight of more simulation steps "
+                                             f"(default: {DEFAULT_MAX_SIM_STEPS:,})")
 
 
 def limits_from_args(args: argparse.Namespace) -> Limits:
     """The :class:`~quadnav.limits.Limits` of the options :func:`add_limit_options` added."""
     return Limits(max_voxels=getattr(args, "max_voxels", DEFAULT_MAX_VOXELS),
                   max_memory_gb=getattr(args, "max_memory_gb", DEFAULT_MAX_MEMORY_GB),
-                  max_blocks=getattr(args, "max_blocks", DEFAULT_MAX_DRAWN_BLOCKS))
+                  max_blocks=getattr(args, "max_blocks", DEFAULT_MAX_DRAWN_BLOCKS),
+                  max_sim_steps=getattr(args, "max_sim_steps", DEFAULT_MAX_SIM_STEPS))
 
 
 def check_learner_size(world: World, settings: LearnerSettings, limits: Limits,

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from quadnav.errors import QuadnavError
 from quadnav.worlds import World
 
 __all__ = [
@@ -67,7 +68,11 @@ def min_snap(waypoints: np.ndarray, speed_m_s: float) -> object:
     from rotorpy.trajectories.minsnap import MinSnap
 
     points = merge_close(np.asarray(waypoints, dtype=float))
-    return MinSnap(points, v_avg=speed_m_s, v_max=3.0 * speed_m_s, verbose=False)
+    try:
+        return MinSnap(points, v_avg=speed_m_s, v_max=3.0 * speed_m_s, verbose=False)
+    except (ValueError, ArithmeticError) as exc:  # cvxopt: a singular, ill-scaled problem
+        raise QuadnavError(f"RotorPy's min-snap solver failed at {speed_m_s:.3g} m/s "
+                           f"({exc}); ask for a higher speed or acceleration limit") from None
 
 
 def merge_close(points: np.ndarray) -> np.ndarray:

@@ -50,6 +50,7 @@ __all__ = [
     "initialize",
     "make_state",
     "next_vertex",
+    "replan",
     "update_changed_vertices",
 ]
 
@@ -383,6 +384,14 @@ def update_changed_vertices(st: DStarState, cells: np.ndarray) -> int:
         x, y, z = _xyz(st, v)
         _update_vertex(st, v, _h(st, x, y, z, start))
     return learned
+
+
+@numba.njit(cache=True)
+def replan(st: DStarState, cells: np.ndarray) -> tuple[int, int]:
+    """:func:`update_changed_vertices` then :func:`compute_shortest_path`, in one call
+    from Python: ``(voxels not known before, vertices expanded)``."""
+    learned = update_changed_vertices(st, cells)
+    return learned, compute_shortest_path(st)
 
 
 @numba.njit(cache=True)

@@ -215,6 +215,13 @@ class DStarLite:
         """ComputeShortestPath(); returns the number of vertices expanded."""
         return int(core.compute_shortest_path(self._state))
 
+    def replan(self, voxels: np.ndarray) -> tuple[int, int]:
+        """:meth:`learn_occupied` then :meth:`compute_shortest_path` (one kernel call):
+        ``(voxels not known before, vertices expanded)``."""
+        cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
+        learned, expanded = core.replan(self._state, cells)
+        return int(learned), int(expanded)
+
     def next_voxel(self) -> Voxel | None:
         """``argmin_{s'} c(s_start, s') + g(s')`` (first in offset order on ties), or
         None when ``rhs(s_start) = ∞``: no path on the known map."""
@@ -292,8 +299,7 @@ def dstar_lite(
         # Map change -> edge repair + ComputeShortestPath; returns the time spent, s.
         nonlocal expanded
         tic = time.perf_counter()
-        planner.learn_occupied(seen)
-        expanded += planner.compute_shortest_path()
+        expanded += planner.replan(seen)[1]
         elapsed = time.perf_counter() - tic
         if on_replan is not None:
             on_replan(known_view, planner.position, planner.rhs_start)

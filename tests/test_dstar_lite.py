@@ -272,6 +272,21 @@ def test_learning_updates_km_only_for_new_voxels():
     assert planner.next_voxel() in {(1, 2, 0), (2, 1, 0)}
 
 
+def test_replan_is_learning_then_searching():
+    wall = np.array([[2, y, 0] for y in range(4)])
+    one, two = (DStarLite((5, 5, 1), (0, 0, 0), (4, 4, 0)) for _ in range(2))
+    one.compute_shortest_path()
+    two.compute_shortest_path()
+    one.move_to((1, 1, 0))
+    two.move_to((1, 1, 0))
+    learned = one.learn_occupied(wall)
+    expanded = one.compute_shortest_path()
+    assert two.replan(wall) == (learned, expanded) == (4, expanded) and expanded > 0
+    assert np.array_equal(one.g, two.g) and np.array_equal(one.rhs, two.rhs)
+    assert one.km == two.km and one.next_voxel() == two.next_voxel()
+    assert two.known_occupied[2, :4, 0].all() and two.known_occupied.sum() == 4
+
+
 def test_next_voxel_is_none_when_boxed_in():
     planner = DStarLite((3, 3, 1), (0, 0, 0), (2, 2, 0))
     planner.learn_occupied(np.array([[1, 0, 0], [0, 1, 0], [1, 1, 0]]))

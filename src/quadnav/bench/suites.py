@@ -36,9 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from quadnav.errors import QuadnavError
+from quadnav.errors import QuadnavError, SizeLimitError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import read_json
+from quadnav.limits import DSTAR_BYTES_PER_VOXEL, Limits, check_grid
 from quadnav.worlds import World
 
 __all__ = [
@@ -164,7 +165,7 @@ def _name_seed(name: str) -> int:
 
 def _world_from_document(path: Path, resolution: float, margin: float,
                          start: Sequence[float] | None,
-                         goal: Sequence[float] | None) -> BenchWorld:
+                         goal: Sequence[float] | None, limits: Limits) -> BenchWorld:
     data = read_json(path)
     if not isinstance(data, dict):
         raise BenchError(f"{str(path)!r}: a world must be a JSON object")
@@ -177,6 +178,7 @@ def _world_from_document(path: Path, resolution: float, margin: float,
         corner = [extents[0], extents[2], extents[4]]
         document.update({k: corner for k in missing})
     world = _from_dict(document, path) if missing else World.from_file(path)
+    _check_size(world, path.stem, resolution, limits)
     if missing and (start is None or goal is None):
         drawn = dict(zip(("start", "goal"),
                          draw_endpoints(world, _name_seed(path.stem), resolution, margin),
@@ -206,20 +208,35 @@ def _from_dict(document: dict[str, Any], path: Path) -> World:
 
 def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTION_M,
                    margin: float = PAPER_MARGIN_M, start: Sequence[float] | None = None,
-                   goal: Sequence[float] | None = None) -> list[BenchWorld]:
+                   goal: Sequence[float] | None = None,
+                   limits: Limits | None = None) -> list[BenchWorld]:
     """Every ``*.json`` world of ``directory`` (sorted by name), with endpoints drawn
     for those that have none and ``start`` / ``goal`` overriding the files'."""
     folder = Path(directory)
     files = sorted(folder.glob("*.json"))
     if not files:
         raise BenchError(f"--worlds directory {str(folder)!r} holds no *.json world files")
-    return [_world_from_document(f, resolution, margin, start, goal) for f in files]
+    return [_world_from_document(f, resolution, margin, start, goal, limits or Limits())
+            for f in files]
+
+
+def _check_size(world: World, name: str, resolution: float, limits: Limits) -> None:
+    """Refuse a world whose grid and planner arrays pass the limits, before building them."""
+    try:
+        check_grid(world.lower, world.upper, resolution, limits,
+                   bytes_per_voxel=DSTAR_BYTES_PER_VOXEL)
+    except SizeLimitError as exc:
+        raise SizeLimitError(f"world {name!r}: {exc}") from None
 
 
 def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
                  margin: float = PAPER_MARGIN_M, start: Sequence[float] | None = None,
-                 goal: Sequence[float] | None = None) -> list[BenchWorld]:
+                 goal: Sequence[float] | None = None,
+                 limits: Limits | None = None) -> list[BenchWorld]:
     """The worlds ``--worlds`` names: a directory, or suites joined by commas.
+
+    Each world's grid is checked against ``limits`` (:mod:`quadnav.limits`) before
+    it is built.
 
     Raises :class:`BenchError` (one line) on an unknown family or size, a bad
     count or seed, a missing or empty directory, or two worlds of one name.
@@ -229,7 +246,7 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
         raise BenchError("--worlds is empty; expected a directory or FAMILY:SIZE:N")
     if Path(text).is_dir():
         worlds = load_world_dir(text, resolution=resolution, margin=margin,
-                                start=start, goal=goal)
+                                start=start, goal=goal, limits=limits)
     elif ":" not in text:
         raise BenchError(f"--worlds {text!r} is neither a directory nor a suite "
                          "FAMILY:SIZE:N (e.g. random:paper:200)")
@@ -244,6 +261,7 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
     if repeated:
         raise BenchError(f"--worlds {text!r} names these worlds more than once: {repeated}")
     for w in worlds:  # a start or goal in an obstacle fails here, not rows later in a worker
+        _check_size(w.world, w.name, resolution, limits or Limits())
         grid = VoxelGrid.from_world(w.world, resolution, margin)
         for what, point in (("start", w.world.start), ("goal", w.world.goal)):
             try:

@@ -5,8 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from quadnav.cli.options import add_endpoint_options, finite_float, positive_int
+from quadnav.cli.options import (
+    add_endpoint_options,
+    add_limit_options,
+    finite_float,
+    limits_from_args,
+    positive_int,
+)
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M
+from quadnav.io import check_output_dir
 
 __all__ = ["DEFAULT_METHODS", "register"]
 
@@ -58,6 +65,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bar.add_argument("--no-progress", dest="progress", action="store_false",
                      help="no progress bar")
     add_endpoint_options(parser)
+    add_limit_options(parser)
     parser.set_defaults(handler=_bench)
 
 
@@ -65,12 +73,13 @@ def _bench(args: argparse.Namespace) -> int:
     from quadnav.bench import make_method, parse_worlds, run_bench, write_report
     from quadnav.bench.suites import BenchError
 
+    check_output_dir(args.output_dir)
     specs = [s.strip() for s in args.methods.split(",") if s.strip()]
     if not specs:
         raise BenchError(f"--methods {args.methods!r} names no method")
     methods = [make_method(s, agent=args.agent) for s in specs]
     worlds = parse_worlds(args.worlds, resolution=args.resolution, margin=args.margin,
-                          start=args.start, goal=args.goal)
+                          start=args.start, goal=args.goal, limits=limits_from_args(args))
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     result = run_bench(worlds, methods, args.output_dir, seeds=args.seeds, jobs=args.jobs,
                        engine=args.engine, resolution=args.resolution, margin=args.margin,

@@ -7,6 +7,7 @@ import dataclasses
 import time
 
 from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args
+from quadnav.io import check_output_dir
 
 __all__ = ["register"]
 
@@ -41,6 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _train(args: argparse.Namespace) -> int:
     from quadnav.agents.generalist import GeneralistSettings, train_generalist
 
+    check_output_dir(args.output_dir)
     settings = dataclass_from_args(GeneralistSettings(), args)
     if args.families:
         settings = dataclasses.replace(settings, families=tuple(args.families))

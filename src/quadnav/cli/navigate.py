@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from quadnav.cli.options import (
     add_endpoint_options,
+    add_limit_options,
     apply_endpoints,
     finite_float,
+    limits_from_args,
     positive_int,
 )
 from quadnav.cli.world import load_world
@@ -37,6 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                           help="path JSON (default: WORLD_generalist.json); the PNG beside it")
     navigate.add_argument("--no-png", action="store_true", help="do not draw the PNG")
     add_endpoint_options(navigate)
+    add_limit_options(navigate)
     navigate.set_defaults(handler=_navigate)
 
 
@@ -45,10 +49,18 @@ def _navigate(args: argparse.Namespace) -> int:
 
     from quadnav.agents.generalist import load_generalist
     from quadnav.grid import VoxelGrid
+    from quadnav.io import OutputError, check_output_file, staged_files
+    from quadnav.limits import DSTAR_BYTES_PER_VOXEL, check_grid
     from quadnav.planners import PlanResult, astar
-    from quadnav.planners.documents import write_path_document
 
+    output = check_output_file(args.output if args.output is not None
+                               else f"{Path(args.world).stem}_generalist.json")
+    if output.suffix.lower() == ".png":
+        raise OutputError(f"-o/--output {str(output)!r}: expected the path JSON's name "
+                          "(the PNG goes beside it)")
     world = apply_endpoints(load_world(args.world), args)
+    check_grid(world.lower, world.upper, args.resolution, limits_from_args(args),
+               bytes_per_voxel=DSTAR_BYTES_PER_VOXEL, what="the grid and the agent's belief")
     grid = VoxelGrid.from_world(world, args.resolution, args.margin)
     start = grid.check_free_point(world.start, "start")
     goal = grid.check_free_point(world.goal, "goal")
@@ -64,8 +76,25 @@ def _navigate(args: argparse.Namespace) -> int:
                                     goal_point=world.goal if episode.reached_goal else None,
                                     time_s=episode.decision_seconds)
     ratio = result.cost / optimum.cost if optimum.cost > 0 else 1.0
-    output = Path(args.output or f"{Path(args.world).stem}_generalist.json")
     png = None if args.no_png else output.with_suffix(".png")
+    with staged_files(output, png) as (staged_json, staged_png):
+        assert staged_json is not None
+        _write(staged_json, staged_png, world, grid, result, optimum, episode, ratio,
+               str(args.agent))
+    verdict = "reached the goal" if episode.reached_goal else "did not reach the goal"
+    print(f"generalist: {verdict} in {episode.steps} steps (budget {budget}), "
+          f"{episode.collisions} collisions, cost {result.cost:.4f} voxels "
+          f"({result.cost_m:.3f} m), cost ÷ A* optimal {ratio:.4f} (A* {optimum.cost:.4f} "
+          f"voxels), {1e3 * episode.decision_seconds / max(episode.steps, 1):.3f} ms a decision")
+    print(f"wrote {output}" + ("" if png is None else f" and {png}"))
+    return 0 if episode.reached_goal else 1
+
+
+def _write(output: Path, png: Path | None, world: Any, grid: Any, result: Any, optimum: Any,
+           episode: Any, ratio: float, agent: str) -> None:
+    """The path document and (unless ``png`` is None) its picture."""
+    from quadnav.planners.documents import write_path_document
+
     if png is not None:
         from quadnav.plots import plot_world, save_figure
 
@@ -77,17 +106,10 @@ def _navigate(args: argparse.Namespace) -> int:
                 label="A* optimal (full map)")
         ax.legend(loc="upper left", fontsize=8)
         save_figure(fig, png)
-    write_path_document(output, world, grid, result, agent=str(args.agent),
+    write_path_document(output, world, grid, result, agent=agent,
                         reached_goal=episode.reached_goal, collisions=episode.collisions,
                         steps=episode.steps, optimal_cost_voxels=optimum.cost,
                         cost_ratio=ratio)
-    verdict = "reached the goal" if episode.reached_goal else "did not reach the goal"
-    print(f"generalist: {verdict} in {episode.steps} steps (budget {budget}), "
-          f"{episode.collisions} collisions, cost {result.cost:.4f} voxels "
-          f"({result.cost_m:.3f} m), cost ÷ A* optimal {ratio:.4f} (A* {optimum.cost:.4f} "
-          f"voxels), {1e3 * episode.decision_seconds / max(episode.steps, 1):.3f} ms a decision")
-    print(f"wrote {output}" + ("" if png is None else f" and {png}"))
-    return 0 if episode.reached_goal else 1
 
 
 class _Task:

@@ -14,6 +14,7 @@ from quadnav.cli.options import (
 )
 from quadnav.cli.world import load_world
 from quadnav.experiments.reproduce import reproduce
+from quadnav.io import check_output_dir
 
 __all__ = ["DEFAULT_SEEDS", "register"]
 
@@ -69,6 +70,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from quadnav.agents import LearnerSettings
     from quadnav.experiments.reproduce import summary_markdown
 
+    check_output_dir(args.output_dir)
     world = load_world(args.world)
     presets = {a: getattr(args, f"{a}_preset") or args.preset
                for a in ("standard", "persistent")}

@@ -18,6 +18,7 @@ from quadnav.cli.options import (
 )
 from quadnav.cli.world import load_world
 from quadnav.experiments.runs import RunResult, TrainingDivergedError, execute_run, prepare_run
+from quadnav.io import check_output_dir
 
 __all__ = ["register", "summary_lines"]
 
@@ -82,6 +83,7 @@ def summary_lines(result: RunResult) -> list[str]:
 def _train(args: argparse.Namespace) -> int:
     from quadnav.agents import LearnerSettings
 
+    check_output_dir(args.output_dir)
     world = apply_endpoints(load_world(args.world), args)
     settings = dataclass_from_args(LearnerSettings.preset(args.preset), args)
     if args.approach is not None:

@@ -91,6 +91,28 @@ def test_reproduce_smoke(tmp_path, capsys) -> None:
         _valid_png(out / png)
     assert {p.name for p in out.iterdir() if p.is_dir()} == {
         "standard-original-code-paper-seed0", "persistent-paper-seed0"}
+    # a rerun into the same folder: refused, kept with --resume, replaced with --overwrite
+    again = ["reproduce", "--seeds", "1", "--episodes", "2", "--output-dir", str(out),
+             "--standard-preset", "original-code", *QUICK]
+    assert main(again) == 2
+    assert "--resume keeps" in capsys.readouterr().err
+    assert main([*again, "--resume"]) == 0
+    assert capsys.readouterr().out == printed
+    assert main([*again, "--overwrite"]) == 0
+    with pytest.raises(SystemExit) as exit_info:
+        main([*again, "--resume", "--overwrite"])
+    assert exit_info.value.code == 2
+
+
+def test_train_rerun_needs_resume_or_overwrite(tmp_path, capsys) -> None:
+    argv = ["train", "--approach", "persistent", "--episodes", "2", "--output-dir",
+            str(tmp_path), *QUICK]
+    assert main(argv) == 0
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds a complete run; --overwrite replaces it" in err
+    assert main([*argv, "--resume"]) == 0 and main([*argv, "--overwrite"]) == 0
 
 
 @pytest.mark.parametrize(("argv", "message"), [

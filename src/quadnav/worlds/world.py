@@ -298,9 +298,14 @@ def _finite_floats(values: Any, length: int, what: str) -> tuple[float, ...]:
     for v in values:
         if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
             raise WorldFormatError(f"{what} must hold numbers, got {v!r}")
-        if not math.isfinite(v):
+        try:
+            number = float(v)
+        except OverflowError:  # an integer like 10**400 has no float
+            raise WorldFormatError(f"{what} must be finite, got an integer of "
+                                   f"{len(str(abs(int(v))))} digits") from None
+        if not math.isfinite(number):
             raise WorldFormatError(f"{what} must be finite, got {list(values)}")
-        out.append(float(v))
+        out.append(number)
     return tuple(out)
 
 
@@ -316,6 +321,8 @@ def _as_point(values: Any, what: str = "point") -> Point:
 
 def _as_color(values: Any, what: str) -> tuple[float, float, float]:
     c = _finite_floats(values, 3, what)
+    if not all(0.0 <= v <= 1.0 for v in c):
+        raise WorldFormatError(f"{what} must be 3 numbers in [0, 1] (RGB), got {list(c)}")
     return (c[0], c[1], c[2])
 
 

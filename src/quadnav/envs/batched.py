@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium
 import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -89,6 +90,7 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._prev_done = np.zeros(num_envs, dtype=bool)
         self._all = np.ones(num_envs, dtype=bool)
+        self._was_reset = False  # step() before reset() raises, as in QuadnavEnv
 
     def _set_task(self, start: Any, goal: Any) -> None:
         task = NavigationTask.from_world(self._world, self.settings, start=start, goal=goal)
@@ -127,12 +129,15 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
                     f"{self._shape}, which the paper observation's bounds need")
         self.batch.restart()
         self._prev_done[:] = False
+        self._was_reset = True
         none = np.zeros(self.num_envs, dtype=bool)
         return self._observe(), self._info(none, none)
 
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._was_reset:
+            raise gymnasium.error.ResetNeeded("call reset() before step()")
         a = np.asarray(actions)
         if a.shape != (self.num_envs,) or a.dtype.kind not in "iu":
             raise EnvArgumentError(

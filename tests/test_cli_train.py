@@ -97,7 +97,11 @@ def test_reproduce_smoke(tmp_path, capsys) -> None:
     assert main(again) == 2
     assert "--resume keeps" in capsys.readouterr().err
     assert main([*again, "--resume"]) == 0
-    assert capsys.readouterr().out == printed
+
+    def without_wall_time(table: str) -> list[str]:  # the last column is wall time
+        return [line.rsplit("|", 2)[0] for line in table.splitlines() if line.startswith("|")]
+
+    assert without_wall_time(capsys.readouterr().out) == without_wall_time(printed)
     assert main([*again, "--overwrite"]) == 0
     with pytest.raises(SystemExit) as exit_info:
         main([*again, "--resume", "--overwrite"])

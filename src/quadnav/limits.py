@@ -110,7 +110,7 @@ class Limits:
 def _voxels_per_axis(lower: Iterable[float], upper: Iterable[float],
                      resolution: float) -> list[float]:
     # The tolerance is VoxelGrid.from_world's: 5.0 / 0.25 stays 20 voxels.
-    return [max(1.0, math.ceil((float(u) - float(lo)) / resolution - 1e-9))
+    return [max(1.0, float(math.ceil((float(u) - float(lo)) / resolution - 1e-9)))
             if math.isfinite((float(u) - float(lo)) / resolution) else math.inf
             for lo, u in zip(lower, upper, strict=True)]
 
@@ -155,8 +155,8 @@ def check_grid(lower: Iterable[float], upper: Iterable[float], resolution: float
     n = _voxels_per_axis(lower, upper, resolution)
     voxels = n[0] * n[1] * n[2]
     if not voxels <= limits.max_voxels:
-        shape = " x ".join(f"{int(v)}" if math.isfinite(v) else "inf" for v in n)
-        count = f"{voxels:,.0f}" if voxels < 1e15 else f"{voxels:.3g}"
+        shape = " x ".join(f"{int(v)}" if v < 1e15 else f"{v:.3g}" for v in n)
+        count = f"{voxels:,.0f}" if voxels < 1e15 else "more than 10^15"
         raise SizeLimitError(
             f"the grid would have {count} voxels ({shape} at {resolution:g} m), more than "
             f"--max-voxels {limits.max_voxels:,}; use a coarser --resolution or raise "

@@ -88,7 +88,14 @@ _PAPER_ONLY = ("blocks", "block_width", "block_height", "robot_radius", "margin"
 
 def _new(args: argparse.Namespace) -> int:
     check_output_file(args.output)
+    given = [f"--{k.replace('_', '-')}" for k in _PAPER_ONLY if getattr(args, k) is not None]
+    if given and args.kind != "random":
+        raise QuadnavError(f"{', '.join(given)} apply to --kind random only, "
+                           f"not to --kind {args.kind}")
     if args.kind == "fixed":
+        if args.size != "paper":
+            raise QuadnavError(f"--size {args.size!r} applies to the generated kinds, not to "
+                               "--kind fixed (the paper's 5x4x2 m map)")
         world = paper_world()
     elif args.kind == "random" and any(getattr(args, k) is not None for k in _PAPER_ONLY):
         size = resolve_size(args.size)
@@ -102,10 +109,6 @@ def _new(args: argparse.Namespace) -> int:
             seed=args.seed, max_tries=args.max_tries, name=f"random-{size.name}-{args.seed}",
         )
     else:
-        given = [f"--{k.replace('_', '-')}" for k in _PAPER_ONLY if getattr(args, k) is not None]
-        if given:
-            raise QuadnavError(f"{', '.join(given)} apply to --kind random only, "
-                               f"not to --kind {args.kind}")
         world = generate_world(args.kind, args.size, args.seed, max_tries=args.max_tries)
     world.to_file(args.output)
     start, goal = world.endpoints()

@@ -51,6 +51,7 @@ __all__ = [
     "OBS_SIZE",
     "OCCUPIED",
     "UNKNOWN",
+    "VISIT_OF_MOVE",
     "WINDOW",
     "BatchState",
     "PoolArrays",
@@ -65,6 +66,10 @@ OBS_SIZE = 2 * _CELLS + 14 + 3 + 3 + 1 + 1
 MOVES: np.ndarray = np.ascontiguousarray(ACTIONS[action_set(include_null=False)])
 """The 26 moves of the generalist's env (the paper's actions without the null move)."""
 NUM_ACTIONS = len(MOVES)
+VISIT_OF_MOVE: np.ndarray = (_CELLS + ((MOVES[:, 0] + WINDOW[0] // 2) * WINDOW[1]
+                             + MOVES[:, 1] + WINDOW[1] // 2) * WINDOW[2]
+                             + MOVES[:, 2] + WINDOW[2] // 2).astype(np.int64)
+"""Observation index of the visit count (``min(visits, 7) / 7``) of each move's target."""
 _COSTS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
 _RAYS = np.ascontiguousarray(RAY_DIRECTIONS)
 _GOAL_REWARD, _COLLISION_REWARD = PAPER_GOAL_REWARD, PAPER_COLLISION_REWARD

@@ -18,11 +18,13 @@ from typing import Any
 import numpy as np
 
 from quadnav.agents.generalist.network import GeneralistNet
+from quadnav.envs.belief import VISIT_OF_MOVE
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.sensing import PAPER_RAY_RANGE
 
-__all__ = ["EvaluationResult", "GeneralistAgent", "GeneralistEpisode", "evaluate_policy"]
+__all__ = ["EvaluationResult", "GeneralistAgent", "GeneralistEpisode", "choose",
+           "evaluate_policy"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,20 @@ class EvaluationResult:
         return float(np.mean(self.reached & (self.collisions == 0)))
 
 
+def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float
+           ) -> np.ndarray:
+    """The decision rule: ``argmax_a q(a) − λ·visits(a)`` over the allowed moves.
+
+    ``visits(a)`` is the robot's own count of visits to the move's target (capped at
+    7, from the observation); ``λ = revisit_penalty`` breaks the loops a reactive
+    policy falls into where the way on lies outside its window. ``q`` is modified.
+    """
+    if revisit_penalty:
+        q -= (7.0 * revisit_penalty) * np.asarray(obs)[:, VISIT_OF_MOVE]
+    q[np.asarray(mask) == 0] = -np.inf
+    return np.argmax(q, axis=1).astype(np.int64)
+
+
 class GeneralistAgent:
     """Greedy, masked decisions of a :class:`GeneralistNet` (moves known to be blocked
     are never chosen)."""
@@ -90,10 +106,10 @@ class GeneralistAgent:
         return out
 
     def act(self, obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        """Greedy moves for ``(n, 512)`` observations and ``(n, 26)`` masks (int64 ``(n,)``)."""
-        q = self.q_values(obs)
-        q[np.asarray(mask) == 0] = -np.inf
-        return np.argmax(q, axis=1).astype(np.int64)
+        """Greedy moves for ``(n, 512)`` observations and ``(n, 26)`` masks (int64 ``(n,)``):
+        the best allowed move by :func:`choose` with the run's revisit penalty."""
+        return choose(self.q_values(obs), obs, mask,
+                      float(self.settings.get("revisit_penalty", 0.0)))
 
     def warm_up(self) -> None:
         """Load (or compile) the numba kernels once, so that no decision time counts it."""

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from quadnav.agents.generalist.agent import choose
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.envs import belief
 from quadnav.envs.belief import NUM_ACTIONS, OBS_SIZE
@@ -90,6 +91,8 @@ class GeneralistSettings:
     """Lowest target of a free move (advantages below are clipped)."""
     max_steps: int = 500
     """Episode budget in training."""
+    revisit_penalty: float = 1.0
+    """λ of the decision rule ``argmax q(a) − λ·visits(a)``, in training and after it."""
     threads: int = 1
     """torch threads (weights are identical for the same seed and thread count); one is
     2.5x faster than two on a busy 2-core machine (no OpenMP barriers to wait at)."""
@@ -280,9 +283,8 @@ def _collect(envs: MultiWorldVectorEnv, net: GeneralistNet, settings: Generalist
         belief.teacher_q(envs.pool.arrays, envs.state, settings.blocked_q, settings.floor_q, q)
         all_obs[t], all_mask[t] = obs, mask != 0
         with torch.no_grad():
-            student = net(torch.from_numpy(obs))
-            student = student.masked_fill(torch.from_numpy(mask == 0), -torch.inf)
-            actions = student.argmax(dim=1).numpy().astype(np.int64)
+            student = net(torch.from_numpy(obs)).numpy()
+        actions = choose(student, obs, mask, settings.revisit_penalty)
         teacher = np.argmax(q, axis=1)
         u = rng.random(n)
         actions = np.where(u < beta, teacher, actions)

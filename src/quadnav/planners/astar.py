@@ -122,8 +122,8 @@ def _search(
 
     g[s] = 0.0
     sx, sy, sz = s // (py * pz), (s // pz) % py, s % pz
-    # A*'s open list: numba's heapq on (key, voxel) tuples, ~3x faster than a
-    # hand-written heap of two arrays (benchmarks/bench_planners.py measures both).
+    # A*'s open list: numba's heapq on (key, voxel) tuples, faster than a hand-written
+    # heap of two arrays (benchmarks/bench_planners.py measures both).
     open_list = [(heuristic_weight * _heuristic(sx - gx, sy - gy, sz - gz, heuristic_kind), s)]
     # Dijkstra's open list: one FIFO queue per step length (1, √2, √3). Voxels leave
     # in order of g, so each queue receives its keys g + step in order and stays

@@ -47,7 +47,7 @@ def check_output_file(path: str | os.PathLike[str], option: str = "-o/--output",
     >>> check_output_file("a.xyz", suffixes=(".png",))
     Traceback (most recent call last):
     ...
-    quadnav.io.OutputError: -o/--output 'a.xyz': expected a .png file
+    quadnav.io.OutputError: -o/--output 'a.xyz': expected a file ending in .png
     """
     text = os.fspath(path)
     if not text.strip():
@@ -56,7 +56,8 @@ def check_output_file(path: str | os.PathLike[str], option: str = "-o/--output",
     if target.is_dir():
         raise OutputError(f"{option} {text!r} is a folder; expected a file name")
     if suffixes is not None and target.suffix.lower() not in suffixes:
-        raise OutputError(f"{option} {text!r}: expected a {' or '.join(suffixes)} file")
+        raise OutputError(f"{option} {text!r}: expected a file ending in "
+                          f"{', '.join(suffixes)}")
     for parent in target.parents:
         if parent.exists():
             if not parent.is_dir():

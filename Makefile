@@ -31,9 +31,9 @@ demo: install
 	$(BIN)/quadnav reproduce --seeds 2 --jobs 2 --standard-preset original-code \
 		--output-dir $(DEMO_DIR) --overwrite
 	$(BIN)/quadnav fly fixed --run $(DEMO_DIR)/standard-original-code-paper-seed0 --video \
-		-o $(DEMO_DIR)/flight-standard
+		--output-dir $(DEMO_DIR)/flight-standard
 	$(BIN)/quadnav fly fixed --run $(DEMO_DIR)/persistent-paper-seed0 --video \
-		-o $(DEMO_DIR)/flight-persistent
+		--output-dir $(DEMO_DIR)/flight-persistent
 	@echo
 	@echo "demo figures: $(DEMO_DIR)/overview.png (loss, success, best paths), $(DEMO_DIR)/summary.md,"
 	@echo "              $(DEMO_DIR)/flight-*/flight.mp4, flight_3d.png, tracking.png"

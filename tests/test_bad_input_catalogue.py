@@ -123,6 +123,8 @@ CASES: list[Case] = [
     C(*TRAIN, "--output-dir", "afile", message=r"'afile' is not a folder"),
     C(*TRAIN, "--resume", "--overwrite", message=r"not allowed with argument"),
     C(*TRAIN, "--preset", "nope", message=r"invalid choice: 'nope'"),
+    C("train", "--learning-rate", "1e308", "--episodes", "5", "--no-progress",
+      message=r"the fit diverged in episode \d+ \(loss nan\); nothing was written", code=1),
     # ---------------------------------------------------------------- reproduce
     C("reproduce", "--ray-range", "300", message=r"ray_range must be an integer in 1..255"),
     C("reproduce", "--resolution", "0.002", message=r"--max-voxels"),
@@ -191,10 +193,11 @@ def inputs(tmp_path_factory) -> Path:
 
 
 def _prepare(folder: Path) -> set[str]:
-    """The folder a case runs in: an empty folder ``DIR`` and a plain file ``afile``."""
+    """The folder a case runs in: an empty folder ``DIR`` and a plain file ``afile``;
+    returns its files (empty folders do not count as output)."""
     (folder / "DIR").mkdir()
     (folder / "afile").write_text("not a folder")
-    return {str(p.relative_to(folder)) for p in folder.rglob("*")}
+    return {"afile"}
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
@@ -210,13 +213,14 @@ def test_cli_bad_input(case, inputs, tmp_path, monkeypatch, capsys):
     lines = captured.err.strip().splitlines()
     assert code == case.code, captured.err
     assert "Traceback" not in captured.err + captured.out
-    errors = [line for line in lines if ": error: " in line]
-    assert len(errors) == 1, captured.err
-    assert errors[0].startswith("quadnav")
-    assert re.search(case.message, errors[0]), errors[0]
     # argparse prints its usage above the error; nothing else may be there
-    assert all(": error: " in line or line.startswith(("usage:", " ")) for line in lines), lines
-    after = {str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")}
+    messages = [line for line in lines if not line.startswith(("usage:", " "))]
+    assert len(messages) == 1, captured.err
+    assert messages[0].startswith("quadnav")
+    assert (": error: " in messages[0]) == (case.code == 2), messages[0]
+    assert re.search(case.message, messages[0]), messages[0]
+    after = {str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")
+             if p.is_file() or any(p.iterdir())}
     assert after == before, f"left behind: {sorted(after - before)}"
 
 

@@ -174,3 +174,25 @@ def test_quiet_does_not_swallow_errors(tmp_path, monkeypatch, capsys):
         assert main(["plan", "missing.json", "--quiet"]) == 2
     assert "world file not found: 'missing.json'" in capsys.readouterr().err
     assert not list(Path(tmp_path).iterdir())
+
+
+# ------------------------------------------------------------------ bounded work
+@pytest.mark.parametrize(("family", "resolution"), [("random", 0.25), ("walls", 0.1),
+                                                    ("clutter", 0.3), ("forest", 0.25)])
+def test_inflated_margin_is_the_voxels_whose_centre_is_in_no_block(family, resolution):
+    # world show --inflated draws the margin with one window per block (it compared
+    # every voxel with every block: minutes on large worlds); same voxels as before.
+    import numpy as np
+
+    from quadnav.grid import VoxelGrid
+    from quadnav.plots import _centres_in_blocks
+    from quadnav.worldgen import generate_world
+
+    world = generate_world(family, "medium", 1)
+    grid = VoxelGrid.from_world(world, resolution, 0.2)
+    centres = grid.index_to_point(np.argwhere(grid.occupied))
+    brute = np.zeros(len(centres), dtype=bool)
+    for block in world.blocks:
+        brute |= np.all((centres >= block.lower) & (centres <= block.upper), axis=1)
+    assert brute.any() and not brute.all()
+    assert np.array_equal(_centres_in_blocks(world, grid)[grid.occupied], brute)

@@ -48,6 +48,33 @@ def _box_faces(extents: Sequence[float]) -> list[list[tuple[float, float, float]
     return [[c[i] for i in f] for f in faces]
 
 
+MAX_DRAWN_POINTS = 500_000
+"""Inflated voxels drawn at most (evenly thinned beyond): about 2 s of matplotlib."""
+
+
+def _centres_in_blocks(world: World, grid: VoxelGrid) -> np.ndarray:
+    """``grid.shape`` bools: voxels whose centre lies in a block (faces included).
+
+    One window per block, a voxel of slack each side, then the exact comparison
+    on the window's centres: O(blocks + voxels), not O(blocks x voxels).
+    """
+    inside = np.zeros(grid.shape, dtype=bool)
+    shape = np.asarray(grid.shape)
+    for block in world.blocks:
+        first = np.maximum(np.floor((block.lower - grid.origin) / grid.resolution).astype(int)
+                           - 1, 0)
+        last = np.minimum(np.ceil((block.upper - grid.origin) / grid.resolution).astype(int)
+                          + 1, shape)
+        if np.any(last <= first):
+            continue
+        axes = [grid.origin[k] + (np.arange(first[k], last[k]) + 0.5) * grid.resolution
+                for k in range(3)]
+        hit = [(a >= block.lower[k]) & (a <= block.upper[k]) for k, a in enumerate(axes)]
+        inside[first[0]:last[0], first[1]:last[1], first[2]:last[2]] |= (
+            hit[0][:, None, None] & hit[1][None, :, None] & hit[2][None, None, :])
+    return inside
+
+
 def draw_world(
     ax: Axes3D,
     world: World,
@@ -71,11 +98,9 @@ def draw_world(
         ax.add_collection3d(Poly3DCollection(
             faces, facecolors=colors, edgecolors=[(0.2, 0.2, 0.2, 0.6)], linewidths=0.5))
     if show_inflated and grid is not None:
-        centres = grid.index_to_point(np.argwhere(grid.occupied))
-        inside = np.zeros(len(centres), dtype=bool)
-        for block in world.blocks:
-            inside |= np.all((centres >= block.lower) & (centres <= block.upper), axis=1)
-        margin = centres[~inside]
+        margin = grid.index_to_point(np.argwhere(grid.occupied & ~_centres_in_blocks(world, grid)))
+        if len(margin) > MAX_DRAWN_POINTS:  # an even thinning keeps the picture and the time
+            margin = margin[:: -(-len(margin) // MAX_DRAWN_POINTS)]
         ax.scatter(*margin.T, s=4, c="0.55", alpha=0.35, depthshade=False,
                    label=f"inflated voxels (margin {grid.margin} m)")
     if world.start is not None:  # RotorPy's worlds have no start or goal

@@ -70,6 +70,8 @@ CASES: list[Case] = [
     C("world", "new", "--kind", "random", "--blocks", "100000", "-o", "w.json",
       message=r"100000 blocks cannot be placed"),
     C("world", "new", "--max-tries", "0", "-o", "w.json", message=r"expected an integer >= 1"),
+    C("world", "new", "-o", "/proc/quadnav-test.json",  # unwritable: the target is named
+      message=r"No such file or directory: '/proc/quadnav-test.json'$"),
     C("world", "new", "--kind", "random", "--block-width", "nan", "-o", "w.json",
       message=r"expected a finite number"),
     # --------------------------------------------------------------- world show
@@ -98,6 +100,8 @@ CASES: list[Case] = [
     C(*PLAN, "-o", "", message=r"'': expected a file name"),
     C(*PLAN, "-o", "a.png", message=r"expected the path JSON's name"),
     C(*PLAN, "-o", "DIR", message=r"'DIR' is a folder"),
+    C(*PLAN, "-o", "/proc/quadnav-test.json", message=r"No such file or directory: "
+      r"'/proc/quadnav-test.json'$"),
     C(*PLAN, "--start", "100", "100", "100", message=r"start \[100.0, 100.0, 100.0\] lies outside"),
     C(*PLAN, "--start", "1", "nan", "1", message=r"expected a finite number"),
     C(*PLAN, "--margin", "-1", message=r"margin must be a non-negative number"),
@@ -133,6 +137,7 @@ CASES: list[Case] = [
     C("reproduce", "--jobs", "0", message=r"expected an integer >= 1"),
     C("reproduce", "--engine", "nope", message=r"invalid choice: 'nope'"),
     C("reproduce", "--output-dir", "", message=r"--output-dir '': expected a folder name"),
+    C("reproduce", "--resolution", "0.025", "--jobs", "2", message=r"for 2 runs at once"),
     # ---------------------------------------------------------------------- fly
     C(*FLY, "--max-acceleration-m-s2", "1e-9", message=r"simulation steps.*--max-sim-steps"),
     C(*FLY, "--sim-rate-hz", "1e6", message=r"at 1e\+06 Hz.*--max-sim-steps 1,000,000"),

@@ -118,6 +118,14 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
             tmp.unlink()
 
 
+def _hidden_folder(parent: Path, prefix: str, target: Path) -> Path:
+    """A new hidden folder in ``parent``; an error names ``target``, not the folder."""
+    try:
+        return Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
+    except OSError as exc:
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
+
+
 @contextmanager
 def staged_files(
     *targets: str | os.PathLike[str] | None,
@@ -150,7 +158,7 @@ def staged_files(
             parent = path.parent
             if parent not in stages:
                 parent.mkdir(parents=True, exist_ok=True)
-                stages[parent] = Path(tempfile.mkdtemp(prefix=".quadnav-", dir=parent))
+                stages[parent] = _hidden_folder(parent, ".quadnav-", path)
             staged.append(stages[parent] / path.name)
         try:
             yield tuple(staged)
@@ -179,7 +187,7 @@ def staged_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
     otherwise leave ``target`` as it was. ``OSError`` names ``target``'s files."""
     out = check_output_dir(target, "output folder")
     out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    stage = _hidden_folder(out.parent, f".{out.name}.", out)
     try:
         try:
             yield stage

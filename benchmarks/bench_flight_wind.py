@@ -18,17 +18,20 @@ collide). The figure
 rate and the mean tracking error against the wind speed, one line per vehicle.
 
 Run: ``python benchmarks/bench_flight_wind.py [--families random,walls,forest]
-[--worlds 4] [--speeds 0,1,2,3,4] [--vehicles crazyflie,hummingbird] [--seed 0]
-[--jobs 1] [--gusts SIGMA] [--figure PATH]``.
+[--worlds 3] [--speeds 0,0.5,1,1.5,2,3,4] [--vehicles crazyflie,hummingbird] [--seed 0]
+[--jobs 1] [--gusts SIGMA] [--figure PATH] [--csv PATH]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import math
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from contextlib import nullcontext
+from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -55,16 +58,17 @@ class Flight:
     max_tracking_error_m: float
     goal_error_m: float
     wall_s: float
+    cpu_s: float
 
 
 def _fly(task: tuple[World, np.ndarray, str, str, float, str]) -> Flight:
     world, path, vehicle, series, speed, wind = task
     grid = VoxelGrid.from_world(world)
-    began = time.perf_counter()
+    began, cpu = time.perf_counter(), time.process_time()
     result = fly_path(world, grid, path, FlightSettings(vehicle=vehicle, wind=wind))
     return Flight(world.name, vehicle, series, speed, result.success, result.collided,
                   result.at_goal, result.mean_tracking_error_m, result.max_tracking_error_m,
-                  result.goal_error_m, time.perf_counter() - began)
+                  result.goal_error_m, time.perf_counter() - began, time.process_time() - cpu)
 
 
 def _tasks(families: list[str], n: int, seed: int, speeds: list[float], vehicles: list[str],
@@ -122,9 +126,11 @@ def _figure(rows: list, path: Path, title: str) -> None:
         style = {"color": colors.get(vehicle), "marker": "o",
                  "ls": "-" if series == "constant" else "--"}
         label = vehicle if series == "constant" else f"{vehicle}, {series}"
-        rate_ax.plot(speeds, [r[4] for r in mine], label=label, **style)
+        rate_ax.plot(speeds, [r[4] for r in mine], label=f"{label}: clean", **style)
+        rate_ax.plot(speeds, [100 - r[5] for r in mine], label=f"{label}: no collision",
+                     **{**style, "ls": ":", "marker": "s", "ms": 4})
         error_ax.plot(speeds, [100 * r[7] for r in mine], label=label, **style)
-    rate_ax.set_ylabel("clean flights (%)")
+    rate_ax.set_ylabel("flights (%)")
     rate_ax.set_ylim(-3, 103)
     error_ax.set_ylabel("mean tracking error (cm)")
     error_ax.set_ylim(bottom=0)
@@ -132,7 +138,8 @@ def _figure(rows: list, path: Path, title: str) -> None:
         ax.set_xlabel("constant wind speed (m/s), random horizontal direction per world")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=9)
-    rate_ax.set_title("clean flight: no collision, stopped within 0.05 m of the goal", fontsize=10)
+    rate_ax.set_title("solid: clean (no collision, stopped within 0.05 m of the goal)\n"
+                      "dotted: no collision", fontsize=10)
     error_ax.set_title("distance flown ↔ desired position, mean over the flight", fontsize=10)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
@@ -144,14 +151,15 @@ def _figure(rows: list, path: Path, title: str) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--families", default="random,walls,forest")
-    parser.add_argument("--worlds", type=int, default=4, help="worlds per family")
-    parser.add_argument("--speeds", default="0,1,2,3,4", help="wind speeds, m/s")
+    parser.add_argument("--worlds", type=int, default=3, help="worlds per family")
+    parser.add_argument("--speeds", default="0,0.5,1,1.5,2,3,4", help="wind speeds, m/s")
     parser.add_argument("--vehicles", default="crazyflie,hummingbird")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--gusts", type=float, default=None, metavar="SIGMA",
                         help="also fly RotorPy's Dryden gusts of parameter SIGMA m/s")
     parser.add_argument("--figure", type=Path, default=Path("docs/figures/flight_wind.png"))
+    parser.add_argument("--csv", type=Path, default=None, help="also write every flight here")
     args = parser.parse_args()
     families = args.families.split(",")
     speeds = [float(s) for s in args.speeds.split(",")]
@@ -162,12 +170,19 @@ def main() -> None:
     print(f"{len(tasks)} flights: {len(families)} families ({', '.join(families)}) x "
           f"{args.worlds} paper-size worlds x {len(vehicles)} vehicles x {len(speeds)} wind "
           f"speeds" + ("" if args.gusts is None else " x 2 series") + f", seed {args.seed}")
-    if args.jobs > 1:
-        with ProcessPoolExecutor(args.jobs) as pool:
-            flights = list(pool.map(_fly, tasks, chunksize=1))
-    else:
-        flights = [_fly(t) for t in tasks]
+    flights: list[Flight] = []
+    with ProcessPoolExecutor(args.jobs) if args.jobs > 1 else nullcontext() as pool:
+        for flight in (pool.map(_fly, tasks, chunksize=1) if pool else map(_fly, tasks)):
+            flights.append(flight)
+            if len(flights) % 10 == 0:
+                print(f"  {len(flights)}/{len(tasks)} flights, "
+                      f"{time.perf_counter() - began:.0f} s", file=sys.stderr, flush=True)
     wall = time.perf_counter() - began
+    if args.csv is not None:
+        with args.csv.open("w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow([field.name for field in fields(Flight)])
+            writer.writerows(astuple(flight) for flight in flights)
 
     rows = _table(flights)
     print()
@@ -178,8 +193,9 @@ def main() -> None:
     for vehicle, series, speed, count, clean, collided, missed, mean_err, max_err, goal in rows:
         print(f"| {vehicle} | {series} | {speed:g} | {count} | {clean:.0f} % | {collided:.0f} % "
               f"| {missed:.0f} % | {mean_err:.3f} | {max_err:.3f} | {goal:.3f} |")
-    print(f"\n{len(flights)} flights in {wall:.0f} s wall ({args.jobs} job(s)), "
-          f"{np.mean([f.wall_s for f in flights]):.1f} s per flight")
+    print(f"\n{len(flights)} flights in {wall:.0f} s wall ({args.jobs} job(s)); per flight "
+          f"{np.mean([f.wall_s for f in flights]):.1f} s wall, "
+          f"{np.mean([f.cpu_s for f in flights]):.1f} s CPU")
     _figure(rows, args.figure, f"A* paths of {len(families) * args.worlds} paper-size worlds "
                                f"({', '.join(families)}) flown in RotorPy in a constant wind")
     print(f"wrote {args.figure}")

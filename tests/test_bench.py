@@ -437,3 +437,12 @@ def test_a_registered_full_map_planner_is_a_method(tmp_path):
         METHODS.pop("astar-euclidean", None)
     assert [(r.method, r.success, r.cost_ratio) for r in rows] == [
         ("astar-euclidean", 1, 1.0), ("astar-euclidean", 1, 1.0)]
+
+
+def test_report_orders_methods_as_asked(tmp_path):
+    rows = run_bench(bench_worlds(pillars()), [make_method("dstar-lite"), make_method("astar")],
+                     tmp_path).rows
+    write_report(tmp_path, rows, methods=["astar"])
+    table = (tmp_path / "summary.md").read_text().splitlines()
+    assert table[2].startswith("| pillars | astar |")
+    assert table[3].startswith("| pillars | dstar-lite |")

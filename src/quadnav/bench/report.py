@@ -34,11 +34,20 @@ def _gallery_worlds(rows: Sequence[BenchRow]) -> list[str]:
     return (first + rest)[:GALLERY_WORLDS]
 
 
-def write_report(output_dir: str | Path, rows: Sequence[BenchRow]) -> list[Path]:
-    """Write the summary tables and figures of ``rows`` into ``output_dir``."""
+def write_report(output_dir: str | Path, rows: Sequence[BenchRow],
+                 methods: Sequence[str] = ()) -> list[Path]:
+    """Write the summary tables and figures of ``rows`` into ``output_dir``.
+
+    Methods appear in the order of ``methods`` (those it names), then in the
+    order of the rows; families in the order of the rows.
+    """
     from quadnav.plots import save_figure
 
     out = Path(output_dir)
+    first = list(dict.fromkeys([*(m for m in methods if any(r.method == m for r in rows)),
+                                *(r.method for r in rows)]))
+    families = list(dict.fromkeys(r.family for r in rows))
+    rows = sorted(rows, key=lambda r: (families.index(r.family), first.index(r.method)))
     summaries = summarize(rows)
     atomic_write_text(out / "summary.md", summary_markdown(summaries) + "\n"
                       + matrix_markdown(summaries))

@@ -84,7 +84,7 @@ def _bench(args: argparse.Namespace) -> int:
     result = run_bench(worlds, methods, args.output_dir, seeds=args.seeds, jobs=args.jobs,
                        engine=args.engine, resolution=args.resolution, margin=args.margin,
                        max_steps=args.max_steps, fly=args.fly, progress=progress)
-    files = write_report(result.output_dir, result.rows)
+    files = write_report(result.output_dir, result.rows, [m.name for m in methods])
     print((result.output_dir / "summary.md").read_text(), end="")
     print(f"{result.computed} rows computed, {result.kept} kept from an earlier run; wrote "
           f"{result.output_dir}/results.csv and " + ", ".join(f.name for f in files))

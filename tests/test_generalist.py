@@ -26,6 +26,7 @@ from quadnav.agents.generalist import (
 )
 from quadnav.agents.generalist.training import build_pool
 from quadnav.cli import main
+from quadnav.envs.belief import OBS_SIZE
 from quadnav.envs.pool import WorldPool, generate_worlds
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
@@ -105,7 +106,7 @@ def test_run_episode_reports_the_path_and_its_counts() -> None:
 def test_masked_decisions_never_pick_a_known_blocked_move() -> None:
     torch.manual_seed(0)
     agent = GeneralistAgent(GeneralistNet(16))
-    obs = np.random.default_rng(0).uniform(-1, 1, (50, 512)).astype(np.float32)
+    obs = np.random.default_rng(0).uniform(-1, 1, (50, OBS_SIZE)).astype(np.float32)
     mask = np.random.default_rng(1).random((50, 26)) < 0.3
     mask[:, 0] = True
     actions = agent.act(obs, mask.astype(np.int8))

@@ -9,9 +9,11 @@ occupancy is read only by the sensor itself (marching the 14 rays, as
 
 Each robot owns one row of a ``uint8`` buffer, one byte per voxel of its world:
 bits 0–1 hold the belief (:data:`UNKNOWN`, :data:`FREE`, :data:`OCCUPIED`),
-bits 2–7 the visit count (saturating at 63).
+bits 2–7 the visit count (saturating at 63). A second row counts, per block of
+3 × 3 × 3 voxels, how many are known free, known occupied and visited (kept up to
+date as voxels become known, so the coarse window costs 147 reads).
 
-Observation layout (:data:`OBS_SIZE` = 512 float32):
+Observation layout (:data:`OBS_SIZE` = 953 float32):
 
 ========  =====  =====================================================
 offset    size   content
@@ -25,6 +27,10 @@ offset    size   content
 507       3      ``clip((goal − position) / 10, −1, 1)``
 510       1      ``d / (d + 10)``, ``d`` the distance to the goal in voxels
 511       1      visits of the current voxel, ``min(visits, 16) / 16``
+512       441    the coarse window: the 7 × 7 × 3 blocks around the robot's
+                 block (the world cut into blocks of 3 × 3 × 3 voxels), per
+                 block the share of its voxels known free, known occupied (or
+                 outside the grid) and visited: three 147-number channels
 ========  =====  =====================================================
 
 The move rule (next voxel, collision, goal, reward) is the shared one,
@@ -45,6 +51,9 @@ from quadnav.navigation.rules import fill_rows
 from quadnav.sensing import RAY_DIRECTIONS
 
 __all__ = [
+    "BLOCK",
+    "COARSE",
+    "FINE_SIZE",
     "FREE",
     "MOVES",
     "NUM_ACTIONS",
@@ -62,7 +71,13 @@ UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 WINDOW = (7, 7, 5)
 """The egocentric window of the belief map, voxels per axis (odd: the robot at its centre)."""
 _CELLS = WINDOW[0] * WINDOW[1] * WINDOW[2]
-OBS_SIZE = 2 * _CELLS + 14 + 3 + 3 + 1 + 1
+COARSE = (7, 7, 3)
+"""The coarse window, in blocks of :data:`BLOCK` voxels (odd: the robot's block at its centre)."""
+BLOCK = 3
+_BLOCKS = COARSE[0] * COARSE[1] * COARSE[2]
+FINE_SIZE = 2 * _CELLS + 14 + 3 + 3 + 1 + 1
+"""Length of the fine part (window, rays, goal) of the observation."""
+OBS_SIZE = FINE_SIZE + 3 * _BLOCKS
 MOVES: np.ndarray = np.ascontiguousarray(ACTIONS[action_set(include_null=False)])
 """The 26 moves of the generalist's env (the paper's actions without the null move)."""
 NUM_ACTIONS = len(MOVES)
@@ -87,13 +102,14 @@ class PoolArrays(NamedTuple):
 
 
 class BatchState(NamedTuple):
-    """The robots' state: world, voxel, goal, steps taken, belief rows."""
+    """The robots' state: world, voxel, goal, steps taken, belief rows and their block counts."""
 
     world: np.ndarray  # (n,) int64
     pos: np.ndarray  # (n, 3) int64
     goal: np.ndarray  # (n, 3) int64
     steps: np.ndarray  # (n,) int64
     belief: np.ndarray  # (n, max voxels) uint8
+    blocks: np.ndarray  # (n, 3 * max blocks) uint8: free, occupied, visited voxels per block
 
 
 # ------------------------------------------------------------------ the rules
@@ -146,6 +162,25 @@ def move(pool: PoolArrays, w: int, here: np.ndarray, goal: np.ndarray, a: int,
 
 
 # --------------------------------------------------------------- perception
+@numba.njit(cache=True, inline="always")
+def block_of(s: np.ndarray, i: int, j: int, k: int) -> int:
+    """Index of the :data:`BLOCK`-voxel block holding voxel ``(i, j, k)`` in a world ``s``."""
+    nj = (s[1] + BLOCK - 1) // BLOCK
+    nk = (s[2] + BLOCK - 1) // BLOCK
+    return ((i // BLOCK) * nj + j // BLOCK) * nk + k // BLOCK
+
+
+@numba.njit(cache=True, inline="always")
+def _mark(row: np.ndarray, blocks: np.ndarray, s: np.ndarray, i: int, j: int, k: int,
+          kind: int) -> None:
+    """Record voxel ``(i, j, k)`` as ``kind``; its block counts it once. (Voxels only go
+    from unknown to known: the sensor and the bumps report the true, unchanging map.)"""
+    v = _flat(s, i, j, k)
+    if row[v] & 3 == UNKNOWN:
+        row[v] |= kind
+        blocks[3 * block_of(s, i, j, k) + kind - 1] += 1
+
+
 @numba.njit(cache=True)
 def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
           rays_out: np.ndarray) -> None:
@@ -154,6 +189,7 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
     w = state.world[e]
     s = pool.shape[w]
     row = state.belief[e]
+    blocks = state.blocks[e]
     p = state.pos[e]
     for d in range(14):
         reading = 0
@@ -165,17 +201,43 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
             if not inside:
                 reading = step
                 break
-            v = _flat(s, i, j, k)
-            if pool.occupied[pool.offset[w] + v]:
-                row[v] = (row[v] & 0xFC) | OCCUPIED
+            if pool.occupied[pool.offset[w] + _flat(s, i, j, k)]:
+                _mark(row, blocks, s, i, j, k, OCCUPIED)
                 reading = step
                 break
-            row[v] = (row[v] & 0xFC) | FREE
+            _mark(row, blocks, s, i, j, k, FREE)
         rays_out[d] = reading
+    _mark(row, blocks, s, p[0], p[1], p[2], FREE)
     v = _flat(s, p[0], p[1], p[2])
-    row[v] = (row[v] & 0xFC) | FREE
+    if row[v] < 4:
+        blocks[3 * block_of(s, p[0], p[1], p[2]) + 2] += 1
     if row[v] < 0xFC:
         row[v] += 4
+
+
+@numba.njit(cache=True)
+def _observe_coarse(s: np.ndarray, blocks: np.ndarray, p: np.ndarray, obs: np.ndarray) -> None:
+    """The coarse window: the 7 × 7 × 3 blocks around the robot's block, per block the
+    share of its 27 voxels known free, known occupied or outside the grid, visited."""
+    inv = 1.0 / (BLOCK * BLOCK * BLOCK)
+    n = ((s[0] + BLOCK - 1) // BLOCK, (s[1] + BLOCK - 1) // BLOCK, (s[2] + BLOCK - 1) // BLOCK)
+    ci, cj, ck = p[0] // BLOCK, p[1] // BLOCK, p[2] // BLOCK
+    b = 0
+    for bi in range(ci - COARSE[0] // 2, ci + COARSE[0] // 2 + 1):
+        for bj in range(cj - COARSE[1] // 2, cj + COARSE[1] // 2 + 1):
+            for bk in range(ck - COARSE[2] // 2, ck + COARSE[2] // 2 + 1):
+                if 0 <= bi < n[0] and 0 <= bj < n[1] and 0 <= bk < n[2]:
+                    inside = (min(BLOCK, s[0] - BLOCK * bi) * min(BLOCK, s[1] - BLOCK * bj)
+                              * min(BLOCK, s[2] - BLOCK * bk))
+                    q = 3 * ((bi * n[1] + bj) * n[2] + bk)
+                    obs[FINE_SIZE + b] = blocks[q] * inv
+                    obs[FINE_SIZE + _BLOCKS + b] = (blocks[q + 1] + BLOCK**3 - inside) * inv
+                    obs[FINE_SIZE + 2 * _BLOCKS + b] = blocks[q + 2] * inv
+                else:
+                    obs[FINE_SIZE + b] = 0.0
+                    obs[FINE_SIZE + _BLOCKS + b] = 1.0
+                    obs[FINE_SIZE + 2 * _BLOCKS + b] = 0.0
+                b += 1
 
 
 @numba.njit(cache=True)
@@ -216,6 +278,7 @@ def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_r
     obs[c + 5] = min(max(dz / 10.0, -1.0), 1.0)
     obs[c + 6] = dist / (dist + 10.0)
     obs[c + 7] = min(row[_flat(s, p[0], p[1], p[2])] >> 2, 16) / 16.0
+    _observe_coarse(s, state.blocks[e], p, obs)
     for a in range(NUM_ACTIONS):
         i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
         if not (0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]):
@@ -234,6 +297,8 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
     state.goal[e, :] = goal
     state.steps[e] = 0
     state.belief[e, : pool.offset[w + 1] - pool.offset[w]] = 0
+    sw = pool.shape[w]
+    state.blocks[e, : 3 * block_of(sw, sw[0] - 1, sw[1] - 1, sw[2] - 1) + 3] = 0
     rays = np.empty(14, dtype=np.int64)
     sense(pool, state, e, ray_range, rays)
     observe(pool, state, e, rays, ray_range, obs, mask)
@@ -259,8 +324,7 @@ def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: floa
         s = pool.shape[w]
         ti, tj, tk = p[0] + MOVES[action, 0], p[1] + MOVES[action, 1], p[2] + MOVES[action, 2]
         if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
-            v = _flat(s, ti, tj, tk)
-            state.belief[e, v] = (state.belief[e, v] & 0xFC) | OCCUPIED
+            _mark(state.belief[e], state.blocks[e], s, ti, tj, tk, OCCUPIED)
     p[0], p[1], p[2] = i, j, k
     rays = np.empty(14, dtype=np.int64)
     sense(pool, state, e, ray_range, rays)

@@ -81,6 +81,7 @@ class _Robots:
             world=np.zeros(n, np.int64), pos=np.zeros((n, 3), np.int64),
             goal=np.zeros((n, 3), np.int64), steps=np.zeros(n, np.int64),
             belief=np.zeros((n, pool.max_voxels), np.uint8),
+            blocks=np.zeros((n, 3 * pool.max_blocks), np.uint8),
         )
         self.obs = np.zeros((n, OBS_SIZE), np.float32)
         self.mask = np.ones((n, NUM_ACTIONS), np.int8)
@@ -148,7 +149,7 @@ class MultiWorldEnv(gymnasium.Env[np.ndarray, np.int64]):
         ``Discrete(26)``: the moves of :data:`quadnav.envs.belief.MOVES` (no null move).
 
     Observation Space
-        ``Box(-1, 1, (512,), float32)``: the belief window, visit counts, rays and
+        ``Box(-1, 1, (953,), float32)``: the belief window, visit counts, rays, the coarse window and
         goal features. ``info["action_mask"]`` (int8) is 0 for moves the belief knows
         are blocked; :meth:`action_masks` gives it as bool for MaskablePPO.
 
@@ -170,7 +171,7 @@ class MultiWorldEnv(gymnasium.Env[np.ndarray, np.int64]):
     >>> env = MultiWorldEnv(WorldPool.from_worlds([paper_world()]))
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape, env.voxel, int(info["action_mask"].sum()) < 26
-    ((512,), (2, 2, 2), True)
+    ((953,), (2, 2, 2), True)
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
@@ -235,7 +236,7 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     >>> envs = MultiWorldVectorEnv(4, WorldPool.from_worlds([paper_world(), *world_suite(2)]))
     >>> obs, info = envs.reset(seed=0)
     >>> obs.shape, envs.action_masks().shape
-    ((4, 512), (4, 26))
+    ((4, 953), (4, 26))
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012

@@ -65,6 +65,13 @@ class WorldPool:
         """Voxels of the largest world (the length of a robot's belief row)."""
         return int(np.diff(self.arrays.offset).max())
 
+    @property
+    def max_blocks(self) -> int:
+        """Blocks of 3 × 3 × 3 voxels of the world with the most (see :mod:`.belief`)."""
+        from quadnav.envs.belief import BLOCK
+
+        return int(np.prod(-(-self.arrays.shape // BLOCK), axis=1).max())
+
     def occupancy(self, w: int) -> np.ndarray:
         """World ``w``'s ``(nx, ny, nz)`` bool occupancy (a copy)."""
         a = self.arrays

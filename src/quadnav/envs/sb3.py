@@ -15,7 +15,7 @@ per-robot move masks MaskablePPO asks for.
 >>> venv.seed(0)
 [0, 1]
 >>> venv.reset().shape
-(2, 512)
+(2, 953)
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ class SB3VecEnv(VecEnv):
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         return obs, reward.astype(np.float32), dones, infos
 
-    def seed(self, seed: int | None = None) -> list[int | None]:  # type: ignore[override]
+    def seed(self, seed: int | None = None) -> list[int | None]:
         self._seed = seed
         return [None if seed is None else seed + i for i in range(self.num_envs)]
 

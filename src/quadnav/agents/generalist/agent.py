@@ -91,14 +91,17 @@ class GeneralistAgent:
         self._w_goal, self._b_goal = w["goal.weight"].T.copy(), w["goal.bias"]
         self._w_hidden, self._b_hidden = w["trunk.1.weight"].T.copy(), w["trunk.1.bias"]
         self._w_out, self._b_out = w["trunk.3.weight"].T.copy(), w["trunk.3.bias"]
+        self._w_coarse, self._b_coarse = w["coarse.weight"].T.copy(), w["coarse.bias"]
         self._split = self._w_window.shape[0]
+        self._fine = self._split + self._w_goal.shape[0]
 
     def q_values(self, obs: np.ndarray) -> np.ndarray:
-        """``(n, 26)`` move values of ``(n, 512)`` observations (float32)."""
+        """``(n, 26)`` move values of ``(n, OBS_SIZE)`` observations (float32)."""
         x = np.asarray(obs, dtype=np.float32)
         h = x[:, :self._split] @ self._w_window
-        h += x[:, self._split:] @ self._w_goal
-        h += self._b_window + self._b_goal
+        h += x[:, self._split:self._fine] @ self._w_goal
+        h += x[:, self._fine:] @ self._w_coarse
+        h += self._b_window + self._b_goal + self._b_coarse
         np.maximum(h, 0.0, out=h)
         h = h @ self._w_hidden + self._b_hidden
         np.maximum(h, 0.0, out=h)
@@ -106,7 +109,7 @@ class GeneralistAgent:
         return out
 
     def act(self, obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        """Greedy moves for ``(n, 512)`` observations and ``(n, 26)`` masks (int64 ``(n,)``):
+        """Greedy moves for ``(n, OBS_SIZE)`` observations and ``(n, 26)`` masks (int64 ``(n,)``):
         the best allowed move by :func:`choose` with the run's revisit penalty."""
         return choose(self.q_values(obs), obs, mask,
                       float(self.settings.get("revisit_penalty", 0.0)))

@@ -69,7 +69,7 @@ class GeneralistSettings:
     """Robots stepped together."""
     rollout_steps: int = 64
     """Steps per robot collected in one round."""
-    rounds: int = 1200
+    rounds: int = 800
     """Rounds of collection + fitting."""
     rounds_per_checkpoint: int = 25
     """Rounds per segment (a checkpoint after each)."""
@@ -81,7 +81,7 @@ class GeneralistSettings:
     """Adam step size."""
     hidden: int = 256
     """Width of the network's hidden layers."""
-    beta_rounds: int = 200
+    beta_rounds: int = 150
     """Rounds over which the teacher's share falls linearly from 1 to 0."""
     epsilon: float = 0.05
     """Share of random allowed moves in the behaviour (state diversity)."""
@@ -91,7 +91,7 @@ class GeneralistSettings:
     """Lowest target of a free move (advantages below are clipped)."""
     max_steps: int = 500
     """Episode budget in training."""
-    revisit_penalty: float = 1.0
+    revisit_penalty: float = 2.0
     """λ of the decision rule ``argmax q(a) − λ·visits(a)``, in training and after it."""
     threads: int = 1
     """torch threads (weights are identical for the same seed and thread count); one is

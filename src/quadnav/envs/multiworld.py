@@ -149,8 +149,8 @@ class MultiWorldEnv(gymnasium.Env[np.ndarray, np.int64]):
         ``Discrete(26)``: the moves of :data:`quadnav.envs.belief.MOVES` (no null move).
 
     Observation Space
-        ``Box(-1, 1, (953,), float32)``: the belief window, visit counts, rays, the coarse window and
-        goal features. ``info["action_mask"]`` (int8) is 0 for moves the belief knows
+        ``Box(-1, 1, (953,), float32)``: the belief window, visit counts, rays, goal
+        features and the coarse window. ``info["action_mask"]`` (int8) is 0 for moves the belief knows
         are blocked; :meth:`action_masks` gives it as bool for MaskablePPO.
 
     Rewards

@@ -150,8 +150,9 @@ class MultiWorldEnv(gymnasium.Env[np.ndarray, np.int64]):
 
     Observation Space
         ``Box(-1, 1, (953,), float32)``: the belief window, visit counts, rays, goal
-        features and the coarse window. ``info["action_mask"]`` (int8) is 0 for moves the belief knows
-        are blocked; :meth:`action_masks` gives it as bool for MaskablePPO.
+        features and the coarse window. ``info["action_mask"]`` (int8) is 0 for moves
+        the belief knows are blocked; :meth:`action_masks` gives it as bool for
+        MaskablePPO.
 
     Rewards
         The paper's: ``ρ·(Dc − Dn)/Dc`` per move, +100 on the goal, −100 on a collision.

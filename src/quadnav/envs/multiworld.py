@@ -233,7 +233,8 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     ``info["final_obs"]`` (rows flagged by ``info["_final_obs"]``). Every info key
     comes with its ``_key`` mask, as in Gymnasium's own vector envs.
 
-    >>> from quadnav.worlds import paper_world, world_suite
+    >>> from quadnav.worldgen import world_suite
+    >>> from quadnav.worlds import paper_world
     >>> envs = MultiWorldVectorEnv(4, WorldPool.from_worlds([paper_world(), *world_suite(2)]))
     >>> obs, info = envs.reset(seed=0)
     >>> obs.shape, envs.action_masks().shape

@@ -68,6 +68,10 @@ def test_each_vehicle_flies_the_paper_astar_path_cleanly(
     assert r.goal_error_m <= 0.05
     np.testing.assert_array_equal(r.data.wind_m_s, 0.0)
     assert 0.0 < r.mean_tracking_error_m < r.max_tracking_error_m < 0.2
+    # Flown with that vehicle's own dynamics: its rotors hover near its hover speed.
+    hover = get_vehicle(vehicle).hover_rotor_speed_rad_s()
+    np.testing.assert_allclose(r.data.rotor_speeds_rad_s[0], hover)
+    assert np.median(r.data.rotor_speeds_rad_s) == pytest.approx(hover, rel=0.1)
 
 
 def test_vehicles_differ_where_rotorpy_says() -> None:

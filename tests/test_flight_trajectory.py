@@ -57,3 +57,15 @@ def test_enough_rounds_give_a_safe_trajectory_within_the_limit(paper_path) -> No
     _assert_self_consistent(path, result)
     assert result.safe and result.speed_m_s < 1.0
     assert result.peak_acceleration_m_s2 <= 3.0
+
+
+def test_a_clearance_the_path_cannot_keep_is_still_slowed_to_the_limit(paper_path) -> None:
+    # The Hummingbird's 0.27 m + 0.05 m: the paper grid's A* path passes nearer the
+    # pillars than 0.32 m, so no waypoint can fix it; the acceleration limit still holds.
+    path, keep = paper_path
+    result = safe_trajectory(WORLD, path, keep, 1.0, 0.32, max_acceleration_m_s2=3.0)
+    assert not result.safe and result.min_clearance_m < 0.32
+    assert result.speed_m_s < 1.0 and result.peak_acceleration_m_s2 <= 3.0
+    unlimited = safe_trajectory(WORLD, path, keep, 1.0, 0.32)
+    assert unlimited.speed_m_s == 1.0 and unlimited.peak_acceleration_m_s2 > 3.0
+    np.testing.assert_array_equal(unlimited.keep, result.keep)  # the same curve, slower

@@ -31,6 +31,7 @@ __all__ = [
     "add_dataclass_arguments",
     "add_endpoint_options",
     "add_limit_options",
+    "add_rerun_options",
     "apply_endpoints",
     "check_learner_size",
     "dataclass_from_args",
@@ -125,6 +126,17 @@ def positive_int(text: str) -> int:
 def nonnegative_int(text: str) -> int:
     """argparse type: an integer >= 0."""
     return _int_at_least(text, 0)
+
+
+def add_rerun_options(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--resume`` and ``--overwrite`` (exclusive): what to do with ``what`` (the runs
+    already in the output folder); without either, a rerun is refused."""
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help=f"keep {what} when complete and continue it from its last "
+                            "completed episode when interrupted (the result equals an "
+                            "unbroken run's)")
+    again.add_argument("--overwrite", action="store_true", help=f"replace {what}")
 
 
 def add_endpoint_options(parser: argparse.ArgumentParser) -> None:

@@ -7,6 +7,7 @@ import argparse
 from quadnav.cli.options import (
     add_dataclass_arguments,
     add_limit_options,
+    add_rerun_options,
     check_learner_size,
     dataclass_from_args,
     limits_from_args,
@@ -55,12 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             f"--{approach}-preset", choices=PRESETS, default=None,
             help=f"preset of the {approach} runs only (default: --preset); e.g. the "
                  "original experiment is --standard-preset original-code")
-    again = parser.add_mutually_exclusive_group()
-    again.add_argument("--resume", action="store_true",
-                       help="keep the complete runs in --output-dir and continue the "
-                            "interrupted ones from their last completed episode")
-    again.add_argument("--overwrite", action="store_true",
-                       help="replace the runs already in --output-dir")
+    add_rerun_options(parser, "each run already in --output-dir")
     add_dataclass_arguments(parser, LearnerSettings, exclude=("collision",))
     add_limit_options(parser)
     parser.set_defaults(handler=_reproduce)

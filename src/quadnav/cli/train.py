@@ -10,6 +10,7 @@ from quadnav.cli.options import (
     add_dataclass_arguments,
     add_endpoint_options,
     add_limit_options,
+    add_rerun_options,
     apply_endpoints,
     check_learner_size,
     dataclass_from_args,
@@ -47,12 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--approach", choices=APPROACHES, default=None,
                        help="collision rule: 'standard' ends the episode, 'persistent' stays "
                             "and bans the move (default: the preset's, standard)")
-    again = train.add_mutually_exclusive_group()
-    again.add_argument("--resume", action="store_true",
-                       help="continue an interrupted run from its last completed episode (the "
-                            "result equals an unbroken run's); a complete run is kept")
-    again.add_argument("--overwrite", action="store_true",
-                       help="replace a complete or interrupted run of the same name")
+    add_rerun_options(train, "the run of the same name")
     add_dataclass_arguments(train, LearnerSettings, exclude=("collision",))
     add_endpoint_options(train)
     add_limit_options(train)

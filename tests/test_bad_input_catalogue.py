@@ -70,6 +70,8 @@ CASES: list[Case] = [
     C("world", "new", "--kind", "random", "--blocks", "100000", "-o", "w.json",
       message=r"100000 blocks cannot be placed"),
     C("world", "new", "--max-tries", "0", "-o", "w.json", message=r"expected an integer >= 1"),
+    C("world", "new", "--kind", "random", "--size", "100x100x100", "-o", "w.json",
+      message=r"64,000,000 voxels .*; use a smaller --size or raise --max-voxels"),
     C("world", "new", "-o", "/proc/quadnav-test.json",  # unwritable: the target is named
       message=r"No such file or directory: '/proc/quadnav-test.json'$"),
     C("world", "new", "--kind", "random", "--block-width", "nan", "-o", "w.json",
@@ -143,6 +145,8 @@ CASES: list[Case] = [
     C(*FLY, "--sim-rate-hz", "1e6", message=r"at 1e\+06 Hz.*--max-sim-steps 1,000,000"),
     C(*FLY, "--sim-rate-hz", "0", message=r"sim_rate_hz must be a positive number"),
     C(*FLY, "--speed", "0", message=r"speed_m_s must be a positive number"),
+    C(*FLY, "--speed", "1e9", message=r"min-snap solver failed at 1e\+09 m/s"),
+    C(*FLY, "--settle-time-s", "1e9", message=r"--max-sim-steps"),
     C(*FLY, "--resolution", "0.002", message=r"--max-voxels"),
     C(*FLY, "--output-dir", "", message=r"--output-dir '': expected a folder name"),
     C(*FLY, "--output-dir", "afile", message=r"'afile' is not a folder"),

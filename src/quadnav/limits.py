@@ -142,13 +142,14 @@ def check_memory(nbytes: float, limits: Limits, what: str) -> None:
 
 def check_grid(lower: Iterable[float], upper: Iterable[float], resolution: float,
                limits: Limits, *, bytes_per_voxel: float = GRID_BYTES_PER_VOXEL,
-               extra_bytes: float = 0.0, what: str = "the grid and its tables") -> int:
+               extra_bytes: float = 0.0, what: str = "the grid and its tables",
+               smaller: str = "a coarser --resolution") -> int:
     """The voxel count of the grid a command will build; refused past the limits.
 
     ``bytes_per_voxel`` (e.g. :data:`LEARNER_BYTES_PER_VOXEL`) and ``extra_bytes``
     (e.g. :func:`network_bytes`) make the memory estimate that
     ``limits.max_memory_gb`` bounds. A non-positive resolution is left to the
-    grid's own check.
+    grid's own check. ``smaller`` is what the message suggests asking for instead.
     """
     if not (math.isfinite(resolution) and resolution > 0):
         return 0
@@ -159,8 +160,7 @@ def check_grid(lower: Iterable[float], upper: Iterable[float], resolution: float
         count = f"{voxels:,.0f}" if voxels < 1e15 else "more than 10^15"
         raise SizeLimitError(
             f"the grid would have {count} voxels ({shape} at {resolution:g} m), more than "
-            f"--max-voxels {limits.max_voxels:,}; use a coarser --resolution or raise "
-            f"--max-voxels")
+            f"--max-voxels {limits.max_voxels:,}; use {smaller} or raise --max-voxels")
     check_memory(voxels * bytes_per_voxel + extra_bytes, limits,
                  f"{what} ({int(voxels):,} voxels at {resolution:g} m)")
     return int(voxels)

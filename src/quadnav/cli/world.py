@@ -17,7 +17,7 @@ from quadnav.cli.options import (
 from quadnav.errors import QuadnavError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import check_output_file
-from quadnav.limits import check_blocks, check_grid
+from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_blocks, check_grid
 from quadnav.worldgen import FAMILIES, SIZES, generate_world, random_block, resolve_size
 from quadnav.worlds import World, paper_world
 
@@ -67,6 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     paper.add_argument("--margin", type=finite_float, default=None,
                        help="safety margin, m (default: 0.2)")
     new.add_argument("-o", "--output", required=True, help="output world JSON")
+    add_limit_options(new)
     new.set_defaults(handler=_new)
 
     show = sub.add_parser("show", help="draw a world as a 3D PNG")
@@ -92,6 +93,12 @@ def _new(args: argparse.Namespace) -> int:
     if given and args.kind != "random":
         raise QuadnavError(f"{', '.join(given)} apply to --kind random only, "
                            f"not to --kind {args.kind}")
+    if args.kind != "fixed":
+        # Every generated world is checked by A* on the paper's grid: size that first.
+        size = resolve_size(args.size)
+        check_grid(size.lower, size.upper, PAPER_RESOLUTION_M, limits_from_args(args),
+                   bytes_per_voxel=ASTAR_BYTES_PER_VOXEL,
+                   what="the generator's A* check at 0.25 m", smaller="a smaller --size")
     if args.kind == "fixed":
         if args.size != "paper":
             raise QuadnavError(f"--size {args.size!r} applies to the generated kinds, not to "

@@ -72,7 +72,7 @@ def min_snap(waypoints: np.ndarray, speed_m_s: float) -> object:
         return MinSnap(points, v_avg=speed_m_s, v_max=3.0 * speed_m_s, verbose=False)
     except (ValueError, ArithmeticError) as exc:  # cvxopt: a singular, ill-scaled problem
         raise QuadnavError(f"RotorPy's min-snap solver failed at {speed_m_s:.3g} m/s "
-                           f"({exc}); ask for a higher speed or acceleration limit") from None
+                           f"({exc}); try another --speed or --max-acceleration-m-s2") from None
 
 
 def merge_close(points: np.ndarray) -> np.ndarray:

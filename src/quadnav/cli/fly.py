@@ -64,7 +64,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fly.add_argument("--fps", type=finite_float, default=None,
                      help="frames per simulated second (default: 20 for mp4, 10 for GIF)")
     fly.add_argument("--max-frames", type=int, default=300,
-                     help="at most this many frames; more sim time plays faster (default: 300)")
+                     help="at most this many frames (2..10000); more sim time plays faster "
+                          "(default: 300)")
     fly.add_argument("--resolution", type=finite_float, default=None,
                      help="voxel size, m (default: the path file's, else 0.25)")
     fly.add_argument("--margin", type=finite_float, default=None,
@@ -104,10 +105,12 @@ def _fly(args: argparse.Namespace) -> int:
     limits = limits_from_args(args)
     world = apply_endpoints(load_world(args.world), args)
     settings = dataclass_from_args(FlightSettings(speed_m_s=args.speed), args)
-    if args.max_frames < 2:
-        raise QuadnavError(f"--max-frames must be >= 2, got {args.max_frames}")
-    if args.fps is not None and not args.fps > 0:
-        raise QuadnavError(f"--fps must be > 0, got {args.fps}")
+    # Each frame takes matplotlib ~30 ms: 10,000 frames are 5 minutes of drawing.
+    if not 2 <= args.max_frames <= 10_000:
+        raise QuadnavError(f"--max-frames must be in 2..10000, got {args.max_frames}")
+    if args.fps is not None and not 0 < args.fps <= 240:
+        raise QuadnavError(f"--fps must be in (0, 240] frames per simulated second, "
+                           f"got {args.fps}")
     document: dict[str, Any] | None = None
     if args.path is not None or args.run is not None:
         source = Path(args.path) if args.path is not None else Path(args.run) / "best_path.json"

@@ -5,9 +5,19 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from typing import TYPE_CHECKING
 
-from quadnav.cli.options import add_dataclass_arguments, dataclass_from_args
+from quadnav.cli.options import (
+    add_dataclass_arguments,
+    add_limit_options,
+    dataclass_from_args,
+    limits_from_args,
+)
 from quadnav.io import check_output_dir
+
+if TYPE_CHECKING:
+    from quadnav.agents.generalist import GeneralistSettings
+    from quadnav.limits import Limits
 
 __all__ = ["register"]
 
@@ -36,7 +46,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="run here, or as one Ray task (same weights) (default: process)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     add_dataclass_arguments(train, GeneralistSettings)
+    add_limit_options(train)
     train.set_defaults(handler=_train)
+
+
+def _check_size(settings: GeneralistSettings, limits: Limits) -> None:
+    """Refuse, before generating a world, a pool, envs, rollouts or a network past the
+    limits (:mod:`quadnav.limits`)."""
+    from quadnav.envs.belief import OBS_SIZE
+    from quadnav.grid import PAPER_RESOLUTION_M
+    from quadnav.limits import check_grid, check_memory
+    from quadnav.worldgen import resolve_size
+
+    voxels = [check_grid(size.lower, size.upper, PAPER_RESOLUTION_M, limits,
+                         what=f"world size {size.name!r}", smaller="smaller --sizes")
+              for size in (resolve_size(name) for name in settings.sizes)]
+    h = float(settings.hidden)
+    parts = {
+        # occupancy (uint8) and cost-to-go (float64) of every world; the pool cycles
+        # over the sizes
+        f"a pool of {settings.pool_size:,} worlds":
+            settings.pool_size * sum(voxels) / len(voxels) * 9.0,
+        # each robot's belief map, one byte per voxel of the largest world
+        f"{settings.num_envs:,} envs": settings.num_envs * max(voxels) * 1.0,
+        f"rollouts of {settings.num_envs:,} x {settings.rollout_steps:,} steps":
+            4.0 * settings.num_envs * settings.rollout_steps * OBS_SIZE,
+        # weights, gradients and Adam's two moments (float32)
+        f"a network of {settings.hidden:,} hidden units": 16.0 * (OBS_SIZE * h + h * h + 27 * h),
+    }
+    for what, nbytes in parts.items():
+        check_memory(nbytes, limits, what)
+    check_memory(sum(parts.values()), limits, "the generalist's pool, envs, rollouts and network")
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -48,6 +88,7 @@ def _train(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, families=tuple(args.families))
     if args.sizes:
         settings = dataclasses.replace(settings, sizes=tuple(args.sizes))
+    _check_size(settings, limits_from_args(args))
     begin = time.perf_counter()
     if args.engine == "ray":
         import ray

@@ -181,7 +181,7 @@ CASES: list[Case] = [
     C("generalist", "train", "--output-dir", "g", "--pool-size", "10000000",
       message=r"a pool of 10,000,000 worlds"),
     C("generalist", "train", "--output-dir", "g", "--sizes", "100x100x100",
-      message=r"world size '100x100x100'.*--max-voxels"),
+      message=r"64,000,000 voxels .*use smaller --sizes or raise --max-voxels"),
     C("nope", message=r"invalid choice: 'nope'"),
     C(message=r"the following arguments are required: COMMAND"),
 ]

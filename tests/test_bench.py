@@ -240,6 +240,7 @@ def test_suites_are_deterministic_and_named():
     assert [w.name for w in a] == ["random-paper-0-0", "random-paper-0-1", "random-medium-4-0"]
     assert [w.world for w in a] == [w.world for w in b]
     assert {w.family for w in a} == {"random"}
+    assert [w.name for w in parse_worlds("random:paper:1,")] == ["random-paper-0-0"]
 
 
 @pytest.mark.parametrize(("spec", "message"), [

@@ -251,7 +251,8 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
         raise BenchError(f"--worlds {text!r} is neither a directory nor a suite "
                          "FAMILY:SIZE:N (e.g. random:paper:200)")
     else:
-        worlds = [w for part in text.split(",") for w in _parse_suite(part.strip())]
+        parts = [part.strip() for part in text.split(",") if part.strip()]
+        worlds = [w for part in parts for w in _parse_suite(part)]
         if start is not None or goal is not None:
             worlds = [BenchWorld(w.name, w.family, w.world.with_endpoints(
                 w.world.start if start is None else start,

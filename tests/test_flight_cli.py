@@ -29,7 +29,7 @@ def _error_line(capsys) -> str:
 
 def test_fly_a_planned_path_with_video(planned: Path, tmp_path, capsys) -> None:
     out = tmp_path / "out"
-    code = main(["fly", "fixed", "--path", str(planned), "-o", str(out), "--video",
+    code = main(["fly", "fixed", "--path", str(planned), "--output-dir", str(out), "--video",
                  "--fps", "2", "--max-frames", "6", "--no-progress"])
     assert code == 0
     printed = capsys.readouterr().out
@@ -45,7 +45,7 @@ def test_fly_a_planned_path_with_video(planned: Path, tmp_path, capsys) -> None:
 
 def test_fly_plans_now_with_dstar_lite_and_writes_a_gif(tmp_path, capsys) -> None:
     out = tmp_path / "out"
-    code = main(["fly", "fixed", "--planner", "dstar-lite", "-o", str(out), "--gif",
+    code = main(["fly", "fixed", "--planner", "dstar-lite", "--output-dir", str(out), "--gif",
                  "--max-frames", "3", "--speed", "0.8", "--no-progress"])
     assert code == 0, capsys.readouterr()
     assert "dstar-lite (planned now): clean flight" in capsys.readouterr().out
@@ -57,7 +57,7 @@ def test_fly_the_best_path_of_a_run(planned: Path, tmp_path, capsys) -> None:
     run = tmp_path / "run"
     run.mkdir()
     (run / "best_path.json").write_text(planned.read_text())
-    code = main(["fly", "fixed", "--run", str(run), "-o", str(tmp_path / "out"),
+    code = main(["fly", "fixed", "--run", str(run), "--output-dir", str(tmp_path / "out"),
                  "--no-progress"])
     assert code == 0
     assert "best_path.json: clean flight" in capsys.readouterr().out
@@ -65,7 +65,7 @@ def test_fly_the_best_path_of_a_run(planned: Path, tmp_path, capsys) -> None:
 
 def test_a_flight_that_collides_exits_1(planned: Path, tmp_path, capsys) -> None:
     # A robot of radius 0.45 m cannot pass between the pillars 1 m apart.
-    code = main(["fly", "fixed", "--path", str(planned), "-o", str(tmp_path / "out"),
+    code = main(["fly", "fixed", "--path", str(planned), "--output-dir", str(tmp_path / "out"),
                  "--robot-radius-m", "0.45", "--no-progress"])
     assert code == 1
     assert "COLLISION" in capsys.readouterr().out
@@ -96,6 +96,7 @@ def _path_file(tmp_path: Path, planned: Path, path: object, **changes: object) -
 def test_bad_paths_exit_2_with_one_line(planned: Path, tmp_path, capsys, make, message) -> None:
     document = json.loads(planned.read_text())
     bad = _path_file(tmp_path, planned, make(document))
+    # -o, the old spelling of --output-dir, still works
     assert main(["fly", "fixed", "--path", str(bad), "-o", str(tmp_path / "o")]) == 2
     line = _error_line(capsys)
     assert line.startswith("quadnav fly: error:") and message in line

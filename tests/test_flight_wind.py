@@ -248,7 +248,7 @@ def test_cli_bad_vehicle_or_wind_exits_2_with_one_line(
 ) -> None:
     out = tmp_path / "out"
     try:
-        code = main(["fly", "fixed", "--planner", "astar", "-o", str(out), *argv])
+        code = main(["fly", "fixed", "--planner", "astar", "--output-dir", str(out), *argv])
     except SystemExit as exit_:  # argparse's own type errors
         code = exit_.code
     assert code == 2

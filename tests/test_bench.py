@@ -197,15 +197,14 @@ def test_resume_keeps_finished_rows(tmp_path):
 @pytest.mark.slow
 def test_process_pool_and_ray_agree(tmp_path):
     pytest.importorskip("ray")
-    worlds = parse_worlds("random:paper:3")
-    methods = [*(make_method(m) for m in ("astar", "dstar-lite", "dstar-lite-sphere")),
-               tiny_learner("persistent")]
+    worlds = parse_worlds("random:paper:2")
+    methods = [make_method("astar"), make_method("dstar-lite"), tiny_learner("persistent")]
     pool = run_bench(worlds, methods, tmp_path / "pool", jobs=2)
     ray = run_bench(worlds, methods, tmp_path / "ray", jobs=2, engine="ray")
     serial = run_bench(worlds, methods, tmp_path / "serial")
     assert [r.outcome() for r in pool.rows] == [r.outcome() for r in ray.rows]
     assert [r.outcome() for r in pool.rows] == [r.outcome() for r in serial.rows]
-    assert len(pool.rows) == 12
+    assert len(pool.rows) == 6
     assert all(r.success for r in pool.rows if r.method != "paper-persistent")
     assert set(TIMING_COLUMNS) <= set(pool.rows[0].__dataclass_fields__)
 

@@ -446,3 +446,16 @@ def test_an_interrupt_stops_reproduce_jobs_2_at_once(tmp_path, signum):
     assert stopped_s < 10
     runs = sorted(p.name for p in out.iterdir() if p.is_dir())
     assert len(runs) == 2 and all(r.endswith(".partial") for r in runs), runs
+
+
+def test_rerunning_train_never_deletes_an_interrupted_run(tmp_path, monkeypatch, capsys):
+    # The .partial folder the Ctrl-C message points to survives a plain rerun.
+    monkeypatch.chdir(tmp_path)
+    partial = tmp_path / "runs" / "standard-paper-seed0.partial"
+    partial.mkdir(parents=True)
+    (partial / "episodes.csv").write_text("episode\n0\n")
+    assert main(["train", "--episodes", "1", "--no-progress", "--output-dir", "runs"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "holds an interrupted run; --resume" in err
+    assert (partial / "episodes.csv").read_text() == "episode\n0\n"
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [partial.name]

@@ -446,3 +446,26 @@ def test_report_orders_methods_as_asked(tmp_path):
     table = (tmp_path / "summary.md").read_text().splitlines()
     assert table[2].startswith("| pillars | astar |")
     assert table[3].startswith("| pillars | dstar-lite |")
+
+
+def test_row_invariants_over_many_worlds(tmp_path):
+    worlds = parse_worlds("random:paper:15,walls:paper:15,floors:paper:15")
+    methods = [make_method(m) for m in ("astar", "dijkstra", "dstar-lite", "dstar-lite-sphere")]
+    rows = run_bench(worlds, methods, tmp_path).rows
+    assert len(rows) == 45 * 4
+    for row in rows:
+        assert row.success_strict <= row.success and row.steps <= row.max_steps
+        assert row.max_steps == max(500, 10 * row.optimal_steps)
+        if row.method in ("astar", "dijkstra"):
+            assert (row.success, row.cost_ratio, row.collisions) == (1, 1.0, 0)
+        elif row.success:
+            assert row.cost_ratio >= 1.0 and row.steps >= row.optimal_steps
+            assert row.steps == len(np.asarray(_path(tmp_path, row))) - 1 + row.collisions
+
+
+def _path(out, row):
+    import json
+
+    from quadnav.bench.runner import path_file
+
+    return json.loads(path_file(out, row.key).read_text())["path"]

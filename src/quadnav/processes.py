@@ -1,4 +1,5 @@
-"""Process pools that stop at once when interrupted.
+"""Running many independent calls at once: a process pool that stops at once when
+interrupted, or Ray tasks; both yield results as they complete.
 
 ``with ProcessPoolExecutor(...)`` waits, on the way out of an exception, for
 every future it was given: after a Ctrl-C the queued runs still start and
@@ -10,11 +11,16 @@ from __future__ import annotations
 
 import multiprocessing
 import threading
-from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from contextlib import contextmanager
+from typing import Any, TypeVar
 
-__all__ = ["process_pool"]
+from quadnav.errors import QuadnavError
+
+__all__ = ["pool_tasks", "process_pool", "ray_tasks"]
+
+R = TypeVar("R")
 
 
 def _worker_init() -> None:
@@ -46,3 +52,44 @@ def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
         pool.shutdown(wait=True)  # lets the pool's manager thread release its queues
         raise
     pool.shutdown(wait=True)
+
+
+def pool_tasks(function: Callable[..., R], calls: Sequence[tuple[Any, ...]],
+               jobs: int) -> Iterator[tuple[int, R]]:
+    """``(i, function(*calls[i]))`` for every call, in the order they complete, on a
+    :func:`process_pool` of ``jobs`` workers (an interrupt stops them all at once)."""
+    with process_pool(jobs) as pool:
+        pending: dict[Future, int] = {pool.submit(function, *c): i for i, c in enumerate(calls)}
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield pending.pop(future), future.result()
+        finally:
+            for future in pending:
+                future.cancel()
+
+
+def ray_tasks(function: Callable[..., R], calls: Sequence[tuple[Any, ...]],
+              jobs: int) -> Iterator[tuple[int, R]]:
+    """``(i, function(*calls[i]))`` for every call, in the order they complete, as Ray
+    tasks of one CPU each: on the cluster ``ray.init()`` finds (``RAY_ADDRESS``), or
+    on a local one of ``jobs`` CPUs that is shut down afterwards."""
+    try:
+        import ray
+    except ImportError:
+        raise QuadnavError("engine 'ray' needs Ray: pip install 'quadnav[ray]'") from None
+    started = not ray.is_initialized()
+    if started:
+        ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False,
+                 configure_logging=False)
+    try:
+        remote = ray.remote(num_cpus=1)(function)
+        pending = {remote.remote(*c): i for i, c in enumerate(calls)}
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            for ref in done:
+                yield pending.pop(ref), ray.get(ref)
+    finally:
+        if started:
+            ray.shutdown()

@@ -24,7 +24,6 @@ import math
 import re
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -36,7 +35,7 @@ from quadnav.bench.problem import Episode, Method, Problem
 from quadnav.bench.suites import BenchError, BenchWorld
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M
 from quadnav.io import atomic_write_text, read_json, write_json
-from quadnav.processes import process_pool
+from quadnav.processes import pool_tasks, ray_tasks
 
 __all__ = [
     "FLIGHT_COLUMNS",
@@ -254,38 +253,11 @@ def _serial(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow
 
 
 def _pool(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow, np.ndarray]]]:
-    # An interrupt cancels the queued rows and stops the running ones at once.
-    with process_pool(jobs) as pool:
-        pending: dict[Future, int] = {pool.submit(_call, *c): i for i, c in enumerate(calls)}
-        try:
-            while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    yield pending.pop(future), future.result()
-        finally:
-            for future in pending:
-                future.cancel()
+    return pool_tasks(_call, calls, jobs)
 
 
 def _ray(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow, np.ndarray]]]:
-    try:
-        import ray
-    except ImportError:
-        raise BenchError("engine 'ray' needs Ray: pip install 'quadnav[ray]'") from None
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False,
-                 configure_logging=False)
-    try:
-        remote = ray.remote(num_cpus=1)(_call)
-        pending = {remote.remote(*c): i for i, c in enumerate(calls)}
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=1)
-            for ref in done:
-                yield pending.pop(ref), ray.get(ref)
-    finally:
-        if started:
-            ray.shutdown()
+    return ray_tasks(_call, calls, jobs)
 
 
 _ENGINES: dict[str, Callable[[list[_Call], int],

@@ -180,26 +180,6 @@ def _run_one(world: World, settings: LearnerSettings, seed: int, output_dir: Pat
                          resume=resume, overwrite=overwrite)
 
 
-def _run_on_ray(calls: list[tuple], jobs: int) -> Iterator[RunResult]:
-    """Yield ``_run_one(*call)`` for each call, computed as Ray tasks, in order."""
-    try:
-        import ray
-    except ImportError:
-        raise QuadnavError("engine 'ray' needs Ray: pip install 'quadnav[ray]'") from None
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False,
-                 configure_logging=False)
-    try:
-        remote = ray.remote(num_cpus=1)(_run_one)
-        refs = [remote.remote(*call) for call in calls]
-        for ref in refs:
-            yield ray.get(ref)
-    finally:
-        if started:
-            ray.shutdown()
-
-
 def reproduce(
     seeds: int,
     settings: LearnerSettings | Mapping[str, LearnerSettings],
@@ -280,28 +260,21 @@ def reproduce(
     results: dict[tuple[str, int], RunResult] = {}
     bar = tqdm(total=len(plan), desc="reproduce", unit="run", disable=not progress)
     try:
-        if engine == "ray":
-            for key, result in zip(plan, _run_on_ray(
-                    [(world, per_approach[a], seed, out, False, presets[a], *again)
-                     for a, seed in plan],
-                    jobs), strict=True):
-                results[key] = result
-                bar.update(1)
-        elif jobs == 1:
+        if engine == "process" and jobs == 1:
             for a, seed in plan:
                 results[a, seed] = _run_one(world, per_approach[a], seed, out, progress,
                                             presets[a], *again)
                 bar.update(1)
         else:
-            from quadnav.processes import process_pool
+            from quadnav.processes import pool_tasks, ray_tasks
 
             # An interrupt cancels the queued runs and stops the running ones at once.
-            with process_pool(jobs) as pool:
-                futures = {key: pool.submit(_run_one, world, per_approach[key[0]], key[1], out,
-                                            False, presets[key[0]], *again) for key in plan}
-                for key in plan:
-                    results[key] = futures[key].result()
-                    bar.update(1)
+            tasks = ray_tasks if engine == "ray" else pool_tasks
+            calls = [(world, per_approach[a], seed, out, False, presets[a], *again)
+                     for a, seed in plan]
+            for i, result in tasks(_run_one, calls, jobs):
+                results[plan[i]] = result
+                bar.update(1)
     finally:
         bar.close()
     runs: dict[str, tuple[RunResult, ...]] = {

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import io
 import math
 import re
 import time
@@ -34,7 +33,7 @@ from quadnav import __version__
 from quadnav.bench.problem import Episode, Method, Problem
 from quadnav.bench.suites import BenchError, BenchWorld
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M
-from quadnav.io import atomic_write_text, read_json, write_json
+from quadnav.io import atomic_write_text, csv_text, read_json, write_json
 from quadnav.processes import pool_tasks, ray_tasks
 
 __all__ = [
@@ -196,12 +195,7 @@ def _cell(value: Any) -> str:
 def rows_csv_text(rows: Sequence[BenchRow], fly: bool = False) -> str:
     """``results.csv``: a header and one line per row (NaN and missing cells empty)."""
     columns = COLUMNS if fly else BASE_COLUMNS
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(columns)
-    for row in rows:
-        writer.writerow([_cell(getattr(row, c)) for c in columns])
-    return buffer.getvalue()
+    return csv_text(columns, ([_cell(getattr(row, c)) for c in columns] for row in rows))
 
 
 def _parse(column: str, text: str) -> Any:

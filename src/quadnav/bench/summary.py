@@ -6,9 +6,7 @@ collisions and decision time over every row.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadnav.bench.runner import BenchRow
+from quadnav.io import csv_text
 
 __all__ = [
     "MethodSummary",
@@ -144,11 +143,6 @@ def matrix_markdown(summaries: Sequence[MethodSummary]) -> str:
 
 def summary_csv_text(summaries: Sequence[MethodSummary]) -> str:
     """The summary as CSV, one line per (family, method)."""
-    buffer = io.StringIO()
     names = [f.name for f in dataclasses.fields(MethodSummary)]
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(names)
-    for s in summaries:
-        writer.writerow(["" if isinstance(v, float) and math.isnan(v) else v
-                         for v in (getattr(s, n) for n in names)])
-    return buffer.getvalue()
+    return csv_text(names, (["" if isinstance(v, float) and math.isnan(v) else v
+                             for v in (getattr(s, n) for n in names)] for s in summaries))

@@ -21,7 +21,6 @@ epoch,episode,loss
 from __future__ import annotations
 
 import csv
-import io
 import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -30,7 +29,7 @@ import numpy as np
 
 from quadnav.errors import QuadnavError
 from quadnav.grid import VoxelGrid
-from quadnav.io import atomic_write_text
+from quadnav.io import atomic_write_text, csv_text
 from quadnav.planners import PlanResult
 from quadnav.planners.documents import path_document
 from quadnav.worlds import World
@@ -68,12 +67,8 @@ def _cell(value: Any) -> str:
 
 def episodes_csv_text(records: Sequence[EpisodeRecord]) -> str:
     """The ``episodes.csv`` document of a list of episode records."""
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(EPISODE_COLUMNS)
-    for record in records:
-        writer.writerow([_cell(getattr(record, column)) for column in EPISODE_COLUMNS])
-    return buffer.getvalue()
+    return csv_text(EPISODE_COLUMNS, ([_cell(getattr(record, column))
+                                       for column in EPISODE_COLUMNS] for record in records))
 
 
 def write_episodes_csv(path: str | os.PathLike[str], records: Sequence[EpisodeRecord]) -> None:

@@ -35,7 +35,7 @@ from quadnav.experiments import figures
 from quadnav.experiments.metrics import mean_std
 from quadnav.experiments.records import best_path_document
 from quadnav.experiments.runs import RunResult, make_task, prepare_run, run_name, train_run
-from quadnav.io import atomic_write_text
+from quadnav.io import atomic_write_text, csv_text
 from quadnav.planners import PlanResult, astar
 from quadnav.worlds import World
 
@@ -136,13 +136,8 @@ def summary_markdown(summaries: Sequence[ApproachSummary], optimal_cost: float) 
 
 def summary_csv_text(summaries: Sequence[ApproachSummary]) -> str:
     """The summary table as CSV, one row per approach."""
-    buffer = io.StringIO()
     names = [f.name for f in dataclasses.fields(ApproachSummary)]
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(names)
-    for s in summaries:
-        writer.writerow([getattr(s, name) for name in names])
-    return buffer.getvalue()
+    return csv_text(names, ([getattr(s, name) for name in names] for s in summaries))
 
 
 def runs_csv_text(runs: Sequence[RunResult]) -> str:

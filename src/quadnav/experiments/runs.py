@@ -321,6 +321,7 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
                                "it, --overwrite starts over")
         shutil.rmtree(staging)
     learner = run.learner
+    parent_made = not staging.parent.exists()  # removed again if the run fails
     if staging.exists():  # resume: the state of the last completed episode
         for stale in staging.glob(".*"):  # temporary files of writes a kill cut short
             stale.unlink()
@@ -383,6 +384,8 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
         raise  # keep the .partial folder: its state continues with --resume
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
+        if parent_made and not any(staging.parent.iterdir()):
+            staging.parent.rmdir()
         raise
     _publish(staging, run.folder)
     return RunResult(run.folder, run.settings.approach, run.seed, tuple(records), losses,

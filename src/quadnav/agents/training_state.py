@@ -16,6 +16,7 @@ weights_only=True)`` reads it.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import pickle
 from pathlib import Path
@@ -49,8 +50,10 @@ def _records_state(records: list[EpisodeRecord]) -> dict[str, Any]:
 
     names = [f.name for f in dataclasses.fields(EpisodeRecord) if f.name != "voxel_path"]
     paths = [np.asarray(r.voxel_path, dtype=np.int64).reshape(-1, 3) for r in records]
+    # The scalar columns as one JSON string (exact for floats, NaN included): the
+    # serialiser visits each Python object it is given, thousands of them otherwise.
     return {
-        "columns": {name: [getattr(r, name) for r in records] for name in names},
+        "columns": json.dumps({name: [getattr(r, name) for r in records] for name in names}),
         "path_lengths": [len(p) for p in paths],
         "paths": torch.from_numpy(np.concatenate(paths) if paths else np.empty((0, 3),
                                                                               np.int64)),
@@ -61,7 +64,7 @@ def records_of(state: dict[str, Any]) -> list[EpisodeRecord]:
     """The :class:`~quadnav.agents.EpisodeRecord` list saved by :func:`training_state`."""
     from quadnav.agents.learner import EpisodeRecord
 
-    columns, lengths = state["columns"], state["path_lengths"]
+    columns, lengths = json.loads(state["columns"]), state["path_lengths"]
     ends = np.cumsum(lengths)
     paths = np.split(state["paths"].numpy(), ends[:-1]) if lengths else []
     return [EpisodeRecord(**{name: values[i] for name, values in columns.items()},

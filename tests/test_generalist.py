@@ -164,3 +164,14 @@ def test_the_shipped_agent_loads_and_navigates_the_paper_map() -> None:
     episode = agent.run_episode(_Task(grid.occupied, start, goal), max_steps=500)
     assert episode.reached_goal and episode.collisions == 0
     assert episode.cost <= 1.5 * astar(grid, start, goal).cost
+
+
+@pytest.mark.slow
+def test_ray_engine_gives_the_same_weights_as_the_process(tmp_path: Path) -> None:
+    args = ["--pool-size", "6", "--num-envs", "8", "--rollout-steps", "4", "--rounds", "2",
+            "--rounds-per-checkpoint", "1", "--hidden", "16", "--sizes", "paper", "--no-progress"]
+    for engine in ("process", "ray"):
+        assert main(["generalist", "train", "--output-dir", str(tmp_path / engine),
+                     "--engine", engine, *args]) == 0
+    assert _equal(_weights(tmp_path / "process" / "generalist.pt"),
+                  _weights(tmp_path / "ray" / "generalist.pt"))

@@ -7,6 +7,7 @@ quadnav never opens a window and works on machines without a display.
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
 
     from quadnav.grid import VoxelGrid
 
-__all__ = ["draw_world", "new_figure", "plot_world", "save_figure"]
+__all__ = ["draw_world", "new_figure", "plot_world", "preload_in_background", "save_figure"]
 
 
 def _pyplot() -> Any:
@@ -31,6 +32,24 @@ def _pyplot() -> Any:
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _preload() -> None:
+    _pyplot()
+    import mpl_toolkits.mplot3d  # noqa: F401  (the 3D axes)
+    from matplotlib import font_manager
+
+    font_manager.findfont("DejaVu Sans")
+
+
+def preload_in_background() -> threading.Thread:
+    """Import matplotlib and find its font in a daemon thread, so that a command which
+    ends with figures pays for neither while a long computation that releases the
+    GIL (the learner's fit) runs. The figures' own code imports as usual; Python's
+    import lock makes it wait for this thread if it is not done yet."""
+    thread = threading.Thread(target=_preload, name="quadnav-preload-plots", daemon=True)
+    thread.start()
+    return thread
 
 
 def new_figure(

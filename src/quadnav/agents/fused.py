@@ -125,7 +125,7 @@ def stop_rule(loss: float, best: float, since: int, tolerance: float,
     return (2 if since >= patience else 0), best, since
 
 
-@numba.njit(cache=True, fastmath={"reassoc", "contract"}, error_model="numpy")
+@numba.njit(cache=True, fastmath={"reassoc", "contract"}, error_model="numpy", nogil=True)
 def fit_epochs(x, y, orders, params, first, second, h, step, lr, beta1, beta2, eps,
                batch_size, tolerance, patience, best, since, losses):  # pragma: no cover
     """Run the epochs of ``orders`` (one shuffle per row) on the padded state until a

@@ -52,8 +52,10 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every command registered."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser with every command registered, or only the command
+    ``only`` (what :func:`main` builds to run one: the other commands' modules, and
+    what they import, are not loaded)."""
     parser = _Parser(
         prog="quadnav",
         description="Quadrotor navigation in unknown 3D worlds with limited perception.",
@@ -61,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"quadnav {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subparsers.required = True
-    for name in COMMAND_MODULES:
+    for name in COMMAND_MODULES if only not in COMMAND_MODULES else (only,):
         importlib.import_module(f"quadnav.cli.{name}").register(subparsers)
     for command in _leaf_parsers(parser):
         command.add_argument("-q", "--quiet", action="store_true",
@@ -118,8 +120,10 @@ def _quiet(args: argparse.Namespace) -> contextlib.AbstractContextManager[Any]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 1 a reported failure, 2 bad input,
     130 interrupted)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    first = next((w for w in words if not w.startswith("-")), None)
+    parser = build_parser(only=first)
+    args = parser.parse_args(words)
     command = _command_name(args)
     try:
         with _sigterm_as_interrupt(), warnings.catch_warnings(), _quiet(args):

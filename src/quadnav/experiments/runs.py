@@ -360,6 +360,9 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
             on_episode(record)
         bookkeeping_s += time.perf_counter() - entered
 
+    from quadnav.plots import preload_in_background
+
+    preload_in_background()  # matplotlib loads while the fit (which frees the GIL) runs
     began = time.perf_counter()
     try:
         try:

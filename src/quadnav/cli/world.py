@@ -18,7 +18,6 @@ from quadnav.errors import QuadnavError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import check_output_file
 from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_blocks, check_grid
-from quadnav.worldgen import FAMILIES, SIZES, generate_world, random_block, resolve_size
 from quadnav.worlds import World, paper_world
 
 __all__ = ["FIGURE_SUFFIXES", "load_world", "register"]
@@ -40,6 +39,9 @@ def load_world(spec: str) -> World:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    # The generators load here, not at import: other commands import load_world.
+    from quadnav.worldgen import FAMILIES, SIZES
+
     world = subparsers.add_parser("world", help="make or draw worlds")
     sub = world.add_subparsers(dest="world_command", metavar="ACTION")
     sub.required = True
@@ -88,6 +90,8 @@ _PAPER_ONLY = ("blocks", "block_width", "block_height", "robot_radius", "margin"
 
 
 def _new(args: argparse.Namespace) -> int:
+    from quadnav.worldgen import generate_world, random_block, resolve_size
+
     check_output_file(args.output)
     given = [f"--{k.replace('_', '-')}" for k in _PAPER_ONLY if getattr(args, k) is not None]
     if given and args.kind != "random":

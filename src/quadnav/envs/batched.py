@@ -25,6 +25,7 @@ from quadnav.envs.arguments import (
 from quadnav.envs.tables import EnvArgumentError, ObservationTable, observation_space
 from quadnav.grid import action_set
 from quadnav.navigation import EpisodeBatch, NavigationSettings, NavigationTask
+from quadnav.navigation.rules import action_mask
 
 __all__ = ["QuadnavVectorEnv"]
 
@@ -79,6 +80,7 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.observation = observation
         self.num_envs = num_envs
         self._actions = action_set(self.settings.include_null_action)
+        self._every_action = self.settings.include_null_action
         self._world = load_fixed_world(world)
         self._set_task(None, None)
         shape = self.task.grid.shape
@@ -100,7 +102,6 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         """The shared navigation task."""
         self.batch = EpisodeBatch(task.table, self.num_envs, self.settings.max_steps,
                                   task.table.start)
-        self._free = ~task.table.sensed_blocked[:, self._actions]
 
     @property
     def collision(self) -> str:
@@ -146,7 +147,7 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if a.min() < 0 or a.max() >= len(self._actions):
             raise EnvArgumentError(f"actions must lie in 0..{len(self._actions) - 1}")
         batch = self.batch
-        batch.step(self._actions[a])
+        batch.step(a if self._every_action else self._actions[a])
         reward, collided, reached = batch.reward.copy(), batch.collided.copy(), batch.reached.copy()
         terminated, truncated = batch.terminated.copy(), batch.truncated.copy()
         # (copies: the batch overwrites its outputs at the next step)
@@ -160,10 +161,12 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
 
     def action_masks(self) -> np.ndarray:
         """``(num_envs, actions)`` bool: the moves not known to collide."""
-        mask = np.take(self._free, self.batch.voxel, axis=0)
-        if self.batch.bans.any():
-            allowed = self.batch.allowed
-            mask &= allowed if allowed.shape[1] == mask.shape[1] else allowed[:, self._actions]
+        return self._mask().view(bool)
+
+    def _mask(self) -> np.ndarray:
+        mask = np.empty((self.num_envs, len(self._actions)), dtype=np.int8)
+        action_mask(self.task.table.sensed_blocked, self.batch.voxel, self.batch.bans,
+                    self._actions, mask)
         return mask
 
     def _observe(self) -> np.ndarray:
@@ -171,7 +174,7 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         return np.take(self._obs.obs, self.batch.voxel, axis=0)
 
     def _info(self, collided: np.ndarray, reached: np.ndarray) -> dict[str, Any]:
-        mask = self.action_masks().view(np.int8)
+        mask = self._mask()
         every = self._all
         return {"action_mask": mask, "_action_mask": every, "collided": collided,
                 "_collided": every, "is_success": reached, "_is_success": every}

@@ -19,6 +19,7 @@ from quadnav.envs.arguments import (
 from quadnav.envs.tables import EnvArgumentError, ObservationTable, observation_space
 from quadnav.grid import VoxelGrid, action_set
 from quadnav.navigation import NavigationEpisode, NavigationSettings, NavigationTask
+from quadnav.navigation.rules import action_mask_row
 from quadnav.worldgen import SIZES, random_block
 from quadnav.worlds import World
 
@@ -122,6 +123,8 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         self.size, self.observation, self.render_mode = size, observation, render_mode
         self._actions = action_set(self.settings.include_null_action)
         self._every_action = self.settings.include_null_action
+        self._width = len(self._actions)
+        self._mask_row = np.empty((1, self._width), dtype=np.int8)
         self._world: World | None = None
         self._task: NavigationTask | None = None
         self._task_key: tuple[Any, ...] = ()
@@ -203,34 +206,33 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         return self._obs.row(self._episode.voxel).copy(), self._info(False, False)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        episode = self._current()
+        episode = self._episode
+        if episode is None:
+            raise gymnasium.error.ResetNeeded("call reset() before step() or render()")
         if episode.done:
             raise EnvArgumentError("the episode has ended; call reset() before step()")
-        a = check_action(action, len(self._actions))
-        t = episode.step(int(self._actions[a]) if not self._every_action else a)
-        v = t.next_voxel
-        self._visits.append(v)
+        a = check_action(action, self._width)
+        there, reward, collided, reached, terminated, truncated = episode.advance(
+            a if self._every_action else int(self._actions[a]))
+        self._visits.append(there)
         table = self._obs
-        if not table.filled[v]:
-            table.fill(v)
-        return (table.obs[v].copy(), t.reward, t.terminated, t.truncated,
-                self._info(t.collided, t.reached_goal))
+        if not table.filled[there]:
+            table.fill(there)
+        return (table.obs[there].copy(), reward, terminated, truncated,
+                self._info(collided, reached))
 
     def action_masks(self) -> np.ndarray:
         """``(actions,)`` bool: the moves not known to collide (MaskablePPO's hook)."""
-        return self._mask()
+        return self._mask().view(bool)
 
     def _mask(self) -> np.ndarray:
         episode = self._current()
-        blocked = episode.table.sensed_blocked[episode.voxel]
-        mask = np.logical_not(blocked if self._every_action else blocked[self._actions])
-        if episode.bans:
-            mask &= episode.allowed if self._every_action else episode.allowed[self._actions]
-        return mask
+        action_mask_row(episode.table.sensed_blocked, episode.voxel, episode.bans,
+                        self._actions, self._mask_row, 0)
+        return self._mask_row[0].copy()
 
     def _info(self, collided: bool, reached: bool) -> dict[str, Any]:
-        return {"action_mask": self._mask().view(np.int8), "collided": collided,
-                "is_success": reached}
+        return {"action_mask": self._mask(), "collided": collided, "is_success": reached}
 
     def _current(self) -> NavigationEpisode:
         if self._episode is None:

@@ -26,6 +26,7 @@ from quadnav.navigation.task import NavigationTask, TransitionTable
 __all__ = ["EpisodeBatch", "NavigationEpisode", "TableArrays", "Transition", "allowed_of_bans"]
 
 _BITS = np.arange(len(ACTIONS), dtype=np.int64)
+_COSTS = [float(c) for c in ACTION_COSTS]
 
 
 def allowed_of_bans(bans: int | np.ndarray) -> np.ndarray:
@@ -134,6 +135,9 @@ class NavigationEpisode:
         """Decisions taken, collisions included."""
         self.bans = 0
         """Bit ``a`` set: move ``a`` collided at the current voxel and is banned there."""
+        t = self.table
+        self._arrays = (t.next, t.reward, t.collided, t.reached, t.terminal)
+        self._filled = t.filled
         self._settings_allowed = np.zeros(len(ACTIONS), dtype=bool)
         self._settings_allowed[task.actions] = True
         self.table.fill(self.voxel)
@@ -169,19 +173,24 @@ class NavigationEpisode:
 
     def step(self, action: int) -> Transition:
         """Take ``action`` (a column of ACTIONS) under the task's rules."""
-        t, here = self.table, self.voxel
+        return Transition(self.voxel, action, *self.advance(action))
+
+    def advance(self, action: int) -> tuple[int, float, bool, bool, bool, bool]:
+        """:meth:`step` without building the :class:`Transition` (the envs' hot path):
+        ``(next voxel, reward, collided, reached, terminated, truncated)``."""
+        here = self.voxel
         there, reward, collided, reached, terminated, truncated, self.bans = advance_one(
-            t.next, t.reward, t.collided, t.reached, t.terminal, here, action, self.steps,
-            self.max_steps, self.bans)
+            *self._arrays, here, action, self.steps, self.max_steps, self.bans)
         self.steps += 1
         if collided:
             self.collisions += 1
         elif there != here:
-            if not t.filled[there]:
-                t.fill(there)
+            if not self._filled[there]:
+                self.table.fill(there)
             self.voxel = there
-            self.length += float(ACTION_COSTS[action])
+            self.length += _COSTS[action]
             self.path.append(there)
         self.done = terminated or truncated
-        self.reached_goal = self.reached_goal or reached
-        return Transition(here, action, there, reward, collided, reached, terminated, truncated)
+        if reached:
+            self.reached_goal = True
+        return there, reward, collided, reached, terminated, truncated

@@ -22,7 +22,7 @@ from numba import njit
 from quadnav.grid import ACTIONS
 from quadnav.sensing import RAY_DIRECTIONS
 
-__all__ = ["RAY_OF_ACTION", "advance", "advance_one", "fill_rows"]
+__all__ = ["RAY_OF_ACTION", "action_mask", "action_mask_row", "advance", "advance_one", "fill_rows"]
 
 
 def _ray_of_action() -> np.ndarray:
@@ -138,3 +138,26 @@ def advance(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
         out_reached[e] = got
         out_terminated[e] = done
         out_truncated[e] = cut
+
+
+@njit(cache=True)
+def action_mask_row(sensed_blocked: np.ndarray, voxel: int, bans: int, columns: np.ndarray,
+                    out: np.ndarray, row: int) -> None:
+    """The action mask of one robot, into row ``row`` of ``out`` (int8): entry ``j``
+    is 0 when move ``columns[j]`` is known to collide at flat voxel ``voxel`` (a ray
+    along it reads 1, or it collided there already: its bit in ``bans``), else 1."""
+    if bans == 0:  # the common case: only the rays
+        for j in range(columns.shape[0]):
+            out[row, j] = not sensed_blocked[voxel, columns[j]]
+        return
+    for j in range(columns.shape[0]):
+        a = columns[j]
+        out[row, j] = 0 if sensed_blocked[voxel, a] or (bans >> a) & 1 else 1
+
+
+@njit(cache=True)
+def action_mask(sensed_blocked: np.ndarray, voxels: np.ndarray, bans: np.ndarray,
+                columns: np.ndarray, out: np.ndarray) -> None:
+    """:func:`action_mask_row` for every robot of a batch (``out``: ``(n, columns)``)."""
+    for e in range(voxels.shape[0]):
+        action_mask_row(sensed_blocked, voxels[e], bans[e], columns, out, e)

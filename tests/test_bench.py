@@ -469,3 +469,10 @@ def _path(out, row):
     from quadnav.bench.runner import path_file
 
     return json.loads(path_file(out, row.key).read_text())["path"]
+
+
+def test_a_long_list_of_suites_is_not_taken_for_a_file_name() -> None:
+    from quadnav.bench.suites import parse_worlds
+
+    spec = ",".join(f"maze:paper:1:{seed}" for seed in range(40))  # > 255 characters
+    assert len(spec) > 255 and len(parse_worlds(spec)) == 40

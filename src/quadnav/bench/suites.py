@@ -229,6 +229,13 @@ def _check_size(world: World, name: str, resolution: float, limits: Limits) -> N
         raise SizeLimitError(f"world {name!r}: {exc}") from None
 
 
+def _is_dir(text: str) -> bool:
+    try:
+        return Path(text).is_dir()
+    except OSError:  # e.g. a long suite list is no valid file name ("File name too long")
+        return False
+
+
 def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
                  margin: float = PAPER_MARGIN_M, start: Sequence[float] | None = None,
                  goal: Sequence[float] | None = None,
@@ -244,7 +251,7 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
     text = spec.strip()
     if not text:
         raise BenchError("--worlds is empty; expected a directory or FAMILY:SIZE:N")
-    if Path(text).is_dir():
+    if _is_dir(text):
         worlds = load_world_dir(text, resolution=resolution, margin=margin,
                                 start=start, goal=goal, limits=limits)
     elif ":" not in text:

@@ -9,12 +9,10 @@ from typing import Any
 from quadnav.cli.options import (
     add_endpoint_options,
     add_limit_options,
-    apply_endpoints,
     finite_float,
-    limits_from_args,
     positive_int,
 )
-from quadnav.cli.world import load_world
+from quadnav.cli.world import path_problem
 
 __all__ = ["register"]
 
@@ -48,22 +46,15 @@ def _navigate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from quadnav.agents.generalist import load_generalist
-    from quadnav.grid import VoxelGrid
-    from quadnav.io import OutputError, check_output_file, staged_files
-    from quadnav.limits import DSTAR_BYTES_PER_VOXEL, check_grid
+    from quadnav.io import staged_files
+    from quadnav.limits import DSTAR_BYTES_PER_VOXEL
     from quadnav.planners import PlanResult, astar
 
-    output = check_output_file(args.output if args.output is not None
-                               else f"{Path(args.world).stem}_generalist.json")
-    if output.suffix.lower() == ".png":
-        raise OutputError(f"-o/--output {str(output)!r}: expected the path JSON's name "
-                          "(the PNG goes beside it)")
-    world = apply_endpoints(load_world(args.world), args)
-    check_grid(world.lower, world.upper, args.resolution, limits_from_args(args),
-               bytes_per_voxel=DSTAR_BYTES_PER_VOXEL, what="the grid and the agent's belief")
-    grid = VoxelGrid.from_world(world, args.resolution, args.margin)
-    start = grid.check_free_point(world.start, "start")
-    goal = grid.check_free_point(world.goal, "goal")
+    problem = path_problem(args, f"{Path(args.world).stem}_generalist.json",
+                           bytes_per_voxel=DSTAR_BYTES_PER_VOXEL,
+                           what="the grid and the agent's belief")
+    output, world, grid = problem.output, problem.world, problem.grid
+    start, goal = problem.start, problem.goal
     agent = load_generalist(args.agent)
     optimum = astar(grid, start, goal)
     budget = args.max_steps or max(500, 10 * optimum.num_steps)

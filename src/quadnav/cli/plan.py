@@ -8,15 +8,13 @@ from pathlib import Path
 from quadnav.cli.options import (
     add_endpoint_options,
     add_limit_options,
-    apply_endpoints,
     finite_float,
-    limits_from_args,
     positive_int,
 )
-from quadnav.cli.world import load_world
+from quadnav.cli.world import path_problem
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.io import OutputError, check_output_file, staged_files
-from quadnav.limits import ASTAR_BYTES_PER_VOXEL, DSTAR_BYTES_PER_VOXEL, check_grid
+from quadnav.io import staged_files
+from quadnav.limits import ASTAR_BYTES_PER_VOXEL, DSTAR_BYTES_PER_VOXEL
 from quadnav.planners import DStarLiteResult, PlanResult
 from quadnav.planners.documents import write_path_document
 from quadnav.planners.registry import PLANNERS, PlanRequest, run_planner
@@ -55,18 +53,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    output = check_output_file(args.output if args.output is not None
-                               else f"{Path(args.world).stem}_{args.planner}.json")
-    if output.suffix.lower() == ".png":
-        raise OutputError(f"-o/--output {str(output)!r}: expected the path JSON's name "
-                          "(the PNG goes beside it)")
-    world = apply_endpoints(load_world(args.world), args)
-    check_grid(world.lower, world.upper, args.resolution, limits_from_args(args),
-               bytes_per_voxel=DSTAR_BYTES_PER_VOXEL if args.planner == "dstar-lite"
-               else ASTAR_BYTES_PER_VOXEL, what=f"the grid and {args.planner}'s arrays")
-    grid = VoxelGrid.from_world(world, args.resolution, args.margin)
-    request = PlanRequest(grid, grid.check_free_point(world.start, "start"),
-                          grid.check_free_point(world.goal, "goal"), world.start, world.goal,
+    problem = path_problem(
+        args, f"{Path(args.world).stem}_{args.planner}.json",
+        bytes_per_voxel=DSTAR_BYTES_PER_VOXEL if args.planner == "dstar-lite"
+        else ASTAR_BYTES_PER_VOXEL, what=f"the grid and {args.planner}'s arrays")
+    output, world, grid = problem.output, problem.world, problem.grid
+    request = PlanRequest(grid, problem.start, problem.goal, world.start, world.goal,
                           heuristic=args.heuristic, sensor=args.sensor,
                           sensor_range=args.sensor_range)
     png = None if args.no_png else output.with_suffix(".png")

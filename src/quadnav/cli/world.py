@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 from quadnav.cli.options import (
@@ -16,7 +17,7 @@ from quadnav.cli.options import (
 )
 from quadnav.errors import QuadnavError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.io import check_output_file
+from quadnav.io import OutputError, check_output_file
 from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_blocks, check_grid
 from quadnav.worlds import World, paper_world
 
@@ -36,6 +37,34 @@ def load_world(spec: str) -> World:
     if not Path(spec).is_file():
         raise QuadnavError(f"world file not found: {spec!r} (expected a JSON file or 'fixed')")
     return World.from_file(spec)
+
+
+@dataclass(frozen=True, eq=False)
+class PathProblem:
+    """What a command that writes a path (``plan``, ``navigate``) starts from."""
+
+    output: Path
+    """The path JSON to write (the PNG goes beside it)."""
+    world: World
+    grid: VoxelGrid
+    start: tuple[int, int, int]
+    goal: tuple[int, int, int]
+
+
+def path_problem(args: argparse.Namespace, default_output: str, *, bytes_per_voxel: int,
+                 what: str) -> PathProblem:
+    """The output name (``-o``, refusing a PNG name), the world with ``--start/--goal``
+    applied, and its grid, sized against the limits before it is built."""
+    output = check_output_file(args.output if args.output is not None else default_output)
+    if output.suffix.lower() == ".png":
+        raise OutputError(f"-o/--output {str(output)!r}: expected the path JSON's name "
+                          "(the PNG goes beside it)")
+    world = apply_endpoints(load_world(args.world), args)
+    check_grid(world.lower, world.upper, args.resolution, limits_from_args(args),
+               bytes_per_voxel=bytes_per_voxel, what=what)
+    grid = VoxelGrid.from_world(world, args.resolution, args.margin)
+    return PathProblem(output, world, grid, grid.check_free_point(world.start, "start"),
+                       grid.check_free_point(world.goal, "goal"))
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

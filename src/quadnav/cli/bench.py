@@ -7,12 +7,11 @@ import sys
 
 from quadnav.cli.options import (
     add_endpoint_options,
+    add_grid_options,
     add_limit_options,
-    finite_float,
     limits_from_args,
     positive_int,
 )
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M
 from quadnav.io import check_output_dir
 
 __all__ = ["DEFAULT_METHODS", "register"]
@@ -55,10 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--max-steps", type=positive_int, default=None,
                         help="step budget of every row (default: max(500, 10 x the optimal "
                              "step count))")
-    parser.add_argument("--resolution", type=finite_float, default=PAPER_RESOLUTION_M,
-                        help="voxel size, m (default: 0.25)")
-    parser.add_argument("--margin", type=finite_float, default=PAPER_MARGIN_M,
-                        help="obstacle inflation, m (default: 0.2)")
+    add_grid_options(parser)
     bar = parser.add_mutually_exclusive_group()
     bar.add_argument("--progress", action="store_true", default=None,
                      help="a progress bar over rows on stderr (default: on a terminal)")

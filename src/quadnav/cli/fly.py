@@ -15,6 +15,7 @@ from quadnav import __version__
 from quadnav.cli.options import (
     add_dataclass_arguments,
     add_endpoint_options,
+    add_grid_options,
     add_limit_options,
     apply_endpoints,
     dataclass_from_args,
@@ -66,10 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fly.add_argument("--max-frames", type=int, default=300,
                      help="at most this many frames (2..10000); more sim time plays faster "
                           "(default: 300)")
-    fly.add_argument("--resolution", type=finite_float, default=None,
-                     help="voxel size, m (default: the path file's, else 0.25)")
-    fly.add_argument("--margin", type=finite_float, default=None,
-                     help="obstacle inflation, m (default: the path file's, else 0.2)")
+    add_grid_options(fly, from_file=True)
     fly.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_dataclass_arguments(fly, FlightSettings, exclude=("speed_m_s",))
     add_endpoint_options(fly)

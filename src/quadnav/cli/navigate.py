@@ -8,8 +8,8 @@ from typing import Any
 
 from quadnav.cli.options import (
     add_endpoint_options,
+    add_grid_options,
     add_limit_options,
-    finite_float,
     positive_int,
 )
 from quadnav.cli.world import path_problem
@@ -30,10 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     navigate.add_argument("--max-steps", type=positive_int, default=None,
                           help="step budget (default: 500, or 10× the optimal step count "
                                "when larger)")
-    navigate.add_argument("--resolution", type=finite_float, default=0.25,
-                          help="voxel size, m (default: 0.25)")
-    navigate.add_argument("--margin", type=finite_float, default=0.2,
-                          help="obstacle inflation, m (default: 0.2)")
+    add_grid_options(navigate)
     navigate.add_argument("-o", "--output", default=None,
                           help="path JSON (default: WORLD_generalist.json); the PNG beside it")
     navigate.add_argument("--no-png", action="store_true", help="do not draw the PNG")

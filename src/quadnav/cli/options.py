@@ -128,6 +128,20 @@ def nonnegative_int(text: str) -> int:
     return _int_at_least(text, 0)
 
 
+def add_grid_options(parser: argparse.ArgumentParser, *, from_file: bool = False) -> None:
+    """``--resolution`` and ``--margin`` (m), the paper's 0.25 and 0.2 by default; with
+    ``from_file`` they default to None (the input file's, else the paper's)."""
+    from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M
+
+    where = "the path file's, else " if from_file else ""
+    parser.add_argument("--resolution", type=finite_float,
+                        default=None if from_file else PAPER_RESOLUTION_M,
+                        help=f"voxel size, m (default: {where}{PAPER_RESOLUTION_M})")
+    parser.add_argument("--margin", type=finite_float,
+                        default=None if from_file else PAPER_MARGIN_M,
+                        help=f"obstacle inflation, m (default: {where}{PAPER_MARGIN_M})")
+
+
 def add_rerun_options(parser: argparse.ArgumentParser, what: str) -> None:
     """``--resume`` and ``--overwrite`` (exclusive): what to do with ``what`` (the runs
     already in the output folder); without either, a rerun is refused."""

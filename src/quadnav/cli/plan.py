@@ -7,12 +7,12 @@ from pathlib import Path
 
 from quadnav.cli.options import (
     add_endpoint_options,
+    add_grid_options,
     add_limit_options,
-    finite_float,
     positive_int,
 )
 from quadnav.cli.world import path_problem
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.grid import VoxelGrid
 from quadnav.io import staged_files
 from quadnav.limits import ASTAR_BYTES_PER_VOXEL, DSTAR_BYTES_PER_VOXEL
 from quadnav.planners import DStarLiteResult, PlanResult
@@ -35,10 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                            "empty grid, fewest expansions) or the paper's Euclidean distance; "
                            "both give the optimum (default: octile for astar, euclidean for "
                            "dstar-lite)")
-    plan.add_argument("--resolution", type=finite_float, default=PAPER_RESOLUTION_M,
-                      help="voxel size, m (default: 0.25)")
-    plan.add_argument("--margin", type=finite_float, default=PAPER_MARGIN_M,
-                      help="obstacle inflation, m (default: 0.2)")
+    add_grid_options(plan)
     plan.add_argument("-o", "--output", default=None,
                       help="path JSON (default: WORLD_PLANNER.json); the PNG goes beside it")
     plan.add_argument("--no-png", action="store_true", help="do not draw the PNG")

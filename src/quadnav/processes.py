@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import threading
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from typing import Any, TypeVar
@@ -55,7 +55,7 @@ def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
 
 
 def pool_tasks(function: Callable[..., R], calls: Sequence[tuple[Any, ...]],
-               jobs: int) -> Iterator[tuple[int, R]]:
+               jobs: int) -> Generator[tuple[int, R], None, None]:
     """``(i, function(*calls[i]))`` for every call, in the order they complete, on a
     :func:`process_pool` of ``jobs`` workers (an interrupt stops them all at once)."""
     with process_pool(jobs) as pool:
@@ -71,7 +71,7 @@ def pool_tasks(function: Callable[..., R], calls: Sequence[tuple[Any, ...]],
 
 
 def ray_tasks(function: Callable[..., R], calls: Sequence[tuple[Any, ...]],
-              jobs: int) -> Iterator[tuple[int, R]]:
+              jobs: int) -> Generator[tuple[int, R], None, None]:
     """``(i, function(*calls[i]))`` for every call, in the order they complete, as Ray
     tasks of one CPU each: on the cluster ``ray.init()`` finds (``RAY_ADDRESS``), or
     on a local one of ``jobs`` CPUs that is shut down afterwards."""

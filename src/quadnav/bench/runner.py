@@ -17,12 +17,13 @@ step budget is refused (its rows would not compare).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import math
 import re
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -241,21 +242,24 @@ def _call(world: BenchWorld, method: Method, seed: int,
     return run_row(world, method, seed, **options)
 
 
-def _serial(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow, np.ndarray]]]:
+_Rows = Generator[tuple[int, tuple["BenchRow", np.ndarray]], None, None]
+
+
+def _serial(calls: list[_Call], jobs: int) -> _Rows:
     for index, call in enumerate(calls):
         yield index, _call(*call)
 
 
-def _pool(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow, np.ndarray]]]:
+def _pool(calls: list[_Call], jobs: int) -> _Rows:
     return pool_tasks(_call, calls, jobs)
 
 
-def _ray(calls: list[_Call], jobs: int) -> Iterator[tuple[int, tuple[BenchRow, np.ndarray]]]:
+def _ray(calls: list[_Call], jobs: int) -> _Rows:
     return ray_tasks(_call, calls, jobs)
 
 
 _ENGINES: dict[str, Callable[[list[_Call], int],
-                             Iterator[tuple[int, tuple[BenchRow, np.ndarray]]]]] = {
+                             _Rows]] = {
     "process": _pool, "ray": _ray}
 
 
@@ -364,17 +368,19 @@ def run_bench(
                disable=not progress)
     last_write = time.monotonic()
     try:
-        for index, (row, path) in run(todo, jobs):
-            done[row.key] = row
-            write_json(path_file(out, row.key), {"world": row.world, "method": row.method,
-                                                 "seed": row.seed, "path": path.tolist()})
-            bar.update(1)
-            bar.set_postfix_str(f"{todo[index][0].name} {row.method}", refresh=False)
-            if time.monotonic() - last_write >= WRITE_EVERY_S:
-                save()
-                last_write = time.monotonic()
+        # closing(): an interrupt in this loop's body stops the workers now, not when
+        # the suspended generator is collected (after the exception has gone by)
+        with contextlib.closing(run(todo, jobs)) as rows:
+            for index, (row, path) in rows:
+                done[row.key] = row
+                write_json(path_file(out, row.key), {"world": row.world, "method": row.method,
+                                                     "seed": row.seed, "path": path.tolist()})
+                bar.update(1)
+                bar.set_postfix_str(f"{todo[index][0].name} {row.method}", refresh=False)
+                if time.monotonic() - last_write >= WRITE_EVERY_S:
+                    save()
+                    last_write = time.monotonic()
     finally:
         bar.close()
         save()
-    rows = tuple(ordered())
-    return BenchResult(out, rows, len(todo), len(plan) - len(todo), tuple(worlds))
+    return BenchResult(out, tuple(ordered()), len(todo), len(plan) - len(todo), tuple(worlds))

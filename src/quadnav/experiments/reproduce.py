@@ -18,6 +18,7 @@ sweeps; the optional ``ray`` extra), so the results depend on neither.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import io
@@ -267,9 +268,12 @@ def reproduce(
             tasks = ray_tasks if engine == "ray" else pool_tasks
             calls = [(world, per_approach[a], seed, out, False, presets[a], *again)
                      for a, seed in plan]
-            for i, result in tasks(_run_one, calls, jobs):
-                results[plan[i]] = result
-                bar.update(1)
+            # closing(): an interrupt in this loop's body stops the workers now, not
+            # when the suspended generator is collected
+            with contextlib.closing(tasks(_run_one, calls, jobs)) as finished:
+                for i, result in finished:
+                    results[plan[i]] = result
+                    bar.update(1)
     finally:
         bar.close()
     runs: dict[str, tuple[RunResult, ...]] = {

@@ -426,7 +426,10 @@ def test_an_interrupt_stops_reproduce_jobs_2_at_once(tmp_path, signum):
     process = subprocess.Popen(
         [sys.executable, "-m", "quadnav", "reproduce", "--jobs", "2", "--seeds", "3",
          "--output-dir", str(out), "--no-progress"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+        # A shell starts background jobs (CI here) with SIGINT ignored, and Python
+        # then keeps ignoring it: give the command the disposition a terminal gives.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not (

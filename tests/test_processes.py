@@ -11,6 +11,17 @@ import pytest
 from quadnav.processes import pool_tasks
 
 
+def _children_gone(before: set, within_s: float = 15.0) -> bool:
+    """Whether every child process started since ``before`` has ended within ``within_s``
+    (a terminated worker is reaped, not gone the same instant)."""
+    deadline = time.monotonic() + within_s
+    while time.monotonic() < deadline:
+        if set(multiprocessing.active_children()) <= before:
+            return True
+        time.sleep(0.1)
+    return False
+
+
 def test_results_come_as_they_complete_with_their_index() -> None:
     calls = [(0.6,), (0.05,)]
     order = [i for i, _ in pool_tasks(time.sleep, calls, 2)]
@@ -29,8 +40,8 @@ def test_an_interrupt_in_the_loop_body_stops_the_workers_at_once() -> None:
         with contextlib.closing(pool_tasks(time.sleep, [(0.0,), (60.0,), (60.0,)], 2)) as done:
             for _ in done:
                 raise KeyboardInterrupt
-    assert time.monotonic() - began < 20
-    assert set(multiprocessing.active_children()) <= before  # the workers are gone
+    assert _children_gone(before)  # the workers sleeping for a minute are gone
+    assert time.monotonic() - began < 30
 
 
 def test_without_closing_the_workers_outlive_the_interrupt() -> None:
@@ -43,4 +54,4 @@ def test_without_closing_the_workers_outlive_the_interrupt() -> None:
             raise KeyboardInterrupt
     assert set(multiprocessing.active_children()) - before
     finished.close()  # now they go
-    assert set(multiprocessing.active_children()) <= before
+    assert _children_gone(before)

@@ -49,6 +49,9 @@ def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
                 worker.terminate()
         for worker in workers:
             worker.join(timeout=10)
+            if worker.is_alive():  # SIGTERM ignored (inherited SIG_IGN): SIGKILL
+                worker.kill()
+                worker.join(timeout=10)
         pool.shutdown(wait=True)  # lets the pool's manager thread release its queues
         raise
     pool.shutdown(wait=True)

@@ -18,10 +18,10 @@ from oracles import grid_graph
 from quadnav.errors import InfeasibleWorldError
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
-from quadnav.planners.astar import NEIGHBOR_OFFSETS
 from quadnav.worldgen import FAMILIES, SIZES, generate_world, world_suite
 from quadnav.worldgen.indoor import max_levels
 from quadnav.worldgen.layout import CLEARANCE_M, Layout, box, layout_family
+from quadnav.worldgen.measures import greedy_is_stuck
 from quadnav.worlds import World
 
 PROCEDURAL = [name for name in FAMILIES if name != "random"]
@@ -108,27 +108,11 @@ def test_worlds_round_trip_through_json_with_their_family(tmp_path, family):
     assert all(round(v, 3) == v for b in world.blocks for v in b.extents)
 
 
-def _greedy_is_stuck(world: World) -> bool:
-    """Whether moving to the free neighbour nearest the goal ends in a local minimum."""
-    grid = VoxelGrid.from_world(world)
-    start, goal = (grid.point_to_index(p) for p in world.endpoints())
-    here = start
-    while not np.array_equal(here, goal):
-        near = here + NEIGHBOR_OFFSETS
-        near = near[np.all((near >= 0) & (near < grid.shape), axis=1)]
-        near = near[~grid.occupied[tuple(near.T)]]
-        distance = np.linalg.norm(near - goal, axis=1)
-        if distance.min() >= np.linalg.norm(here - goal):
-            return True
-        here = near[np.argmin(distance)]
-    return False
-
-
 def test_structure_random_blocks_never_have():
     # A greedy move towards the goal walks into the traps, the walls, the slabs, the
     # maze; it rarely does among the paper's random pillars (measured: 3 % of seeds).
     def stuck(family: str) -> float:
-        return float(np.mean([_greedy_is_stuck(generate_world(family, "paper", s))
+        return float(np.mean([greedy_is_stuck(generate_world(family, "paper", s))
                               for s in range(20)]))
 
     assert stuck("random") <= 0.1

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import numbers
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -103,7 +103,3 @@ def check_reset_options(options: Mapping[str, Any] | None) -> dict[str, Any]:
             out[key] = tuple(float(c) for c in point)
     return out
 
-
-def endpoints(options: Mapping[str, Any]) -> tuple[Sequence[float] | None, Sequence[float] | None]:
-    """The start and goal of reset options (None: the world's own)."""
-    return options.get("start"), options.get("goal")

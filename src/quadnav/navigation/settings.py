@@ -79,10 +79,9 @@ class NavigationSettings:
         "what a collision does: 'end' the episode or 'stay' in place and ban the move"))
 
     def __post_init__(self) -> None:
-        for name in ("resolution",):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise SettingsError(f"{name} must be a positive number (m), got {value!r}")
+        value = self.resolution
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise SettingsError(f"resolution must be a positive number (m), got {value!r}")
         if not (isinstance(self.margin, int | float) and math.isfinite(self.margin)
                 and self.margin >= 0):
             raise SettingsError(f"margin must be a number >= 0 (m), got {self.margin!r}")

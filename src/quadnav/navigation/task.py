@@ -141,12 +141,9 @@ class NavigationTask:
         settings = NavigationSettings() if settings is None else settings
         if not isinstance(settings, NavigationSettings):
             raise QuadnavError(f"settings must be NavigationSettings, got {settings!r}")
-        start_point = world.start if start is None else start
-        goal_point = world.goal if goal is None else goal
-        for what, point in (("start", start_point), ("goal", goal_point)):
-            if point is None:
-                raise QuadnavError(f"world {world.name!r} has no {what}; give one "
-                                   f"(--{what} X Y Z on the command line)")
+        if start is not None or goal is not None:
+            world = world.with_endpoints(start, goal)
+        start_point, goal_point = world.endpoints()  # one-line error if either is missing
         grid = VoxelGrid.from_world(world, settings.resolution, settings.margin)
         start_voxel = grid.check_free_point(start_point, "start")
         goal_voxel = grid.check_free_point(goal_point, "goal")

@@ -381,7 +381,7 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
                 run.world, run.task.grid, best, planner=f"qlearning-{run.settings.approach}",
                 seed=run.seed, episode=_best_episode(records, best)))
         learner.save_checkpoint(staging / "checkpoint.pt")
-        save_training_state(learner, staging / STATE_FILE)
+        # (training_state.pt is already the last episode's, written in after_episode)
         _write_figures(staging, run, records, losses, best)
     except KeyboardInterrupt:
         raise  # keep the .partial folder: its state continues with --resume

@@ -220,8 +220,9 @@ def test_bad_arguments_name_the_value() -> None:
         QuadnavEnv("random").step(0)
     with pytest.raises(EnvArgumentError, match="reset option"):
         QuadnavEnv().reset(options={"begin": (0, 0, 0)})
-    with pytest.raises(EnvArgumentError, match="3 finite numbers"):
-        QuadnavEnv().reset(options={"start": (0, 0)})
+    for bad in ((0, 0), "abc", (1, "x", 2), (0, float("nan"), 1)):
+        with pytest.raises(EnvArgumentError, match="3 finite numbers"):
+            QuadnavEnv().reset(options={"start": bad})
     with pytest.raises(EnvArgumentError, match="unknown env argument"):
         QuadnavEnv(rhoo=3)
     env = QuadnavEnv()

@@ -96,7 +96,10 @@ def check_reset_options(options: Mapping[str, Any] | None) -> dict[str, Any]:
     out = dict(options)
     for key in ("start", "goal"):
         if key in out and out[key] is not None:
-            point = np.asarray(out[key], dtype=float)
+            try:
+                point = np.asarray(out[key], dtype=float)
+            except (TypeError, ValueError):
+                point = np.empty(0)
             if point.shape != (3,) or not np.all(np.isfinite(point)):
                 raise EnvArgumentError(f"reset option {key!r} must be 3 finite numbers (m), "
                                        f"got {out[key]!r}")

@@ -18,13 +18,14 @@ from typing import Any
 import numpy as np
 
 from quadnav.agents.generalist.network import GeneralistNet
-from quadnav.envs.belief import VISIT_OF_MOVE
+from quadnav.agents.generalist.planning import BeliefPlan
+from quadnav.envs.belief import MOVES, VISIT_OF_MOVE, WINDOW
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.sensing import PAPER_RAY_RANGE
 
-__all__ = ["EvaluationResult", "GeneralistAgent", "GeneralistEpisode", "choose",
-           "evaluate_policy"]
+__all__ = ["DECISION_DEFAULTS", "EvaluationResult", "GeneralistAgent", "GeneralistEpisode",
+           "choose", "evaluate_policy", "known_free_moves"]
 
 
 @dataclass(frozen=True)
@@ -63,18 +64,47 @@ class EvaluationResult:
         return float(np.mean(self.reached & (self.collisions == 0)))
 
 
-def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float
-           ) -> np.ndarray:
-    """The decision rule: ``argmax_a q(a) − λ·visits(a)`` over the allowed moves.
+def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float, *,
+           plan_delta: np.ndarray | None = None, plan_weight: float = 0.0,
+           known_free: np.ndarray | None = None) -> np.ndarray:
+    """The decision rule: ``argmax_a q(a) − λ·visits(a) − μ·Δ(a)`` over the allowed moves.
 
     ``visits(a)`` is the robot's own count of visits to the move's target (capped at
     7, from the observation); ``λ = revisit_penalty`` breaks the loops a reactive
-    policy falls into where the way on lies outside its window. ``q`` is modified.
+    policy falls into where the way on lies outside its window. ``Δ(a) = c(a) +
+    Cb(s′_a) − Cb(s)`` (``plan_delta``, :class:`~quadnav.agents.generalist.planning.BeliefPlan`)
+    is how much the move lengthens the optimistic route on the belief map, weighted
+    by ``μ = plan_weight`` (``docs/design.md``, the decision rule). With
+    ``known_free`` (``(n, 26)`` bool: the target is known free, or the goal) a robot
+    with an allowed known-free move takes no move into an unknown voxel, so it cannot
+    collide. ``q`` is modified.
     """
     if revisit_penalty:
         q -= (7.0 * revisit_penalty) * np.asarray(obs)[:, VISIT_OF_MOVE]
-    q[np.asarray(mask) == 0] = -np.inf
+    if plan_weight and plan_delta is not None:
+        q -= plan_weight * np.minimum(plan_delta, _DEAD_END)
+    allowed = np.asarray(mask) != 0
+    if known_free is not None:
+        safe = allowed & known_free
+        allowed = np.where(safe.any(axis=1, keepdims=True), safe, allowed)
+    q[~allowed] = -np.inf
     return np.argmax(q, axis=1).astype(np.int64)
+
+
+_DEAD_END = 1000.0
+"""``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
+_BELIEF_OF_MOVE = VISIT_OF_MOVE - int(np.prod(WINDOW))
+"""Observation index of the belief (+1 known free) of each move's target."""
+DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 0.0,
+                                     "known_free_moves": False}
+"""The decision rule's settings where a weights file does not store them."""
+
+
+def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """``(n, 26)`` bool: each move's target is known free in the belief window, or the goal."""
+    free = np.asarray(obs)[:, _BELIEF_OF_MOVE] > 0.5
+    free |= np.all((goal - pos)[:, None, :] == MOVES[None, :, :], axis=2)
+    return free
 
 
 class GeneralistAgent:
@@ -108,11 +138,28 @@ class GeneralistAgent:
         out: np.ndarray = h @ self._w_out + self._b_out
         return out
 
+    def setting(self, name: str) -> Any:
+        """A decision setting: the stored one, else :data:`DECISION_DEFAULTS`."""
+        return self.settings.get(name, DECISION_DEFAULTS[name])
+
     def act(self, obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        """Greedy moves for ``(n, OBS_SIZE)`` observations and ``(n, 26)`` masks (int64 ``(n,)``):
-        the best allowed move by :func:`choose` with the run's revisit penalty."""
-        return choose(self.q_values(obs), obs, mask,
-                      float(self.settings.get("revisit_penalty", 0.0)))
+        """Reactive greedy moves for ``(n, OBS_SIZE)`` observations and ``(n, 26)`` masks
+        (int64 ``(n,)``): :func:`choose` with the run's revisit penalty, without the
+        belief plan (which needs the robots' belief rows: :meth:`decide`)."""
+        return choose(self.q_values(obs), obs, mask, float(self.setting("revisit_penalty")))
+
+    def decide(self, robots: _Robots, plan: BeliefPlan, active: np.ndarray | None = None
+               ) -> np.ndarray:
+        """Greedy moves of ``robots`` by the full rule of :func:`choose`: revisit penalty,
+        the belief plan ``plan`` (brought up to date here, for the ``active`` robots) and
+        known-free moves."""
+        mu = float(self.setting("plan_weight"))
+        delta = plan.update(robots.state, robots.pool.arrays.shape, active) if mu else None
+        free = (known_free_moves(robots.obs, robots.state.pos, robots.state.goal)
+                if self.setting("known_free_moves") else None)
+        return choose(self.q_values(robots.obs), robots.obs, robots.mask,
+                      float(self.setting("revisit_penalty")), plan_delta=delta,
+                      plan_weight=mu, known_free=free)
 
     def warm_up(self) -> None:
         """Load (or compile) the numba kernels once, so that no decision time counts it."""
@@ -127,14 +174,14 @@ class GeneralistAgent:
         pool = WorldPool.from_grids([task.grid.occupied], [task.start], [task.goal])
         ray_range = int(getattr(getattr(task, "sensor", None), "max_range", PAPER_RAY_RANGE))
         robots = _Robots(pool, 1, "stay", max(int(max_steps), 1), ray_range, 100.0)
+        plan = BeliefPlan(1, pool.max_voxels, ray_range)
         path = [tuple(int(c) for c in task.start)]
         collisions = 0
         reached = False
         begin = time.perf_counter()
         robots.reset(0, np.random.default_rng(0), {"world": 0})
         for _ in range(int(max_steps)):
-            a = self.act(robots.obs, robots.mask)
-            robots.step(a)
+            robots.step(self.decide(robots, plan))
             collisions += int(robots.collided[0])
             p = robots.state.pos[0]
             path.append((int(p[0]), int(p[1]), int(p[2])))
@@ -147,14 +194,23 @@ class GeneralistAgent:
 
     def evaluate(self, pool: WorldPool, max_steps: int = 500,
                  ray_range: int = PAPER_RAY_RANGE) -> EvaluationResult:
-        """One greedy episode per world of ``pool`` (from its start), all in one batch."""
-        return evaluate_policy(self.act, pool, max_steps, ray_range)
+        """One greedy episode per world of ``pool`` (from its start), all in one batch, by
+        the full rule (:meth:`decide`)."""
+        plan = BeliefPlan(len(pool), pool.max_voxels, ray_range)
+        return _rollout(lambda robots, active: self.decide(robots, plan, active), pool,
+                        max_steps, ray_range)
 
 
 def evaluate_policy(act: Callable[[np.ndarray, np.ndarray], np.ndarray], pool: WorldPool,
                     max_steps: int = 500, ray_range: int = PAPER_RAY_RANGE) -> EvaluationResult:
     """One episode of the policy ``act(obs, mask) -> moves`` on each world of ``pool``
     (from its start, collisions leave the robot in place), all robots in one batch."""
+    return _rollout(lambda robots, _: act(robots.obs, robots.mask), pool, max_steps,
+                    ray_range)
+
+
+def _rollout(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: WorldPool, max_steps: int,
+             ray_range: int) -> EvaluationResult:
     n = len(pool)
     robots = _Robots(pool, n, "stay", max_steps, ray_range, 100.0)
     rng = np.random.default_rng(0)
@@ -167,7 +223,7 @@ def evaluate_policy(act: Callable[[np.ndarray, np.ndarray], np.ndarray], pool: W
     cost = np.zeros(n, dtype=np.float64)
     for _ in range(max_steps):
         before = robots.state.pos.copy()
-        robots.step(np.asarray(act(robots.obs, robots.mask), dtype=np.int64))
+        robots.step(np.asarray(decide(robots, active), dtype=np.int64))
         moved = np.linalg.norm(robots.state.pos - before, axis=1)
         collisions += active & robots.collided
         steps += active

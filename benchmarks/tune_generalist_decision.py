@@ -1,0 +1,76 @@
+"""Tune the generalist's decision rule on validation worlds (docs/design.md, the decision rule).
+
+The validation worlds are suites ``FAMILY:SIZE:N:SEED`` with ``SEED`` (default
+5000) disjoint from the training pool (``generate_worlds(2000, seed=0)``) and from
+the evaluation suites (``FAMILY:SIZE:N:1000``). For every setting of the grid, one
+greedy episode per world (success within the benchmark's budget
+``max(500, 10 × optimal steps)``), and per family and size the strict success, mean
+cost ÷ optimum of the successes and collisions per episode.
+
+    python benchmarks/tune_generalist_decision.py --mu 0 0.5 1 2 4 --known-free 0 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+
+import numpy as np
+
+from quadnav.agents.generalist import EvaluationResult, load_generalist
+from quadnav.bench.problem import step_budget
+from quadnav.envs.pool import WorldPool
+from quadnav.grid import VoxelGrid
+from quadnav.planners import astar
+from quadnav.worldgen import FAMILIES
+from quadnav.worldgen.families import world_suite
+
+_COUNTS = {"paper": 20, "medium": 12, "12x10x6": 6, "large": 3}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--mu", type=float, nargs="+", default=[0.0, 1.0])
+    parser.add_argument("--known-free", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--lam", type=float, nargs="+", default=[2.0])
+    parser.add_argument("--seed", type=int, default=5000)
+    parser.add_argument("--sizes", nargs="+", default=list(_COUNTS))
+    parser.add_argument("--families", nargs="+", default=sorted(FAMILIES))
+    args = parser.parse_args()
+    if args.seed in (0, 1000):
+        parser.error("validation seeds must differ from the training and evaluation seeds")
+    agent = load_generalist("default")
+    pools = {}
+    for family, size in itertools.product(args.families, args.sizes):
+        worlds = world_suite(_COUNTS[size], family=family, size=size, seed=args.seed)
+        pool = WorldPool.from_worlds(worlds)
+        plans = [astar(VoxelGrid(pool.occupancy(w), np.zeros(3), 1.0),
+                       tuple(pool.arrays.start[w]), tuple(pool.arrays.goal[w]))
+                 for w in range(len(pool))]
+        optimal = np.array([p.cost for p in plans])
+        budget = np.array([step_budget(p.num_steps) for p in plans])
+        pools[family, size] = (pool, optimal, budget)
+    for mu, free, lam in itertools.product(args.mu, args.known_free, args.lam):
+        agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam)
+        tic = time.perf_counter()
+        strict_all, ratio_all = [], []
+        for (family, size), (pool, optimal, budget) in pools.items():
+            r = agent.evaluate(pool, max_steps=int(budget.max()))
+            in_time = r.reached & (r.steps <= budget)
+            r = EvaluationResult(in_time, r.collisions, r.steps, r.cost)
+            strict = r.reached & (r.collisions == 0)
+            ratio = r.cost[r.reached] / optimal[r.reached]
+            strict_all.append(strict.mean())
+            ratio_all.append(ratio.mean() if ratio.size else np.nan)
+            print(f"mu={mu:g} free={free} lam={lam:g} {family:8s} {size:8s} "
+                  f"strict {100 * strict.mean():5.1f} %  ratio {ratio_all[-1]:.3f}  "
+                  f"coll/ep {r.collisions.mean():.2f}", flush=True)
+        print(f"== mu={mu:g} free={free} lam={lam:g}: mean strict "
+              f"{100 * np.mean(strict_all):.1f} %, min {100 * np.min(strict_all):.1f} %, "
+              f"mean ratio {np.nanmean(ratio_all):.3f} ({time.perf_counter() - tic:.0f} s)",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from quadnav.agents.generalist import GeneralistAgent, GeneralistNet
+from quadnav.agents.generalist import GeneralistAgent, GeneralistNet, load_generalist
 from quadnav.agents.generalist.agent import choose
 from quadnav.agents.generalist.planning import BeliefPlan, belief_cost_to_go
 from quadnav.envs.belief import FREE, MOVES, NUM_ACTIONS, OBS_SIZE, OCCUPIED, UNKNOWN
@@ -143,3 +143,8 @@ def test_the_agent_with_the_plan_is_deterministic_and_collision_free_on_a_maze()
     # Untrained weights, but the plan term dominates them: the optimistic route wins.
     assert a.reached_goal and a.collisions == 0
 
+
+
+def test_the_shipped_agent_stores_its_decision_settings() -> None:
+    agent = load_generalist("default")
+    assert {"plan_weight", "known_free_moves", "revisit_penalty"} <= set(agent.settings)

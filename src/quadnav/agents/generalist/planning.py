@@ -144,18 +144,42 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
     return n_stale, recompute
 
 
+@numba.njit(cache=True, inline="always")
+def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
+                  shapes: np.ndarray, ray_range: int, fresh: np.ndarray, cb: np.ndarray,
+                  stale: np.ndarray, n_stale: np.ndarray, runs: np.ndarray,
+                  active: np.ndarray, delta: np.ndarray, e: int) -> None:
+    if active[e]:
+        n_stale[e], ran = _update_one(belief[e], shapes[world[e]], pos[e], goal[e], ray_range,
+                                      fresh[e], cb[e], stale[e], n_stale[e], delta[e])
+        fresh[e] = True
+        runs[e] += ran
+
+
 @numba.njit(cache=True, parallel=True)
 def _update_batch(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
                   shapes: np.ndarray, ray_range: int, fresh: np.ndarray, cb: np.ndarray,
                   stale: np.ndarray, n_stale: np.ndarray, runs: np.ndarray,
                   active: np.ndarray, delta: np.ndarray) -> None:
     for e in numba.prange(belief.shape[0]):
-        if not active[e]:
-            continue
-        n_stale[e], ran = _update_one(belief[e], shapes[world[e]], pos[e], goal[e], ray_range,
-                                      fresh[e], cb[e], stale[e], n_stale[e], delta[e])
-        fresh[e] = True
-        runs[e] += ran
+        _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, cb, stale, n_stale,
+                      runs, active, delta, e)
+
+
+@numba.njit(cache=True)
+def _update_batch_serial(belief: np.ndarray, world: np.ndarray, pos: np.ndarray,
+                         goal: np.ndarray, shapes: np.ndarray, ray_range: int,
+                         fresh: np.ndarray, cb: np.ndarray, stale: np.ndarray,
+                         n_stale: np.ndarray, runs: np.ndarray, active: np.ndarray,
+                         delta: np.ndarray) -> None:
+    # For a few robots: waking the thread pool costs more than one robot's update.
+    for e in range(belief.shape[0]):
+        _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, cb, stale, n_stale,
+                      runs, active, delta, e)
+
+
+_PARALLEL_FROM = 16
+"""Robots from which an update runs on all cores."""
 
 
 class BeliefPlan:
@@ -199,10 +223,10 @@ class BeliefPlan:
         old rows (an evaluation's finished robots).
         """
         run = np.ones(len(self.fresh), dtype=bool) if active is None else np.asarray(active)
-        _update_batch(state.belief, state.world, state.pos, state.goal,
-                      np.ascontiguousarray(shapes, dtype=np.int64), self.ray_range,
-                      self.fresh, self.cb, self.stale, self.n_stale, self.runs, run,
-                      self.delta)
+        kernel = _update_batch if len(run) >= _PARALLEL_FROM else _update_batch_serial
+        kernel(state.belief, state.world, state.pos, state.goal,
+               np.ascontiguousarray(shapes, dtype=np.int64), self.ray_range, self.fresh,
+               self.cb, self.stale, self.n_stale, self.runs, run, self.delta)
         return self.delta
 
     def values(self, e: int, shape: tuple[int, int, int]) -> np.ndarray:

@@ -16,7 +16,8 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable, Iterator, Sequence
+import threading
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ from typing import Any
 from quadnav.errors import QuadnavError
 
 __all__ = [
+    "BackgroundWriter",
     "OutputError",
     "atomic_path",
     "atomic_write_text",
@@ -209,9 +211,22 @@ def staged_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
         shutil.rmtree(stage, ignore_errors=True)
 
 
+_UMASK_LOCK = threading.Lock()
+
+
 def _current_umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
+    # Linux reports it without changing it: os.umask is process-wide, so setting it
+    # to read it would race with files other threads create meanwhile.
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    with _UMASK_LOCK:
+        mask = os.umask(0)
+        os.umask(mask)
     return mask
 
 
@@ -254,3 +269,84 @@ def read_json(path: str | os.PathLike[str]) -> Any:
                            "document") from None
     except ValueError as exc:  # e.g. an integer of more than 4300 digits
         raise QuadnavError(f"{str(source)!r} is not a usable JSON document: {exc}") from None
+
+
+class BackgroundWriter:
+    """Runs write jobs in one background thread, so that a loop which saves its state
+    after every step does not wait for the disk (or the serialiser).
+
+    Each job must write a whole, consistent state (atomically): a job submitted while
+    an earlier one still waits replaces it, so only the newest state is written when
+    the loop outruns the disk. An error raised by a job is raised again by the next
+    :meth:`submit`, :meth:`flush` or :meth:`close`.
+
+    >>> out = []
+    >>> writer = BackgroundWriter("example")
+    >>> writer.submit(lambda: out.append(1))
+    >>> writer.close()
+    >>> out
+    [1]
+    """
+
+    def __init__(self, name: str) -> None:
+        self._ready = threading.Condition()
+        self._job: Callable[[], None] | None = None
+        self._busy = False
+        self._closed = False
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name=f"quadnav-writer-{name}",
+                                        daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while True:
+            with self._ready:
+                while self._job is None and not self._closed:
+                    self._ready.wait()
+                if self._job is None:
+                    return
+                job, self._job, self._busy = self._job, None, True
+            try:
+                job()
+            except BaseException as error:  # handed to the submitting thread
+                with self._ready:
+                    self._error = self._error or error
+            finally:
+                with self._ready:
+                    self._busy = False
+                    self._ready.notify_all()
+
+    def _raise_error(self) -> None:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def submit(self, job: Callable[[], None]) -> None:
+        """Queue ``job``, replacing a job that has not started yet."""
+        with self._ready:
+            self._raise_error()
+            if self._closed:
+                raise RuntimeError("BackgroundWriter.submit after close")
+            self._job = job
+            self._ready.notify_all()
+
+    def flush(self) -> None:
+        """Wait until every submitted job has been written (or replaced)."""
+        with self._ready:
+            while self._job is not None or self._busy:
+                self._ready.wait()
+            self._raise_error()
+
+    def close(self, *, discard: bool = False) -> None:
+        """Write the last job (or, with ``discard``, drop it and ignore errors) and stop
+        the thread."""
+        with self._ready:
+            if discard:
+                self._job = None
+            self._closed = True
+            self._ready.notify_all()
+        self._thread.join()
+        with self._ready:
+            if discard:
+                self._error = None
+            self._raise_error()

@@ -38,6 +38,7 @@ __all__ = [
     "restore_training_state",
     "save_training_state",
     "training_state",
+    "write_training_state",
 ]
 
 STATE_VERSION = 2
@@ -80,7 +81,8 @@ def _tensor(array: np.ndarray) -> torch.Tensor:
 
 
 def training_state(learner: QLearner) -> dict[str, Any]:
-    """Everything needed to continue ``learner``'s training where it stands."""
+    """Everything needed to continue ``learner``'s training where it stands: a snapshot
+    (copies, not views of the learner's arrays)."""
     best = learner.best_path
     return {
         "state_version": STATE_VERSION,
@@ -97,7 +99,7 @@ def training_state(learner: QLearner) -> dict[str, Any]:
         "records": _records_state(learner.records),
         "epoch_losses": torch.tensor(learner.epoch_losses, dtype=torch.float64),
         "pretrain_losses": torch.tensor(learner.pretrain_losses, dtype=torch.float64),
-        "best_path": None if best is None else torch.from_numpy(np.ascontiguousarray(best)),
+        "best_path": None if best is None else _tensor(best),
         "best_length": learner.best_length,
         "explore_rng": learner._rng.bit_generator.state,
         "shuffle_rng": learner.fitter.rng.bit_generator.state,
@@ -140,9 +142,15 @@ def restore_training_state(learner: QLearner, state: dict[str, Any]) -> None:
 
 def save_training_state(learner: QLearner, path: str | os.PathLike[str]) -> None:
     """Write :func:`training_state` to ``path`` atomically."""
+    write_training_state(training_state(learner), path)
+
+
+def write_training_state(state: dict[str, Any], path: str | os.PathLike[str]) -> None:
+    """Write a :func:`training_state` snapshot to ``path`` atomically (the snapshot owns
+    its arrays, so another thread may write it while the learner goes on)."""
     with atomic_path(path) as tmp:
         # the legacy layout writes small tensors faster than the zip one
-        torch.save(training_state(learner), tmp, _use_new_zipfile_serialization=False)
+        torch.save(state, tmp, _use_new_zipfile_serialization=False)
 
 
 def load_training_state(path: str | os.PathLike[str]) -> dict[str, Any]:

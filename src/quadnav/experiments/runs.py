@@ -32,12 +32,14 @@ non-finite loss) stops with :class:`TrainingDivergedError` and publishes nothing
 
 from __future__ import annotations
 
+import contextlib
 import platform
 import re
 import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -53,7 +55,7 @@ from quadnav.experiments.records import (
     write_episodes_csv,
     write_epochs_csv,
 )
-from quadnav.io import write_json
+from quadnav.io import BackgroundWriter, write_json
 from quadnav.navigation import NavigationTask
 from quadnav.planners import astar, path_cost
 from quadnav.worlds import World
@@ -303,7 +305,8 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
     from quadnav.agents.training_state import (
         load_training_state,
         restore_training_state,
-        save_training_state,
+        training_state,
+        write_training_state,
     )
 
     staging = run.folder.with_name(run.folder.name + ".partial")
@@ -337,6 +340,17 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
     successes = sum(bool(r.reached_goal) for r in learner.records)
     bookkeeping_s = 0.0  # time spent here, left out of the run's wall time
     epochs_written = time.perf_counter()
+    # The state of every episode is written by a background thread while the next
+    # episode runs (its fit frees the GIL); each write is whole, so a kill leaves the
+    # state of the last episode written, which --resume continues exactly.
+    writer = BackgroundWriter(run.folder.name)
+
+    def write_progress(state: dict[str, Any], records: list[EpisodeRecord],
+                       epoch_losses: list[float] | None) -> None:
+        write_training_state(state, staging / STATE_FILE)
+        write_episodes_csv(staging / "episodes.csv", records)
+        if epoch_losses is not None:
+            write_epochs_csv(staging / "epochs.csv", epoch_losses, records)
 
     def after_episode(record: EpisodeRecord) -> None:
         nonlocal successes, bookkeeping_s, epochs_written
@@ -348,11 +362,12 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
                 f"(now {run.settings.learning_rate:g})")
         successes += bool(record.reached_goal)
         done = len(learner.records)
-        save_training_state(learner, staging / STATE_FILE)
-        write_episodes_csv(staging / "episodes.csv", learner.records)
+        losses_now = None
         if entered - epochs_written >= EPOCHS_CHECKPOINT_S:  # it grows to ~10^4 rows
-            write_epochs_csv(staging / "epochs.csv", learner.epoch_losses, learner.records)
-            epochs_written = time.perf_counter()
+            losses_now = list(learner.epoch_losses)
+            epochs_written = entered
+        writer.submit(partial(write_progress, training_state(learner), list(learner.records),
+                              losses_now))
         bar.set_postfix_str(f"ep {record.episode} ε {record.epsilon:.3f} "
                             f"success {100.0 * successes / done:.0f}%", refresh=False)
         bar.update(1)
@@ -369,6 +384,7 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
             learner.train(run.settings.episodes - done_before, callback=after_episode)
         finally:
             bar.close()
+        writer.close()  # the last episode's state is on disk before the final files
         wall = time.perf_counter() - began - bookkeeping_s
         wall += sum(r.seconds for r in learner.records[:done_before])
         records = list(learner.records)
@@ -384,8 +400,13 @@ def execute_run(run: PreparedRun, *, progress: bool = False,
         # (training_state.pt is already the last episode's, written in after_episode)
         _write_figures(staging, run, records, losses, best)
     except KeyboardInterrupt:
-        raise  # keep the .partial folder: its state continues with --resume
+        # keep the .partial folder: its state continues with --resume (a failed last
+        # write leaves the state of an earlier episode, which continues just as well)
+        with contextlib.suppress(Exception):
+            writer.close()
+        raise
     except BaseException:
+        writer.close(discard=True)
         shutil.rmtree(staging, ignore_errors=True)
         if parent_made and not any(staging.parent.iterdir()):
             staging.parent.rmdir()

@@ -7,6 +7,7 @@ quadnav never opens a window and works on machines without a display.
 from __future__ import annotations
 
 import os
+import re
 import threading
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -22,7 +23,8 @@ if TYPE_CHECKING:
 
     from quadnav.grid import VoxelGrid
 
-__all__ = ["draw_world", "new_figure", "plot_world", "preload_in_background", "save_figure"]
+__all__ = ["draw_world", "new_figure", "plain_log_labels", "plot_world", "preload_in_background",
+           "save_figure"]
 
 
 def _pyplot() -> Any:
@@ -38,8 +40,42 @@ def _preload() -> None:
     _pyplot()
     import mpl_toolkits.mplot3d  # noqa: F401  (the 3D axes)
     from matplotlib import font_manager
+    from matplotlib.figure import Figure
 
     font_manager.findfont("DejaVu Sans")
+    # Lay out and render one label off screen (the font's first glyphs, the Agg canvas).
+    probe = Figure(figsize=(1, 1))
+    probe.text(0, 0, "10⁻² 0.5")
+    probe.canvas.draw()
+
+
+_SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _plain_math(label: str) -> str:
+    """A log-axis tick label of matplotlib's mathtext (``$\\mathdefault{2\\times10^{-1}}$``)
+    as plain Unicode text (``2×10⁻¹``)."""
+    if not (label.startswith("$") and label.endswith("$")):
+        return label
+    body = label[1:-1]
+    if body.startswith("\\mathdefault{") and body.endswith("}"):
+        body = body[len("\\mathdefault{"):-1]
+    body = body.replace("\\times", "×").replace("\\;", " ")
+    return re.sub(r"\^\{([^}]*)\}", lambda m: m.group(1).translate(_SUPERSCRIPTS), body)
+
+
+def plain_log_labels(axis: Any) -> None:
+    """Label a log ``axis``'s ticks as matplotlib does (``10²``, ``2×10¹``), in plain
+    text instead of mathtext: laying out mathtext labels costs ~25 ms each (about
+    half of a loss figure's time), plain text next to nothing."""
+    from matplotlib.ticker import LogFormatterSciNotation
+
+    class PlainLogFormatter(LogFormatterSciNotation):
+        def __call__(self, x: float, pos: int | None = None) -> str:
+            return _plain_math(super().__call__(x, pos))
+
+    axis.set_major_formatter(PlainLogFormatter(10.0))
+    axis.set_minor_formatter(PlainLogFormatter(10.0, labelOnlyBase=False))
 
 
 def preload_in_background() -> threading.Thread:

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from quadnav.experiments.metrics import success_per_block
-from quadnav.plots import draw_world, new_figure
+from quadnav.plots import draw_world, new_figure, plain_log_labels
 from quadnav.worlds import World
 
 if TYPE_CHECKING:
@@ -101,6 +101,7 @@ def draw_loss(ax: Any, curves: Mapping[str, Sequence[np.ndarray]]) -> None:
         ax.plot(epochs, np.exp(_moving_mean(logs.mean(axis=0), window)), color=color, lw=1.8,
                 label=f"{label} (geometric mean of {len(losses)} seeds{smoothing})")
     ax.set_yscale("log")
+    plain_log_labels(ax.yaxis)
     ax.set_xlabel("cumulative training epoch")
     ax.set_ylabel("training loss (MSE of Q targets)")
     ax.grid(True, which="major", alpha=0.3)

@@ -127,3 +127,22 @@ def test_console_script_runs_as_a_process(tmp_path):
     version = subprocess.run([sys.executable, "-m", "quadnav.cli", "--version"],
                              capture_output=True, text=True, check=True)
     assert version.stdout.startswith("quadnav ")
+
+
+def test_the_console_command_exits_fast_with_its_code_output_and_exit_handlers(tmp_path):
+    """``run`` ends the process with ``os._exit`` after the exit handlers and a flush."""
+    script = ("import atexit, sys\n"
+              "from quadnav.cli import run\n"
+              "atexit.register(lambda: print('exit handler ran', flush=True))\n"
+              "sys.argv = ['quadnav'] + sys.argv[1:]\n"
+              "run()\n")
+    good = subprocess.run([sys.executable, "-c", script, "world", "new", "--kind", "fixed",
+                           "-o", str(tmp_path / "w.json")], capture_output=True, text=True)
+    assert good.returncode == 0, good.stderr
+    assert good.stdout.startswith("wrote ") and good.stdout.endswith("exit handler ran\n")
+    assert (tmp_path / "w.json").is_file()
+    bad = subprocess.run([sys.executable, "-c", script, "plan", str(tmp_path / "none.json")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2
+    assert bad.stderr.startswith("quadnav plan: error: ") and "Traceback" not in bad.stderr
+    assert bad.stdout == "exit handler ran\n"

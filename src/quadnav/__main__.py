@@ -1,7 +1,5 @@
 """``python -m quadnav``: the ``quadnav`` command."""
 
-import sys
+from quadnav.cli import run
 
-from quadnav.cli import main
-
-sys.exit(main())
+run()

@@ -18,9 +18,11 @@ Each command lives in its own module of this package and exposes
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import importlib
 import io
+import os
 import signal
 import sys
 import threading
@@ -31,7 +33,7 @@ from typing import Any, TextIO
 from quadnav import __version__
 from quadnav.errors import QuadnavError, QuadnavWarning
 
-__all__ = ["COMMAND_MODULES", "build_parser", "main"]
+__all__ = ["COMMAND_MODULES", "build_parser", "main", "run"]
 
 COMMAND_MODULES: tuple[str, ...] = (
     "world",
@@ -146,6 +148,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     return code
 
 
+def run() -> None:
+    """The ``quadnav`` console command: :func:`main`, then a fast exit.
+
+    When a command has returned, its outputs are written and closed; what is left is
+    the interpreter's teardown of torch, numba and matplotlib, ~0.4 s of every
+    command that imported them. So the exit handlers run (Ray's shutdown,
+    multiprocessing's), other non-daemon threads are joined, stdout and stderr are
+    flushed, and the process ends with ``os._exit``. (``main`` itself returns, for
+    callers in Python; argparse's own exits, ``--help`` and usage errors, are plain
+    ``SystemExit``.)
+    """
+    code = main()
+    for thread in threading.enumerate():
+        if thread is not threading.current_thread() and not thread.daemon:
+            thread.join()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can be said
+            code = code or 1
+    os._exit(code)
+
+
 def _one_line_warning(command: str) -> Callable[..., None]:
     """A ``warnings.showwarning`` that prints a :class:`QuadnavWarning` as one line."""
     default = warnings.showwarning
@@ -161,4 +187,4 @@ def _one_line_warning(command: str) -> Callable[..., None]:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()

@@ -1,5 +1,5 @@
-import sys
+"""``python -m quadnav.cli``: the ``quadnav`` command."""
 
-from quadnav.cli import main
+from quadnav.cli import run
 
-sys.exit(main())
+run()

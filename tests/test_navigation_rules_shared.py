@@ -70,3 +70,42 @@ def test_the_learner_and_the_batched_env_give_identical_transitions(
             assert (reward[0], terminated[0], truncated[0]) == (
                 t.reward, t.terminated, t.truncated)
             assert bool(info["collided"][0]) == t.collided
+
+
+@pytest.mark.parametrize("collision", ["end", "stay"])
+def test_advance_masked_is_advance_then_the_mask_rule(collision):
+    """The env's one-call step equals advance() followed by action_mask_row, on a
+    random walk through fresh (unfilled) and known voxels alike."""
+    from quadnav.navigation import NavigationSettings, NavigationTask
+    from quadnav.navigation.rules import action_mask_row
+
+    task = NavigationTask.from_world(paper_world(), NavigationSettings(collision=collision))
+    other = NavigationTask.from_world(paper_world(), NavigationSettings(collision=collision))
+    columns = np.arange(27, dtype=np.int64)
+    mask, expected = np.empty((1, 27), np.int8), np.empty((1, 27), np.int8)
+    rng = np.random.default_rng(3)
+    fused, plain = NavigationEpisode(task), NavigationEpisode(other)
+    written = 0
+    for action in rng.integers(0, 27, 3000):
+        if fused.done:
+            fused, plain = NavigationEpisode(task), NavigationEpisode(other)
+        *outcome, masked = fused.advance_masked(int(action), columns, mask)
+        assert tuple(outcome) == plain.advance(int(action))
+        assert (fused.voxel, fused.bans, fused.steps) == (plain.voxel, plain.bans, plain.steps)
+        action_mask_row(other.table.sensed_blocked, plain.voxel, plain.bans, columns,
+                        expected, 0)
+        if masked:
+            written += 1
+            assert np.array_equal(mask, expected)
+    assert written > 1000  # most steps land on voxels whose rows are filled
+
+
+def test_advance_masked_refuses_arrays_the_compiled_kernel_cannot_take():
+    from quadnav.navigation import NavigationTask
+
+    episode = NavigationEpisode(NavigationTask.from_world(paper_world()))
+    with pytest.raises(TypeError, match="mask must be a C-ordered int8"):
+        episode.advance_masked(22, np.arange(27, dtype=np.int64), np.empty((1, 27), np.int64))
+    with pytest.raises(TypeError, match="columns must be a C-ordered int64"):
+        episode.advance_masked(22, np.arange(27, dtype=np.int32), np.empty((1, 27), np.int8))
+    assert episode.steps == 0

@@ -25,7 +25,7 @@ from quadnav.envs.arguments import (
 from quadnav.envs.tables import EnvArgumentError, ObservationTable, observation_space
 from quadnav.grid import action_set
 from quadnav.navigation import EpisodeBatch, NavigationSettings, NavigationTask
-from quadnav.navigation.rules import action_mask
+from quadnav.navigation.rules import action_mask, advance_autoreset
 
 __all__ = ["QuadnavVectorEnv"]
 
@@ -144,20 +144,20 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             raise EnvArgumentError(
                 f"actions must be {self.num_envs} integers, got shape {a.shape} of {a.dtype}"
             )
-        if a.min() < 0 or a.max() >= len(self._actions):
+        n, t, batch = self.num_envs, self.task.table, self.batch
+        reward = np.empty(n, dtype=np.float64)
+        collided, reached = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        terminated, truncated = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        mask = np.empty((n, len(self._actions)), dtype=np.int8)
+        # The episode rule with next-step autoreset (robots done last step only restart).
+        if not advance_autoreset(t.next, t.reward, t.collided, t.reached, t.terminal,
+                                 t.sensed_blocked, batch.voxel, batch.steps, batch.bans,
+                                 batch.start, self._prev_done, a.astype(np.int64, copy=False),
+                                 self._actions, batch.max_steps, reward, collided, reached,
+                                 terminated, truncated, mask):
             raise EnvArgumentError(f"actions must lie in 0..{len(self._actions) - 1}")
-        batch = self.batch
-        batch.step(a if self._every_action else self._actions[a])
-        reward, collided, reached = batch.reward.copy(), batch.collided.copy(), batch.reached.copy()
-        terminated, truncated = batch.terminated.copy(), batch.truncated.copy()
-        # (copies: the batch overwrites its outputs at the next step)
-        done = self._prev_done
-        if done.any():  # next-step autoreset: this step only restarts them
-            batch.restart(done)
-            reward[done] = 0.0
-            terminated[done] = truncated[done] = collided[done] = reached[done] = False
-        self._prev_done = terminated | truncated
-        return self._observe(), reward, terminated, truncated, self._info(collided, reached)
+        return self._observe(), reward, terminated, truncated, self._info(collided, reached,
+                                                                          mask)
 
     def action_masks(self) -> np.ndarray:
         """``(num_envs, actions)`` bool: the moves not known to collide."""
@@ -173,8 +173,9 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         # np.take copies rows several times faster than fancy indexing.
         return np.take(self._obs.obs, self.batch.voxel, axis=0)
 
-    def _info(self, collided: np.ndarray, reached: np.ndarray) -> dict[str, Any]:
-        mask = self._mask()
+    def _info(self, collided: np.ndarray, reached: np.ndarray,
+              mask: np.ndarray | None = None) -> dict[str, Any]:
+        mask = self._mask() if mask is None else mask
         every = self._all
         return {"action_mask": mask, "_action_mask": every, "collided": collided,
                 "_collided": every, "is_success": reached, "_is_success": every}

@@ -212,14 +212,16 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         if episode.done:
             raise EnvArgumentError("the episode has ended; call reset() before step()")
         a = check_action(action, self._width)
-        there, reward, collided, reached, terminated, truncated = episode.advance(
-            a if self._every_action else int(self._actions[a]))
+        there, reward, collided, reached, terminated, truncated, masked = (
+            episode.advance_masked(a if self._every_action else int(self._actions[a]),
+                                   self._actions, self._mask_row))
         self._visits.append(there)
         table = self._obs
         if not table.filled[there]:
             table.fill(there)
+        mask = self._mask_row[0].copy() if masked else self._mask()
         return (table.obs[there].copy(), reward, terminated, truncated,
-                self._info(collided, reached))
+                {"action_mask": mask, "collided": collided, "is_success": reached})
 
     def action_masks(self) -> np.ndarray:
         """``(actions,)`` bool: the moves not known to collide (MaskablePPO's hook)."""

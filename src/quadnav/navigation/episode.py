@@ -15,12 +15,14 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple, Protocol
+import functools
+from collections.abc import Callable
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
 from quadnav.grid import ACTION_COSTS, ACTIONS, IndexLike
-from quadnav.navigation.rules import advance, advance_one
+from quadnav.navigation.rules import advance, advance_and_mask, advance_one, entry_point
 from quadnav.navigation.task import NavigationTask, TransitionTable
 
 __all__ = ["EpisodeBatch", "NavigationEpisode", "TableArrays", "Transition", "allowed_of_bans"]
@@ -111,6 +113,38 @@ class EpisodeBatch:
                 self.reached, self.terminated, self.truncated)
 
 
+@functools.cache
+def _kernels() -> tuple[Callable[..., tuple[Any, ...]], Callable[..., tuple[Any, ...]]]:
+    """:func:`advance_one` and :func:`advance_and_mask` compiled for the array types of
+    every :class:`TransitionTable` (C-ordered int64 next voxels, float64 rewards, bool
+    flags), called without numba's per-call dispatch: half of a step's kernel time."""
+    shape = (1, len(ACTIONS))
+    table = (np.zeros(shape, np.int64), np.zeros(shape, np.float64),
+             *(np.zeros(shape, bool) for _ in range(3)))
+    masked = (*table, np.zeros(1, bool), np.zeros(shape, bool),
+              np.zeros(len(ACTIONS), np.int64), np.zeros(shape, np.int8))
+    return (entry_point(advance_one, *table, 0, 0, 0, 1, 0),
+            entry_point(advance_and_mask, *masked, 0, 0, 0, 1, 0))
+
+
+def _settings_allowed(task: NavigationTask) -> np.ndarray:
+    """``(27,)`` bool: the columns of ACTIONS that ``task``'s settings allow."""
+    allowed = np.zeros(len(ACTIONS), dtype=bool)
+    allowed[task.actions] = True
+    return allowed
+
+
+def _check_mask_arrays(columns: np.ndarray, mask: np.ndarray) -> None:
+    for name, array, dtype, ndim in (("columns", columns, np.int64, 1),
+                                     ("mask", mask, np.int8, 2)):
+        if not (isinstance(array, np.ndarray) and array.dtype == dtype and array.ndim == ndim
+                and array.flags.c_contiguous):
+            raise TypeError(f"{name} must be a C-ordered {np.dtype(dtype)} array of {ndim} "
+                            f"dimension(s), got {array!r:.60}")
+    if not mask.flags.writeable or mask.shape[1] < len(columns):
+        raise TypeError(f"mask must be writeable with a row of at least {len(columns)} entries")
+
+
 class NavigationEpisode:
     """One robot's episode on a task: its voxel, steps, bans, collisions and path.
 
@@ -123,6 +157,10 @@ class NavigationEpisode:
     max_steps
         Step budget (default: the task's).
     """
+
+    _mask_arrays_checked: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+    """The last ``(columns, mask)`` pair that :meth:`advance_masked` checked (an env
+    passes the same two arrays to each of its episodes)."""
 
     def __init__(self, task: NavigationTask, start: IndexLike | None = None,
                  max_steps: int | None = None) -> None:
@@ -138,8 +176,7 @@ class NavigationEpisode:
         t = self.table
         self._arrays = (t.next, t.reward, t.collided, t.reached, t.terminal)
         self._filled = t.filled
-        self._settings_allowed = np.zeros(len(ACTIONS), dtype=bool)
-        self._settings_allowed[task.actions] = True
+        self._mask_arrays = (*self._arrays, t.filled, t.sensed_blocked)
         self.table.fill(self.voxel)
         self.collisions = 0
         self.length = 0.0
@@ -163,8 +200,8 @@ class NavigationEpisode:
     def allowed_actions(self) -> np.ndarray:
         """Columns of ACTIONS the settings allow and no ban forbids."""
         if self.bans == 0:
-            return np.flatnonzero(self._settings_allowed)
-        return np.flatnonzero(self._settings_allowed & self.allowed)
+            return np.asarray(self.task.actions)
+        return np.flatnonzero(_settings_allowed(self.task) & self.allowed)
 
     def voxel_path(self) -> np.ndarray:
         """``(n, 3)`` int64 voxels visited, start first."""
@@ -176,11 +213,37 @@ class NavigationEpisode:
         return Transition(self.voxel, action, *self.advance(action))
 
     def advance(self, action: int) -> tuple[int, float, bool, bool, bool, bool]:
-        """:meth:`step` without building the :class:`Transition` (the envs' hot path):
-        ``(next voxel, reward, collided, reached, terminated, truncated)``."""
+        """:meth:`step` without building the :class:`Transition`: ``(next voxel, reward,
+        collided, reached, terminated, truncated)``."""
+        there, reward, collided, reached, terminated, truncated, bans = _kernels()[0](
+            *self._arrays, self.voxel, int(action), self.steps, self.max_steps, self.bans)
+        return self._moved(action, there, reward, collided, reached, terminated, truncated,
+                           bans)
+
+    def advance_masked(self, action: int, columns: np.ndarray, mask: np.ndarray
+                       ) -> tuple[int, float, bool, bool, bool, bool, bool]:
+        """:meth:`advance`, and the action mask at the new voxel (the rule of
+        :func:`~quadnav.navigation.rules.action_mask_row` for the actions ``columns``)
+        into row 0 of the int8 array ``mask``, in one kernel call (the single env's
+        step). The last flag says whether the mask was written: it is not when the new
+        voxel's table row had to be filled first; ask again then."""
+        checked = NavigationEpisode._mask_arrays_checked
+        if columns is not checked[0] or mask is not checked[1]:
+            _check_mask_arrays(columns, mask)  # the compiled kernel takes them unchecked
+            NavigationEpisode._mask_arrays_checked = (columns, mask)
+        there, reward, collided, reached, terminated, truncated, bans, masked = _kernels()[1](
+            *self._mask_arrays, columns, mask, self.voxel, int(action), self.steps,
+            self.max_steps, self.bans)
+        moved = self._moved(action, there, reward, collided, reached, terminated, truncated,
+                            bans)
+        return (*moved, masked)
+
+    def _moved(self, action: int, there: int, reward: float, collided: bool, reached: bool,
+               terminated: bool, truncated: bool, bans: int
+               ) -> tuple[int, float, bool, bool, bool, bool]:
+        """Book what the rule returned: steps, bans, collisions, the path and its length."""
         here = self.voxel
-        there, reward, collided, reached, terminated, truncated, self.bans = advance_one(
-            *self._arrays, here, action, self.steps, self.max_steps, self.bans)
+        self.bans = bans
         self.steps += 1
         if collided:
             self.collisions += 1

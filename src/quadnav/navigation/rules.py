@@ -10,19 +10,28 @@ bans a move that collided at the robot's voxel until the robot next moves, and
 flags termination (from the table) and truncation (the step budget);
 :func:`advance` runs it over a batch. The single env, the batched env and the
 learner all step through it, so a rule cannot drift between them.
+:func:`advance_and_mask` is that rule followed by the action-mask rule, in one
+call for the single env's step, and :func:`advance_autoreset` the batch form with
+Gymnasium's next-step autoreset, in one pass over the robots for the batched env.
+:func:`entry_point` calls a kernel without numba's per-call type dispatch (about
+half of a small kernel's call time).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
+import numba
 import numpy as np
 from numba import njit
 
 from quadnav.grid import ACTIONS
 from quadnav.sensing import RAY_DIRECTIONS
 
-__all__ = ["RAY_OF_ACTION", "action_mask", "action_mask_row", "advance", "advance_one", "fill_rows"]
+__all__ = ["RAY_OF_ACTION", "action_mask", "action_mask_row", "advance", "advance_and_mask",
+           "advance_autoreset", "advance_one", "entry_point", "fill_rows"]
 
 
 def _ray_of_action() -> np.ndarray:
@@ -161,3 +170,91 @@ def action_mask(sensed_blocked: np.ndarray, voxels: np.ndarray, bans: np.ndarray
     """:func:`action_mask_row` for every robot of a batch (``out``: ``(n, columns)``)."""
     for e in range(voxels.shape[0]):
         action_mask_row(sensed_blocked, voxels[e], bans[e], columns, out, e)
+
+
+@njit(cache=True)
+def advance_and_mask(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+                     reached: np.ndarray, terminal: np.ndarray, filled: np.ndarray,
+                     sensed_blocked: np.ndarray, columns: np.ndarray, mask_out: np.ndarray,
+                     voxel: int, action: int, steps: int, max_steps: int,
+                     bans: int) -> tuple[int, float, bool, bool, bool, bool, int, bool]:
+    """:func:`advance_one`, then :func:`action_mask_row` at the robot's new voxel into
+    row 0 of ``mask_out``. Returns :func:`advance_one`'s tuple and whether the mask was
+    written: it is not when the new voxel's table row is not filled yet (``filled``
+    False), which the caller fills before asking for the mask."""
+    nv, r, hit, got, done, cut, banned = advance_one(
+        next_voxel, reward, collided, reached, terminal, voxel, action, steps, max_steps, bans)
+    masked = filled[nv]
+    if masked:
+        action_mask_row(sensed_blocked, nv, banned, columns, mask_out, 0)
+    return nv, r, hit, got, done, cut, banned, masked
+
+
+
+@njit(cache=True)
+def advance_autoreset(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+                      reached: np.ndarray, terminal: np.ndarray, sensed_blocked: np.ndarray,
+                      voxel: np.ndarray, steps: np.ndarray, bans: np.ndarray,
+                      start: np.ndarray, done: np.ndarray, actions: np.ndarray,
+                      columns: np.ndarray, max_steps: int, out_reward: np.ndarray,
+                      out_collided: np.ndarray, out_reached: np.ndarray,
+                      out_terminated: np.ndarray, out_truncated: np.ndarray,
+                      out_mask: np.ndarray) -> bool:
+    """One step of a batch under Gymnasium's next-step autoreset, in one pass.
+
+    A robot whose episode ended at the previous step (``done``) is put back at its
+    ``start`` with a fresh budget and no bans, and reports reward 0 and no flags;
+    every other robot takes action ``columns[actions[e]]`` by :func:`advance_one`.
+    ``done`` becomes this step's terminated-or-truncated, and ``out_mask`` each
+    robot's action mask (:func:`action_mask_row`) at its new voxel. Returns False,
+    changing nothing, if an action lies outside ``0 .. len(columns) - 1``.
+    """
+    width = columns.shape[0]
+    for e in range(voxel.shape[0]):
+        if actions[e] < 0 or actions[e] >= width:
+            return False
+    for e in range(voxel.shape[0]):
+        if done[e]:
+            voxel[e] = start[e]
+            steps[e] = 0
+            bans[e] = 0
+            out_reward[e] = 0.0
+            out_collided[e] = out_reached[e] = out_terminated[e] = out_truncated[e] = False
+            done[e] = False
+        else:
+            nv, r, hit, got, ended, cut, banned = advance_one(
+                next_voxel, reward, collided, reached, terminal, voxel[e],
+                columns[actions[e]], steps[e], max_steps, bans[e])
+            voxel[e] = nv
+            steps[e] += 1
+            bans[e] = banned
+            out_reward[e] = r
+            out_collided[e] = hit
+            out_reached[e] = got
+            out_terminated[e] = ended
+            out_truncated[e] = cut
+            done[e] = ended or cut
+        action_mask_row(sensed_blocked, voxel[e], bans[e], columns, out_mask, e)
+    return True
+
+_ENTRY_POINTS: dict[tuple[Any, ...], Callable[..., Any]] = {}
+
+
+def entry_point(kernel: Any, *example: Any) -> Callable[..., Any]:
+    """The compiled code of the numba ``kernel`` for the argument types of ``example``,
+    callable without numba's dispatch (which types every argument on every call).
+
+    Only for hot paths whose argument types never change: the result must be called
+    with arguments of exactly ``example``'s types (it converts them as compiled, it
+    does not check them). Falls back to ``kernel`` itself if numba keys the compiled
+    version differently.
+    """
+    types = tuple(numba.typeof(value) for value in example)
+    key = (kernel, types)
+    found = _ENTRY_POINTS.get(key)
+    if found is None:
+        kernel.compile(types)  # or load it from numba's cache
+        compiled = kernel.overloads.get(types)
+        found = kernel if compiled is None else compiled.entry_point
+        _ENTRY_POINTS[key] = found
+    return found

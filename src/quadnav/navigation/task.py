@@ -102,6 +102,8 @@ class TransitionTable:
 
     def fill(self, flats: int | np.ndarray) -> None:
         """Compute the rows of the given flat voxel indices (filled ones are skipped)."""
+        if isinstance(flats, int | np.integer) and self.filled[flats]:
+            return  # the episodes' common case, without numpy's set operations
         todo = np.atleast_1d(np.asarray(flats, dtype=np.int64))
         todo = np.unique(todo[~self.filled[todo]])
         if todo.size == 0:

@@ -18,8 +18,8 @@ from quadnav.agents.baselines import (
 PAPER_MAP = "quadnav/PaperMap-v0"
 STEPS = 30_000
 """Seeds 0-2 reach the goal greedily from 20k-25k steps on (benchmarks/bench_sb3_papermap.py);
-SB3's defaults (``PPOSettings.sb3_defaults()``) do not with seed 0 at 40k steps, nor with
-seeds 0-2 at 20k (``bench_sb3_papermap.py --defaults``), which is what this test tells apart."""
+SB3's defaults (``PPOSettings.sb3_defaults()``) do not with seed 0 at 30k or 40k steps
+(``bench_sb3_papermap.py --defaults``), which is what this test tells apart."""
 
 
 @pytest.fixture(autouse=True)

@@ -1,7 +1,7 @@
 """Stable-Baselines3 settings that learn on quadnav's fixed-map ids, and one function to train them.
 
-SB3's defaults reach the goal of ``quadnav/PaperMap-v0`` in none of their runs
-after 20k–60k steps: the paper observation holds raw voxel indices and ray counts
+SB3's defaults reach the goal of ``quadnav/PaperMap-v0`` in none of the runs
+measured (README): the paper observation holds raw voxel indices and ray counts
 (0–20), the rewards reach ±100 per step, and PPO's 2,048-step rollout of one env
 gives few updates. The settings here change that and nothing in the env:
 
@@ -92,8 +92,9 @@ class PPOSettings(_EnvSide):
     SB3's defaults except where a field says otherwise. Values from a sweep on
     seeds 0–2 (README, "Baselines that learn on the paper map"): 8 envs × 128
     steps (a 1,024-step rollout, twice as many updates as SB3's 2,048) at
-    ``learning_rate`` 1e-3 reached the goal by 25k steps on all three seeds, where
-    8 × 256 at 3e-4 needed 50k–70k and 16 × 128 at 3e-4 missed one seed at 60k.
+    ``learning_rate`` 1e-3 first reached the goal at 20k–25k steps on all three
+    seeds (seed 1 lost it at 25k–30k and had it again from 35k), where 8 × 256 at
+    3e-4 needed 50k–70k and 16 × 128 at 3e-4 missed one seed at 60k.
     """
 
     n_steps: int = _sb3_field(128, "steps per env per rollout (SB3: 2048 with 1 env)")
@@ -122,11 +123,12 @@ class MaskablePPOSettings(PPOSettings):
 class DQNSettings(_EnvSide):
     """DQN's settings (SB3's defaults except where a field says otherwise).
 
-    Not yet settings that learn: with these (and the variants in the README),
-    DQN's greedy policy on ``PaperMap-v0`` settles into a loop of moves that
-    neither collides nor reaches the goal by 300k steps. They are the starting
-    point of the sweep: the target follows every 2,000 steps instead of 10,000,
-    ε falls over 30 % of training instead of 10 %, one gradient step per 8-env step.
+    What makes DQN learn here is ``n_steps`` = 10 (n-step returns, SB3 >= 2.7):
+    with 1-step targets (SB3's default, and every other value below unchanged)
+    the greedy policy settled into a loop of moves that neither collides nor
+    reaches the goal, up to 300k steps. The rest: the target follows every 2,000
+    steps instead of 10,000, ε falls over 30 % of training instead of 10 %, one
+    gradient step per 8-env step, two hidden layers of 256.
     """
 
     learning_rate: float = _sb3_field(5e-4, "Adam step size (SB3: 1e-4)")
@@ -136,6 +138,8 @@ class DQNSettings(_EnvSide):
     gamma: float = _sb3_field(0.99, "discount (SB3: 0.99)")
     train_freq: int = _sb3_field(1, "vector-env steps between updates (SB3: 4)")
     gradient_steps: int = _sb3_field(1, "gradient steps per update (SB3: 1)")
+    n_steps: int = _sb3_field(
+        10, "n-step return of each target (SB3: 1); the reward of a path reaches its start")
     target_update_interval: int = _sb3_field(2_000, "env steps between target copies (SB3: 10,000)")
     exploration_fraction: float = _sb3_field(0.3, "share of training over which ε falls (SB3: 0.1)")
     exploration_final_eps: float = _sb3_field(0.05, "ε's floor (SB3: 0.05)")
@@ -148,7 +152,7 @@ class DQNSettings(_EnvSide):
         """SB3's own defaults (1 raw env), the settings the issue found at 0 % success."""
         return cls(n_envs=1, rescale_observation=False, reward_scale=1.0, learning_rate=1e-4,
                    buffer_size=1_000_000, learning_starts=100, batch_size=32, train_freq=4,
-                   target_update_interval=10_000, exploration_fraction=0.1,
+                   n_steps=1, target_update_interval=10_000, exploration_fraction=0.1,
                    policy_kwargs={"net_arch": [64, 64]})
 
 

@@ -136,17 +136,31 @@ def advance(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
     ``steps`` and ``bans`` in place and writes each robot's reward and flags into
     the ``out_*`` arrays."""
     for e in range(voxel.shape[0]):
-        nv, r, hit, got, done, cut, banned = advance_one(
-            next_voxel, reward, collided, reached, terminal, voxel[e], actions[e], steps[e],
-            max_steps, bans[e])
-        voxel[e] = nv
-        steps[e] += 1
-        bans[e] = banned
-        out_reward[e] = r
-        out_collided[e] = hit
-        out_reached[e] = got
-        out_terminated[e] = done
-        out_truncated[e] = cut
+        _advance_robot(next_voxel, reward, collided, reached, terminal, voxel, steps, bans, e,
+                       actions[e], max_steps, out_reward, out_collided, out_reached,
+                       out_terminated, out_truncated)
+
+
+@njit(cache=True, inline="always")
+def _advance_robot(next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+                   reached: np.ndarray, terminal: np.ndarray, voxel: np.ndarray,
+                   steps: np.ndarray, bans: np.ndarray, e: int, action: int, max_steps: int,
+                   out_reward: np.ndarray, out_collided: np.ndarray, out_reached: np.ndarray,
+                   out_terminated: np.ndarray, out_truncated: np.ndarray) -> bool:
+    """:func:`advance_one` for robot ``e`` of a batch, written in place; returns whether
+    its episode ended (terminated or truncated)."""
+    nv, r, hit, got, done, cut, banned = advance_one(
+        next_voxel, reward, collided, reached, terminal, voxel[e], action, steps[e],
+        max_steps, bans[e])
+    voxel[e] = nv
+    steps[e] += 1
+    bans[e] = banned
+    out_reward[e] = r
+    out_collided[e] = hit
+    out_reached[e] = got
+    out_terminated[e] = done
+    out_truncated[e] = cut
+    return done or cut
 
 
 @njit(cache=True)
@@ -222,20 +236,13 @@ def advance_autoreset(next_voxel: np.ndarray, reward: np.ndarray, collided: np.n
             out_collided[e] = out_reached[e] = out_terminated[e] = out_truncated[e] = False
             done[e] = False
         else:
-            nv, r, hit, got, ended, cut, banned = advance_one(
-                next_voxel, reward, collided, reached, terminal, voxel[e],
-                columns[actions[e]], steps[e], max_steps, bans[e])
-            voxel[e] = nv
-            steps[e] += 1
-            bans[e] = banned
-            out_reward[e] = r
-            out_collided[e] = hit
-            out_reached[e] = got
-            out_terminated[e] = ended
-            out_truncated[e] = cut
-            done[e] = ended or cut
+            done[e] = _advance_robot(next_voxel, reward, collided, reached, terminal, voxel,
+                                     steps, bans, e, columns[actions[e]], max_steps,
+                                     out_reward, out_collided, out_reached, out_terminated,
+                                     out_truncated)
         action_mask_row(sensed_blocked, voxel[e], bans[e], columns, out_mask, e)
     return True
+
 
 _ENTRY_POINTS: dict[tuple[Any, ...], Callable[..., Any]] = {}
 

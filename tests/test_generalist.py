@@ -24,6 +24,7 @@ from quadnav.agents.generalist import (
     load_generalist,
     train_generalist,
 )
+from quadnav.agents.generalist.agent import evaluate_policy
 from quadnav.agents.generalist.training import build_pool
 from quadnav.cli import main
 from quadnav.envs.belief import OBS_SIZE
@@ -80,12 +81,13 @@ def test_a_run_folder_refuses_other_settings(tmp_path: Path) -> None:
 def test_short_training_improves_success_on_a_fixed_suite(tmp_path: Path) -> None:
     suite = WorldPool.from_worlds(generate_worlds(40, seed=777, sizes=("paper",)))
     torch.manual_seed(0)
-    untrained = GeneralistAgent(GeneralistNet(64)).evaluate(suite, max_steps=200)
+    # The network's own rule (act: no belief plan, which alone reaches most paper goals).
+    untrained = evaluate_policy(GeneralistAgent(GeneralistNet(64)).act, suite, max_steps=200)
     settings = dataclasses.replace(TINY, pool_size=40, num_envs=64, rollout_steps=32,
                                    rounds=24, rounds_per_checkpoint=8, beta_rounds=8,
                                    minibatch=256, hidden=64)
     agent = load_generalist(train_generalist(settings, tmp_path))
-    trained = agent.evaluate(suite, max_steps=200)
+    trained = evaluate_policy(agent.act, suite, max_steps=200)
     assert trained.strict_success >= untrained.strict_success + 0.3
     assert trained.strict_success >= 0.6
 

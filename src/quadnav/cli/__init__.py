@@ -157,9 +157,12 @@ def run() -> None:
     multiprocessing's), other non-daemon threads are joined, stdout and stderr are
     flushed, and the process ends with ``os._exit``. (``main`` itself returns, for
     callers in Python; argparse's own exits, ``--help`` and usage errors, are plain
-    ``SystemExit``.)
+    ``SystemExit``; under a profiler or tracer, such as ``python -m cProfile``, which
+    writes its report after the program, the exit is the ordinary one.)
     """
     code = main()
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        sys.exit(code)
     for thread in threading.enumerate():
         if thread is not threading.current_thread() and not thread.daemon:
             thread.join()

@@ -43,7 +43,8 @@ def _extents(lo: float = -5, hi: float = 5) -> st.SearchStrategy[list[float]]:
 
 
 def _valid_world() -> st.SearchStrategy[dict]:
-    bounds = st.just({"extents": [0.0, 5.0, 0.0, 4.0, 0.0, 2.0]})
+    # a new dict per example: the mutations below must not reach the next example
+    bounds = st.builds(lambda: {"extents": [0.0, 5.0, 0.0, 4.0, 0.0, 2.0]})
     block = st.fixed_dictionaries({"extents": _extents(-1, 6)},
                                   optional={"color": st.lists(st.floats(0, 1), min_size=3,
                                                               max_size=3)})
@@ -79,8 +80,9 @@ def mutated_world(draw: st.DrawFn) -> dict:
                 block[field][draw(st.integers(0, len(block[field]) - 1))] = value
             else:
                 block[field] = value
-        elif key == "start[i]" and isinstance(world.get("start"), list):
-            world["start"][draw(st.integers(0, 2))] = value
+        elif key == "start[i]" and isinstance(world.get("start"), list) and world["start"]:
+            start = world["start"]  # junk may have replaced it by a shorter list
+            start[draw(st.integers(0, len(start) - 1))] = value
     return world
 
 

@@ -35,10 +35,15 @@ import numpy as np
 from quadnav.errors import QuadnavError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     import gymnasium
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecEnv
+
+    EnvSource = str | Callable[[], gymnasium.Env[Any, Any]]
+    """A registered env id, or a function that makes the env."""
 
 __all__ = [
     "ALGORITHMS",
@@ -51,6 +56,7 @@ __all__ = [
     "greedy_episode",
     "make_baseline_env",
     "train_sb3_baseline",
+    "wrap_env",
 ]
 
 Algorithm = Literal["ppo", "dqn", "maskable-ppo"]
@@ -170,7 +176,9 @@ def default_settings(algo: str) -> Settings:
     raise BaselineError(f"algo must be one of {list(ALGORITHMS)}, got {algo!r}")
 
 
-def _wrap(env: gymnasium.Env[Any, Any], settings: _EnvSide) -> gymnasium.Env[Any, Any]:
+def wrap_env(env: gymnasium.Env[Any, Any], settings: _EnvSide) -> gymnasium.Env[Any, Any]:
+    """``env`` as the baselines see it: observations rescaled to [-1, 1] from the
+    observation space's bounds, rewards scaled (as ``settings`` say)."""
     from gymnasium.wrappers import RescaleObservation, TransformReward
 
     if settings.rescale_observation:
@@ -181,20 +189,21 @@ def _wrap(env: gymnasium.Env[Any, Any], settings: _EnvSide) -> gymnasium.Env[Any
     return env
 
 
-def make_baseline_env(env_id: str, settings: _EnvSide, seed: int) -> VecEnv:
-    """``settings.n_envs`` wrapped copies of ``env_id`` in SB3's ``DummyVecEnv``, seeded
-    ``seed``, ``seed + 1``, ...; an env id of the ``quadnav`` namespace is registered first."""
+def make_baseline_env(env_id: EnvSource, settings: _EnvSide, seed: int) -> VecEnv:
+    """``settings.n_envs`` wrapped copies of ``env_id`` (a registered id, or a function
+    that makes the env) in SB3's ``DummyVecEnv``, seeded ``seed``, ``seed + 1``, ...; an
+    env id of the ``quadnav`` namespace is registered first."""
     _require_sb3()
     from stable_baselines3.common.env_util import make_vec_env
 
     import quadnav.envs  # noqa: F401  (registers the ids)
 
     return make_vec_env(env_id, n_envs=settings.n_envs, seed=seed,
-                        wrapper_class=lambda env: _wrap(env, settings))
+                        wrapper_class=lambda env: wrap_env(env, settings))
 
 
 def train_sb3_baseline(
-    env_id: str,
+    env_id: EnvSource,
     algo: str,
     total_timesteps: int,
     seed: int,
@@ -207,7 +216,8 @@ def train_sb3_baseline(
     Parameters
     ----------
     env_id
-        A registered Gymnasium id, e.g. ``"quadnav/PaperMap-v0"``.
+        A registered Gymnasium id, e.g. ``"quadnav/PaperMap-v0"``, or a function that
+        makes the env (``lambda: QuadnavEnv(world)``).
     algo
         ``"ppo"``, ``"dqn"`` or ``"maskable-ppo"`` (sb3-contrib).
     total_timesteps
@@ -270,7 +280,7 @@ def greedy_episode(model: BaseAlgorithm, env_id: str, settings: Settings | None 
 
     if settings is None:
         settings = PPOSettings()
-    env = _wrap(gymnasium.make(env_id), settings)
+    env = wrap_env(gymnasium.make(env_id), settings)
     masked = _is_maskable(model)
     obs, _ = env.reset(seed=seed)
     steps = collisions = 0

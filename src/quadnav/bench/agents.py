@@ -18,7 +18,7 @@ from quadnav.bench.problem import Episode, Problem
 from quadnav.bench.suites import BenchError
 from quadnav.grid import ACTIONS
 
-__all__ = ["AgentMethod", "SB3Method", "generalist_method"]
+__all__ = ["AgentMethod", "SB3Method", "SB3PerWorldMethod", "generalist_method"]
 
 
 def _sb3_class(path: Path) -> Any:
@@ -105,6 +105,65 @@ class SB3Method:
         return Episode(path[keep], steps, collisions, reached, deciding,
                        "" if reached else "budget")
 
+
+
+@dataclass(frozen=True)
+class SB3PerWorldMethod:
+    """A Stable-Baselines3 algorithm trained on each world, the paper's protocol: the
+    settings of :mod:`quadnav.agents.baselines` (the ones that learn on the paper map),
+    ``timesteps`` env steps in :class:`~quadnav.envs.QuadnavEnv` on that world (the
+    paper's observation; a collision ends the episode), then one greedy rollout in
+    which a collision leaves the robot in place (as for ``sb3``)."""
+
+    algo: str
+    timesteps: int
+    name: str
+
+    def settings(self) -> str:
+        return f"algo={self.algo} timesteps={self.timesteps}"
+
+    def run(self, problem: Problem, seed: int) -> Episode:
+        import torch
+
+        from quadnav.agents.baselines import default_settings, train_sb3_baseline, wrap_env
+        from quadnav.envs import QuadnavEnv
+
+        def make(collision: str = "end") -> Any:
+            return QuadnavEnv(problem.world, observation="paper", collision=collision,
+                              max_steps=problem.max_steps, resolution=problem.grid.resolution,
+                              margin=problem.grid.margin)
+
+        settings = default_settings(self.algo)
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # one row, one core: jobs and engine do not change results
+        try:
+            began = time.perf_counter()
+            model = train_sb3_baseline(make, self.algo, self.timesteps, seed, settings=settings)
+            trained = time.perf_counter() - began
+            env = wrap_env(make("stay"), settings)
+            obs, _ = env.reset(seed=seed)
+            steps = collisions = 0
+            deciding = 0.0
+            reached = False
+            masked = type(model).__name__ == "MaskablePPO"
+            while True:
+                tic = time.perf_counter()
+                kwargs = {"action_masks": env.unwrapped.action_masks()} if masked else {}
+                action, _ = model.predict(obs, deterministic=True, **kwargs)
+                deciding += time.perf_counter() - tic
+                obs, _, terminated, truncated, info = env.step(int(action))
+                steps += 1
+                collisions += int(info["collided"])
+                reached = bool(info["is_success"])
+                if terminated or truncated:
+                    break
+        finally:
+            torch.set_num_threads(threads)
+        path = env.unwrapped.path
+        keep = np.ones(len(path), dtype=bool)
+        keep[1:] = np.any(path[1:] != path[:-1], axis=1)  # collisions and null moves stay put
+        return Episode(path[keep], steps, collisions, reached, deciding,
+                       "" if reached else "budget", trained)
 
 @dataclass
 class AgentMethod:

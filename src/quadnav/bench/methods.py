@@ -31,6 +31,11 @@ Built in (:data:`METHODS`; ``make_method("NAME[:OPTION]")``):
     deterministically in :class:`~quadnav.envs.QuadnavEnv` on that world with the
     observation it was trained on (``paper`` or ``egocentric``, read from its
     observation space) and ``collision="stay"``.
+``sb3-ppo``, ``sb3-dqn``
+    The paper's protocol with Stable-Baselines3: PPO or DQN with the settings of
+    :mod:`quadnav.agents.baselines` trained on that world for ``OPTION`` env steps
+    (default :data:`SB3_PER_WORLD_STEPS`, seeded by the row's seed), then one greedy
+    rollout as for ``sb3``.
 ``generalist``
     The generalist agent of :mod:`quadnav.agents.generalist`
     (``load_generalist(PATH or --agent or "default")`` for ``generalist[:PATH]``),
@@ -51,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from quadnav.bench.agents import AgentMethod, SB3Method, generalist_method
+from quadnav.bench.agents import AgentMethod, SB3Method, SB3PerWorldMethod, generalist_method
 from quadnav.bench.problem import Episode, Method, Problem
 from quadnav.bench.suites import BenchError
 from quadnav.errors import NoPathError
@@ -63,12 +68,14 @@ from quadnav.sensing import PAPER_RAY_RANGE
 __all__ = [
     "DEFAULT_PRESETS",
     "METHODS",
+    "SB3_PER_WORLD_STEPS",
     "AgentMethod",
     "DStarLiteMethod",
     "FullMapPlanner",
     "MethodFactory",
     "PaperLearnerMethod",
     "SB3Method",
+    "SB3PerWorldMethod",
     "greedy_rollout",
     "make_method",
     "register_method",
@@ -287,6 +294,24 @@ def _sb3(option: str | None, agent: str | None) -> Method:
     return SB3Method(path, name="sb3" if option is None else f"sb3:{option}")
 
 
+SB3_PER_WORLD_STEPS = {"ppo": 60_000, "dqn": 120_000}
+"""Default env steps of ``sb3-ppo`` / ``sb3-dqn`` on each world: where every seed's greedy
+policy reached the paper map's goal (PPO) or two of three did (DQN), README."""
+
+
+def _sb3_per_world(algo: str) -> MethodFactory:
+    name = f"sb3-{algo}"
+
+    def make(option: str | None, agent: str | None) -> Method:
+        if option is None:
+            return SB3PerWorldMethod(algo, SB3_PER_WORLD_STEPS[algo], name)
+        if not option.isdigit() or int(option) < 1:
+            raise BenchError(f"method {name!r}: the option is the env steps of training on "
+                             f"each world (a positive integer), got {option!r}")
+        return SB3PerWorldMethod(algo, int(option), f"{name}:{option}")
+    return make
+
+
 METHODS: dict[str, MethodFactory] = {
     **{name: _planner(name) for name in _full_map_planners()},
     "dstar-lite": _dstar("rays14"),
@@ -294,6 +319,8 @@ METHODS: dict[str, MethodFactory] = {
     "paper-standard": _learner("standard"),
     "paper-persistent": _learner("persistent"),
     "sb3": _sb3,
+    "sb3-ppo": _sb3_per_world("ppo"),
+    "sb3-dqn": _sb3_per_world("dqn"),
     "generalist": _generalist,
 }
 """Method factories by name (see the module docstring)."""

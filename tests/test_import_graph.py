@@ -182,3 +182,12 @@ def test_every_module_imports_on_its_own():
                             timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     assert result.stdout == ""
+
+
+def test_the_full_command_line_parser_loads_no_torch():
+    # `quadnav --help` builds every command's options, the generalist's settings included.
+    code = ("import sys; from quadnav.cli import build_parser; build_parser(); "
+            "print('torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "False"

@@ -14,18 +14,30 @@ True
 
 from __future__ import annotations
 
+import importlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from quadnav.agents.generalist.agent import EvaluationResult, GeneralistAgent, GeneralistEpisode
-from quadnav.agents.generalist.network import GeneralistNet
-from quadnav.agents.generalist.training import (
-    WEIGHTS_FILE,
-    GeneralistSettings,
-    TrainingError,
-    load_weights,
-    train_generalist,
-)
+from quadnav.agents.generalist.settings import WEIGHTS_FILE, GeneralistSettings, TrainingError
+
+if TYPE_CHECKING:
+    from quadnav.agents.generalist.agent import (
+        EvaluationResult,
+        GeneralistAgent,
+        GeneralistEpisode,
+    )
+    from quadnav.agents.generalist.network import GeneralistNet
+    from quadnav.agents.generalist.training import train_generalist
+
+# torch loads with these, not with the package: the CLI's parser reads the settings only.
+_LAZY = {
+    "EvaluationResult": "agent",
+    "GeneralistAgent": "agent",
+    "GeneralistEpisode": "agent",
+    "GeneralistNet": "network",
+    "train_generalist": "training",
+}
 
 __all__ = [
     "DEFAULT_WEIGHTS",
@@ -54,7 +66,16 @@ def load_generalist(path: str | os.PathLike[str] = "default") -> GeneralistAgent
             target = target / WEIGHTS_FILE
     if not target.exists():
         raise TrainingError(f"no generalist weights at {target}")
+    from quadnav.agents.generalist.agent import GeneralistAgent
+    from quadnav.agents.generalist.training import load_weights
+
     net, settings = load_weights(target)
     agent = GeneralistAgent(net, settings)
     agent.warm_up()
     return agent
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f"quadnav.agents.generalist.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'quadnav.agents.generalist' has no attribute {name!r}")

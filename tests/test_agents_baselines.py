@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
 import pytest
 import torch
 
@@ -61,3 +62,22 @@ def test_maskable_ppo_trains_on_the_persistent_map_and_acts_on_its_masks() -> No
     model = train_sb3_baseline("quadnav/PaperMapPersistent-v0", "maskable-ppo", 1_024, seed=0)
     episode = greedy_episode(model, "quadnav/PaperMapPersistent-v0", settings)
     assert 1 <= episode.steps <= 500
+
+
+def test_the_per_world_sb3_bench_method_trains_on_the_world_and_repeats_with_its_seed():
+    from quadnav.bench.methods import make_method
+    from quadnav.bench.problem import Problem
+    from quadnav.bench.suites import BenchError
+    from quadnav.worlds import paper_world
+
+    problem = Problem.from_world(paper_world(), 0.25, 0.2)
+    method = make_method("sb3-ppo:2048")
+    assert method.name == "sb3-ppo:2048" and method.settings() == "algo=ppo timesteps=2048"
+    first, again = method.run(problem, 0), method.run(problem, 0)
+    assert first.train_seconds > 0
+    assert np.array_equal(first.voxel_path, again.voxel_path)
+    assert (first.steps, first.collisions, first.reached_goal) == (
+        again.steps, again.collisions, again.reached_goal)
+    assert first.voxel_path[0].tolist() == list(problem.start)
+    with pytest.raises(BenchError, match="positive integer"):
+        make_method("sb3-dqn:many")

@@ -18,7 +18,8 @@ from quadnav.bench.problem import Episode, Problem
 from quadnav.bench.suites import BenchError
 from quadnav.grid import ACTIONS
 
-__all__ = ["AgentMethod", "SB3Method", "SB3PerWorldMethod", "generalist_method"]
+__all__ = ["AgentMethod", "SB3Method", "SB3PerWorldMethod", "generalist_method",
+           "greedy_sb3_episode"]
 
 
 def _sb3_class(path: Path) -> Any:
@@ -80,30 +81,34 @@ class SB3Method:
                          include_null_action=int(model.action_space.n) == len(ACTIONS),
                          max_steps=problem.max_steps, resolution=problem.grid.resolution,
                          margin=problem.grid.margin)
-        masked = hasattr(model, "action_masks") or "Maskable" in type(model).__name__
-        obs, info = env.reset(seed=seed)
-        steps = collisions = 0
-        deciding = 0.0
-        reached = False
-        while True:
-            tic = time.perf_counter()
-            if masked:
-                action, _ = model.predict(obs, deterministic=True,
-                                          action_masks=info["action_mask"].astype(bool))
-            else:
-                action, _ = model.predict(obs, deterministic=True)
-            deciding += time.perf_counter() - tic
-            obs, _, terminated, truncated, info = env.step(int(action))
-            steps += 1
-            collisions += int(info["collided"])
-            reached = bool(info["is_success"])
-            if terminated or truncated:
-                break
-        path = env.path
-        keep = np.ones(len(path), dtype=bool)
-        keep[1:] = np.any(path[1:] != path[:-1], axis=1)  # collisions and null moves stay put
-        return Episode(path[keep], steps, collisions, reached, deciding,
-                       "" if reached else "budget")
+        return greedy_sb3_episode(model, env, seed)
+
+
+def greedy_sb3_episode(model: Any, env: Any, seed: int, train_seconds: float = 0.0) -> Episode:
+    """One deterministic episode of the SB3 ``model`` in ``env`` (a
+    :class:`~quadnav.envs.QuadnavEnv`, possibly wrapped), MaskablePPO acting on the env's
+    masks, until the episode terminates or truncates."""
+    masked = hasattr(model, "action_masks") or "Maskable" in type(model).__name__
+    obs, _ = env.reset(seed=seed)
+    steps = collisions = 0
+    deciding = 0.0
+    reached = False
+    while True:
+        tic = time.perf_counter()
+        kwargs = {"action_masks": env.unwrapped.action_masks()} if masked else {}
+        action, _ = model.predict(obs, deterministic=True, **kwargs)
+        deciding += time.perf_counter() - tic
+        obs, _, terminated, truncated, info = env.step(int(action))
+        steps += 1
+        collisions += int(info["collided"])
+        reached = bool(info["is_success"])
+        if terminated or truncated:
+            break
+    path = env.unwrapped.path
+    keep = np.ones(len(path), dtype=bool)
+    keep[1:] = np.any(path[1:] != path[:-1], axis=1)  # collisions and null moves stay put
+    return Episode(path[keep], steps, collisions, reached, deciding,
+                   "" if reached else "budget", train_seconds)
 
 
 
@@ -140,30 +145,9 @@ class SB3PerWorldMethod:
             began = time.perf_counter()
             model = train_sb3_baseline(make, self.algo, self.timesteps, seed, settings=settings)
             trained = time.perf_counter() - began
-            env = wrap_env(make("stay"), settings)
-            obs, _ = env.reset(seed=seed)
-            steps = collisions = 0
-            deciding = 0.0
-            reached = False
-            masked = type(model).__name__ == "MaskablePPO"
-            while True:
-                tic = time.perf_counter()
-                kwargs = {"action_masks": env.unwrapped.action_masks()} if masked else {}
-                action, _ = model.predict(obs, deterministic=True, **kwargs)
-                deciding += time.perf_counter() - tic
-                obs, _, terminated, truncated, info = env.step(int(action))
-                steps += 1
-                collisions += int(info["collided"])
-                reached = bool(info["is_success"])
-                if terminated or truncated:
-                    break
+            return greedy_sb3_episode(model, wrap_env(make("stay"), settings), seed, trained)
         finally:
             torch.set_num_threads(threads)
-        path = env.unwrapped.path
-        keep = np.ones(len(path), dtype=bool)
-        keep[1:] = np.any(path[1:] != path[:-1], axis=1)  # collisions and null moves stay put
-        return Episode(path[keep], steps, collisions, reached, deciding,
-                       "" if reached else "budget", trained)
 
 @dataclass
 class AgentMethod:

@@ -146,3 +146,17 @@ def test_the_console_command_exits_fast_with_its_code_output_and_exit_handlers(t
     assert bad.returncode == 2
     assert bad.stderr.startswith("quadnav plan: error: ") and "Traceback" not in bad.stderr
     assert bad.stdout == "exit handler ran\n"
+
+
+def test_the_console_command_waits_for_a_running_thread_and_its_exit_hooks(tmp_path):
+    """A non-daemon thread still running when the command returns (a pool's manager, say)
+    gets the interpreter's ordinary shutdown instead of the fast exit."""
+    script = ("import sys, threading, time\n"
+              "from quadnav.cli import run\n"
+              "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done'))).start()\n"
+              "sys.argv = ['quadnav'] + sys.argv[1:]\n"
+              "run()\n")
+    done = subprocess.run([sys.executable, "-c", script, "world", "new", "--kind", "fixed",
+                           "-o", str(tmp_path / "w.json")], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("wrote ") and done.stdout.endswith("thread done\n")

@@ -154,18 +154,19 @@ def run() -> None:
     When a command has returned, its outputs are written and closed; what is left is
     the interpreter's teardown of torch, numba and matplotlib, ~0.4 s of every
     command that imported them. So the exit handlers run (Ray's shutdown,
-    multiprocessing's), other non-daemon threads are joined, stdout and stderr are
-    flushed, and the process ends with ``os._exit``. (``main`` itself returns, for
+    multiprocessing's), stdout and stderr are flushed, and the process ends with
+    ``os._exit`` (when no other non-daemon thread is still running). (``main`` itself returns, for
     callers in Python; argparse's own exits, ``--help`` and usage errors, are plain
     ``SystemExit``; under a profiler or tracer, such as ``python -m cProfile``, which
     writes its report after the program, the exit is the ordinary one.)
     """
     code = main()
-    if sys.getprofile() is not None or sys.gettrace() is not None:
+    others = [t for t in threading.enumerate()
+              if t is not threading.current_thread() and not t.daemon and t.is_alive()]
+    if others or sys.getprofile() is not None or sys.gettrace() is not None:
+        # A thread still running (a pool's manager) is joined by the interpreter's own
+        # shutdown, which also runs the hooks it registered; so is a profiler's report.
         sys.exit(code)
-    for thread in threading.enumerate():
-        if thread is not threading.current_thread() and not thread.daemon:
-            thread.join()
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         try:

@@ -39,6 +39,25 @@ SETTINGS: dict[str, dict[str, Any]] = {
             "target_update_interval": 500, "exploration_fraction": 0.3,
             "exploration_final_eps": 0.05, "policy_kwargs": {"net_arch": [256, 256]}},
 }
+PAPER_MAP_FIXES: dict[str, dict[str, Any]] = {"dqn": {"n_steps": 10}}
+"""With ``--paper-map-fixes``: what made DQN learn on PaperMap-v0 (n-step returns,
+quadnav.agents.baselines), on top of the rewards scaled by ``--reward-scale``."""
+
+
+def _scaled(venv: Any, scale: float) -> Any:
+    """``venv`` with its rewards multiplied by ``scale`` (the ±100 terminal rewards
+    otherwise dominate the value losses)."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class ScaledRewards(VecEnvWrapper):
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            return obs, rewards * scale, dones, infos
+
+    return ScaledRewards(venv)
 NUM_ENVS = {"ppo": 64, "maskable-ppo": 64, "dqn": 64}
 
 
@@ -59,14 +78,19 @@ class _WallClock:
 
 
 def train_and_evaluate(method: str, pool: WorldPool, eval_pool: WorldPool, minutes: float,
-                       seed: int) -> dict[str, Any]:
+                       seed: int, reward_scale: float = 1.0,
+                       paper_map_fixes: bool = False) -> dict[str, Any]:
     from sb3_contrib import MaskablePPO
     from stable_baselines3 import DQN, PPO
 
     cls = {"ppo": PPO, "maskable-ppo": MaskablePPO, "dqn": DQN}[method]
     venv = SB3VecEnv(MultiWorldVectorEnv(NUM_ENVS[method], pool, collision="end"))
     venv.seed(seed)
-    model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0, **SETTINGS[method])
+    if reward_scale != 1.0:
+        venv = _scaled(venv, reward_scale)
+    settings = {**SETTINGS[method], **(PAPER_MAP_FIXES.get(method, {}) if paper_map_fixes
+                                       else {})}
+    model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0, **settings)
     begin = time.perf_counter()
     model.learn(total_timesteps=10**9, callback=_WallClock(60 * minutes))
     wall = time.perf_counter() - begin
@@ -88,7 +112,8 @@ def train_and_evaluate(method: str, pool: WorldPool, eval_pool: WorldPool, minut
         return np.argmax(q, axis=1)
 
     result = evaluate_policy(act, eval_pool, max_steps=500)
-    return {"method": method, "train_wall_s": round(wall, 1),
+    return {"method": method, "reward_scale": reward_scale, "paper_map_fixes": paper_map_fixes,
+            "train_wall_s": round(wall, 1),
             "timesteps": int(model.num_timesteps), "strict_success": result.strict_success,
             "success": float(result.reached.mean()),
             "collisions_per_episode": float(result.collisions.mean())}
@@ -101,12 +126,17 @@ def main() -> None:
     parser.add_argument("--eval-count", type=int, default=140)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=None)
+    parser.add_argument("--reward-scale", type=float, default=1.0,
+                        help="multiply the env's rewards (0.01: the PaperMap baselines' scale)")
+    parser.add_argument("--paper-map-fixes", action="store_true",
+                        help="DQN with 10-step returns, as the PaperMap baseline")
     args = parser.parse_args()
     pool = WorldPool.from_worlds(generate_worlds(1000, seed=0))
     eval_pool = WorldPool.from_worlds(generate_worlds(args.eval_count, seed=10**6))
     rows = []
     for method in args.methods:
-        row = train_and_evaluate(method, pool, eval_pool, args.minutes, args.seed)
+        row = train_and_evaluate(method, pool, eval_pool, args.minutes, args.seed,
+                                 args.reward_scale, args.paper_map_fixes)
         print(json.dumps(row), flush=True)
         rows.append(row)
     if args.out:

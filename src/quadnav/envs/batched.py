@@ -25,7 +25,7 @@ from quadnav.envs.arguments import (
 from quadnav.envs.tables import EnvArgumentError, ObservationTable, observation_space
 from quadnav.grid import action_set
 from quadnav.navigation import EpisodeBatch, NavigationSettings, NavigationTask
-from quadnav.navigation.rules import action_mask, advance_autoreset
+from quadnav.navigation.rules import action_mask
 
 __all__ = ["QuadnavVectorEnv"]
 
@@ -90,7 +90,6 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.single_action_space = spaces.Discrete(len(self._actions))
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self._prev_done = np.zeros(num_envs, dtype=bool)
         self._all = np.ones(num_envs, dtype=bool)
         self._was_reset = False  # step() before reset() raises, as in QuadnavEnv
 
@@ -128,8 +127,7 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
                 raise EnvArgumentError(
                     f"the world's grid {self.task.grid.shape} differs from the env's "
                     f"{self._shape}, which the paper observation's bounds need")
-        self.batch.restart()
-        self._prev_done[:] = False
+        self.batch.restart()  # clears the pending autoresets too
         self._was_reset = True
         none = np.zeros(self.num_envs, dtype=bool)
         return self._observe(), self._info(none, none)
@@ -144,20 +142,12 @@ class QuadnavVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             raise EnvArgumentError(
                 f"actions must be {self.num_envs} integers, got shape {a.shape} of {a.dtype}"
             )
-        n, t, batch = self.num_envs, self.task.table, self.batch
-        reward = np.empty(n, dtype=np.float64)
-        collided, reached = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-        terminated, truncated = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-        mask = np.empty((n, len(self._actions)), dtype=np.int8)
-        # The episode rule with next-step autoreset (robots done last step only restart).
-        if not advance_autoreset(t.next, t.reward, t.collided, t.reached, t.terminal,
-                                 t.sensed_blocked, batch.voxel, batch.steps, batch.bans,
-                                 batch.start, self._prev_done, a.astype(np.int64, copy=False),
-                                 self._actions, batch.max_steps, reward, collided, reached,
-                                 terminated, truncated, mask):
+        batch = self.batch
+        mask = batch.step_autoreset(a, self._actions)  # robots done last step only restart
+        if mask is None:
             raise EnvArgumentError(f"actions must lie in 0..{len(self._actions) - 1}")
-        return self._observe(), reward, terminated, truncated, self._info(collided, reached,
-                                                                          mask)
+        return (self._observe(), batch.reward, batch.terminated, batch.truncated,
+                self._info(batch.collided, batch.reached, mask))
 
     def action_masks(self) -> np.ndarray:
         """``(num_envs, actions)`` bool: the moves not known to collide."""

@@ -219,9 +219,8 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
         table = self._obs
         if not table.filled[there]:
             table.fill(there)
-        mask = self._mask_row[0].copy() if masked else self._mask()
         return (table.obs[there].copy(), reward, terminated, truncated,
-                {"action_mask": mask, "collided": collided, "is_success": reached})
+                self._info(collided, reached, self._mask_row[0].copy() if masked else None))
 
     def action_masks(self) -> np.ndarray:
         """``(actions,)`` bool: the moves not known to collide (MaskablePPO's hook)."""
@@ -233,8 +232,10 @@ class QuadnavEnv(gymnasium.Env[np.ndarray, np.int64]):
                         self._actions, self._mask_row, 0)
         return self._mask_row[0].copy()
 
-    def _info(self, collided: bool, reached: bool) -> dict[str, Any]:
-        return {"action_mask": self._mask(), "collided": collided, "is_success": reached}
+    def _info(self, collided: bool, reached: bool,
+              mask: np.ndarray | None = None) -> dict[str, Any]:
+        return {"action_mask": self._mask() if mask is None else mask, "collided": collided,
+                "is_success": reached}
 
     def _current(self) -> NavigationEpisode:
         if self._episode is None:

@@ -22,7 +22,13 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from quadnav.grid import ACTION_COSTS, ACTIONS, IndexLike
-from quadnav.navigation.rules import advance, advance_and_mask, advance_one, entry_point
+from quadnav.navigation.rules import (
+    advance,
+    advance_and_mask,
+    advance_autoreset,
+    advance_one,
+    entry_point,
+)
 from quadnav.navigation.task import NavigationTask, TransitionTable
 
 __all__ = ["EpisodeBatch", "NavigationEpisode", "TableArrays", "Transition", "allowed_of_bans"]
@@ -46,6 +52,7 @@ class TableArrays(Protocol):
     collided: np.ndarray
     reached: np.ndarray
     terminal: np.ndarray
+    sensed_blocked: np.ndarray
 
 
 class Transition(NamedTuple):
@@ -91,12 +98,16 @@ class EpisodeBatch:
         self.truncated = np.zeros(n, dtype=bool)
         self.start = np.broadcast_to(np.asarray(start, dtype=np.int64), (n,)).copy()
         self.voxel[:] = self.start
+        self.ended = np.zeros(n, dtype=bool)
+        """Robots whose episode ended at the last :meth:`step_autoreset` (the next one
+        restarts them)."""
 
     def restart(self, which: np.ndarray | slice = slice(None)) -> None:
         """Put the robots ``which`` back at their start with a fresh budget and no bans."""
         self.voxel[which] = self.start[which]
         self.steps[which] = 0
         self.bans[which] = 0
+        self.ended[which] = False
 
     @property
     def allowed(self) -> np.ndarray:
@@ -111,6 +122,29 @@ class EpisodeBatch:
         advance(t.next, t.reward, t.collided, t.reached, t.terminal, self.voxel, self.steps,
                 self.bans, actions, self.max_steps, self.reward, self.collided,
                 self.reached, self.terminated, self.truncated)
+
+    def step_autoreset(self, actions: np.ndarray, columns: np.ndarray) -> np.ndarray | None:
+        """One step under Gymnasium's next-step autoreset
+        (:func:`~quadnav.navigation.rules.advance_autoreset`): the robots of
+        :attr:`ended` restart (reward 0, no flags), the others take the actions
+        ``columns[actions]``. The outcome is in :attr:`reward` … :attr:`truncated`,
+        new arrays at each call; returns the ``(n, len(columns))`` int8 action masks at
+        the robots' new voxels, or None (changing nothing) if an action lies outside
+        ``0 .. len(columns) - 1``."""
+        n, t = len(self.voxel), self.table
+        reward = np.empty(n, dtype=np.float64)
+        collided, reached = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        terminated, truncated = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        mask = np.empty((n, len(columns)), dtype=np.int8)
+        if not advance_autoreset(t.next, t.reward, t.collided, t.reached, t.terminal,
+                                 t.sensed_blocked, self.voxel, self.steps, self.bans,
+                                 self.start, self.ended, np.asarray(actions, dtype=np.int64),
+                                 columns, self.max_steps, reward, collided, reached,
+                                 terminated, truncated, mask):
+            return None
+        self.reward, self.collided, self.reached = reward, collided, reached
+        self.terminated, self.truncated = terminated, truncated
+        return mask
 
 
 @functools.cache

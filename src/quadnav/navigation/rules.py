@@ -244,9 +244,6 @@ def advance_autoreset(next_voxel: np.ndarray, reward: np.ndarray, collided: np.n
     return True
 
 
-_ENTRY_POINTS: dict[tuple[Any, ...], Callable[..., Any]] = {}
-
-
 def entry_point(kernel: Any, *example: Any) -> Callable[..., Any]:
     """The compiled code of the numba ``kernel`` for the argument types of ``example``,
     callable without numba's dispatch (which types every argument on every call).
@@ -257,11 +254,6 @@ def entry_point(kernel: Any, *example: Any) -> Callable[..., Any]:
     version differently.
     """
     types = tuple(numba.typeof(value) for value in example)
-    key = (kernel, types)
-    found = _ENTRY_POINTS.get(key)
-    if found is None:
-        kernel.compile(types)  # or load it from numba's cache
-        compiled = kernel.overloads.get(types)
-        found = kernel if compiled is None else compiled.entry_point
-        _ENTRY_POINTS[key] = found
-    return found
+    kernel.compile(types)  # or load it from numba's cache (a no-op once compiled)
+    compiled = kernel.overloads.get(types)
+    return kernel if compiled is None else compiled.entry_point

@@ -129,20 +129,22 @@ def test_console_script_runs_as_a_process(tmp_path):
     assert version.stdout.startswith("quadnav ")
 
 
+def _console(prelude: str, *words: str) -> subprocess.CompletedProcess[str]:
+    """``quadnav WORDS`` through the console entry point ``run``, after ``prelude``."""
+    script = ("import sys\n" + prelude + "\nfrom quadnav.cli import run\n"
+              "sys.argv = ['quadnav'] + sys.argv[1:]\nrun()\n")
+    return subprocess.run([sys.executable, "-c", script, *words], capture_output=True,
+                          text=True)
+
+
 def test_the_console_command_exits_fast_with_its_code_output_and_exit_handlers(tmp_path):
     """``run`` ends the process with ``os._exit`` after the exit handlers and a flush."""
-    script = ("import atexit, sys\n"
-              "from quadnav.cli import run\n"
-              "atexit.register(lambda: print('exit handler ran', flush=True))\n"
-              "sys.argv = ['quadnav'] + sys.argv[1:]\n"
-              "run()\n")
-    good = subprocess.run([sys.executable, "-c", script, "world", "new", "--kind", "fixed",
-                           "-o", str(tmp_path / "w.json")], capture_output=True, text=True)
+    handler = "import atexit; atexit.register(lambda: print('exit handler ran', flush=True))"
+    good = _console(handler, "world", "new", "--kind", "fixed", "-o", str(tmp_path / "w.json"))
     assert good.returncode == 0, good.stderr
     assert good.stdout.startswith("wrote ") and good.stdout.endswith("exit handler ran\n")
     assert (tmp_path / "w.json").is_file()
-    bad = subprocess.run([sys.executable, "-c", script, "plan", str(tmp_path / "none.json")],
-                         capture_output=True, text=True)
+    bad = _console(handler, "plan", str(tmp_path / "none.json"))
     assert bad.returncode == 2
     assert bad.stderr.startswith("quadnav plan: error: ") and "Traceback" not in bad.stderr
     assert bad.stdout == "exit handler ran\n"
@@ -151,12 +153,8 @@ def test_the_console_command_exits_fast_with_its_code_output_and_exit_handlers(t
 def test_the_console_command_waits_for_a_running_thread_and_its_exit_hooks(tmp_path):
     """A non-daemon thread still running when the command returns (a pool's manager, say)
     gets the interpreter's ordinary shutdown instead of the fast exit."""
-    script = ("import sys, threading, time\n"
-              "from quadnav.cli import run\n"
-              "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done'))).start()\n"
-              "sys.argv = ['quadnav'] + sys.argv[1:]\n"
-              "run()\n")
-    done = subprocess.run([sys.executable, "-c", script, "world", "new", "--kind", "fixed",
-                           "-o", str(tmp_path / "w.json")], capture_output=True, text=True)
+    thread = ("import threading, time\n"
+              "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done'))).start()")
+    done = _console(thread, "world", "new", "--kind", "fixed", "-o", str(tmp_path / "w.json"))
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("wrote ") and done.stdout.endswith("thread done\n")

@@ -15,6 +15,11 @@ after ``beta_rounds``), a random allowed move with probability ``epsilon``, and
 the network's greedy masked move otherwise, so the data holds the states the
 network's own mistakes lead to and the teacher's way back from them.
 
+With ``fine_tune_rounds`` the teacher's rounds are followed by DQN fine-tuning on
+the same batched env (:mod:`quadnav.agents.generalist.fine_tuning`); with
+``init`` a run starts from trained weights (and may skip the teacher, ``rounds``
+0), so the shipped agent can be fine-tuned as it is.
+
 Resumable: the run is cut into segments of ``rounds_per_checkpoint`` rounds; a
 segment starts from robots reset with a seed derived from ``(seed, segment)``,
 so a checkpoint (network, optimiser, round) is all a run needs to continue, and a
@@ -32,6 +37,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from quadnav.agents.generalist import fine_tuning
 from quadnav.agents.generalist.agent import choose
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.settings import WEIGHTS_FILE, GeneralistSettings, TrainingError
@@ -64,9 +70,44 @@ def load_weights(path: str | Path) -> tuple[GeneralistNet, dict[str, Any]]:
     if not isinstance(doc, dict) or "state_dict" not in doc:
         raise TrainingError(f"{path} is not a generalist weights file")
     settings = json.loads(doc["settings_json"])
-    net = GeneralistNet(hidden=int(settings.get("hidden", 256)))
+    net = GeneralistNet(hidden=int(settings.get("hidden", 256)),
+                        value_head="value.weight" in doc["state_dict"])
     net.load_state_dict(doc["state_dict"])
     return net, settings
+
+
+def _initial_weights(settings: GeneralistSettings) -> dict[str, torch.Tensor]:
+    """The network weights ``settings.init`` names (a run folder, a file, ``default``)."""
+    from quadnav.agents.generalist import DEFAULT_WEIGHTS
+
+    path = DEFAULT_WEIGHTS if settings.init == "default" else Path(settings.init)
+    if path.is_dir():
+        path = path / WEIGHTS_FILE
+    if not path.is_file():
+        raise TrainingError(f"init must be a generalist weights file, a run folder or "
+                            f"'default', got {settings.init!r} (no file {path})")
+    net, _ = load_weights(path)
+    if net.hidden != settings.hidden:
+        raise TrainingError(f"init {settings.init!r} has hidden={net.hidden}, the run "
+                            f"hidden={settings.hidden}; pass --hidden {net.hidden}")
+    return net.state_dict()
+
+
+def _stage(settings: GeneralistSettings, r: int) -> str:
+    """What round ``r`` does: ``teacher`` (DAgger), ``value`` (the value head) or ``td``."""
+    if r < settings.rounds:
+        return "teacher"
+    return "value" if r < settings.rounds + settings.value_rounds else "td"
+
+
+def _optimizer(net: GeneralistNet, settings: GeneralistSettings, stage: str
+               ) -> torch.optim.Optimizer:
+    if stage == "teacher":
+        return torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
+    if stage == "value":
+        assert net.value is not None
+        return torch.optim.Adam(net.value.parameters(), lr=settings.learning_rate)
+    return torch.optim.Adam(net.parameters(), lr=settings.fine_tune_learning_rate)
 
 
 def _save_weights(path: Path, net: GeneralistNet, settings: GeneralistSettings,
@@ -88,12 +129,14 @@ def train_generalist(settings: GeneralistSettings, output_dir: str | Path, *,
     TensorBoard scalars under ``tb/`` and, at the end, ``generalist.pt``.
     ``stop_after_rounds`` stops early at a segment boundary (for tests of resume).
     """
+    initial = _initial_weights(settings) if settings.init else None  # refuse before writing
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
     doc = settings.document()
     settings_path = out / "settings.json"
     if settings_path.exists():
-        previous = json.loads(settings_path.read_text())
+        # Settings added since a run began take their defaults.
+        previous = {**GeneralistSettings().document(), **json.loads(settings_path.read_text())}
         if previous != doc:
             raise TrainingError(f"{out} holds a run with other settings; choose another "
                                 f"--output-dir or the same settings")
@@ -117,15 +160,20 @@ def train_generalist(settings: GeneralistSettings, output_dir: str | Path, *,
         raise TrainingError("the training pool needs teacher costs (teacher=True)")
 
     torch.manual_seed(settings.seed)
-    net = GeneralistNet(settings.hidden)
-    optimizer = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
+    net = GeneralistNet(settings.hidden, value_head=settings.fine_tune_rounds > 0)
+    if initial is not None:
+        net.load_state_dict(initial, strict=False)
     start_round = 0
     ckpt_path = out / CHECKPOINT_FILE
+    ckpt = None
     if ckpt_path.exists():
         ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=True)
         net.load_state_dict(ckpt["net"])
-        optimizer.load_state_dict(ckpt["optimizer"])
         start_round = int(ckpt["round"])
+    stage = _stage(settings, start_round)
+    optimizer = _optimizer(net, settings, stage)
+    if ckpt is not None and _stage(settings, start_round - 1) == stage:
+        optimizer.load_state_dict(ckpt["optimizer"])
 
     from torch.utils.tensorboard import SummaryWriter
 
@@ -136,38 +184,50 @@ def train_generalist(settings: GeneralistSettings, output_dir: str | Path, *,
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=settings.rounds, initial=start_round, unit="round", desc="generalist")
+        bar = tqdm(total=settings.total_rounds, initial=start_round, unit="round",
+                   desc="generalist")
     begin = time.perf_counter()
     progress_path = out / "progress.csv"
     if start_round == 0 or not progress_path.exists():
         progress_path.write_text("round,beta,loss,episodes,success,collisions_per_episode,"
-                                 "samples_per_s\n")
+                                 "samples_per_s,stage\n")
     else:
         # Drop rows past the checkpoint (written by a run killed mid-segment).
         lines = progress_path.read_text().splitlines()
         progress_path.write_text("\n".join(lines[: start_round + 1]) + "\n")
     done_rounds = start_round
-    while done_rounds < settings.rounds:
+    while done_rounds < settings.total_rounds:
         segment = done_rounds // settings.rounds_per_checkpoint
         seg_seed = int(np.random.SeedSequence([settings.seed, segment]).generate_state(1)[0])
         rng = np.random.default_rng(seg_seed)
         gen = torch.Generator().manual_seed(seg_seed)
         obs, info = envs.reset(seed=seg_seed)
         mask = info["action_mask"]
-        seg_end = min((segment + 1) * settings.rounds_per_checkpoint, settings.rounds)
+        seg_end = min((segment + 1) * settings.rounds_per_checkpoint, settings.total_rounds)
         for r in range(done_rounds, seg_end):
-            beta = _beta(settings, r)
+            if _stage(settings, r) != stage:
+                stage = _stage(settings, r)
+                optimizer = _optimizer(net, settings, stage)
             t0 = time.perf_counter()
-            obs, mask, stats = _collect(envs, net, settings, beta, rng, obs, mask)
-            loss = _fit(net, optimizer, settings, stats.pop("data"), gen)
+            if stage == "teacher":
+                beta = _beta(settings, r)
+                obs, mask, stats = _collect(envs, net, settings, beta, rng, obs, mask)
+                loss = _fit(net, optimizer, settings, stats.pop("data"), gen)
+            else:
+                beta = 0.0
+                obs, mask, stats = fine_tuning.collect_transitions(envs, net, settings, rng,
+                                                                   obs, mask)
+                fit = fine_tuning.fit_value if stage == "value" else fine_tuning.fit_td
+                loss = fit(net, optimizer, settings, stats.pop("data"), gen)
             rate = settings.num_envs * settings.rollout_steps / (time.perf_counter() - t0)
             episodes = stats["episodes"]
             success = stats["successes"] / episodes if episodes else 0.0
             coll = stats["collisions"] / episodes if episodes else 0.0
             with progress_path.open("a") as fh:
                 fh.write(f"{r},{beta:.4f},{loss:.6f},{episodes},{success:.4f},"
-                         f"{coll:.4f},{rate:.0f}\n")
-            writer.add_scalar("losses/q_huber", loss, r)
+                         f"{coll:.4f},{rate:.0f},{stage}\n")
+            writer.add_scalar({"teacher": "losses/q_huber", "value": "losses/value_huber",
+                               "td": "losses/td_huber"}[stage], loss, r)
             writer.add_scalar("charts/beta", beta, r)
             writer.add_scalar("charts/success_rate", success, r)
             writer.add_scalar("charts/collisions_per_episode", coll, r)
@@ -181,7 +241,7 @@ def train_generalist(settings: GeneralistSettings, output_dir: str | Path, *,
                         "round": done_rounds}, tmp)
         writer.flush()
         if log is not None:
-            log(f"round {done_rounds}/{settings.rounds}: checkpoint written")
+            log(f"round {done_rounds}/{settings.total_rounds}: checkpoint written")
         if stop_after_rounds is not None and done_rounds >= stop_after_rounds:
             break
         if settings.minutes is not None and time.perf_counter() - begin > 60 * settings.minutes:
@@ -190,7 +250,7 @@ def train_generalist(settings: GeneralistSettings, output_dir: str | Path, *,
     if bar is not None:
         bar.close()
     weights = out / WEIGHTS_FILE
-    if done_rounds >= settings.rounds or (settings.minutes is not None
+    if done_rounds >= settings.total_rounds or (settings.minutes is not None
                                           and stop_after_rounds is None):
         _save_weights(weights, net, settings, {"rounds_done": done_rounds})
     return weights

@@ -76,6 +76,34 @@ def bench_decisions(agent_path: str) -> None:
             obs, _, _, _, info = envs.step(a)
         rate = 20 * n / (time.perf_counter() - t)
         print(f"batched decisions + env steps, {n} robots: {rate / 1e3:.0f}k decisions/s")
+        t = time.perf_counter()
+        for _ in range(20):
+            agent.act(obs, info["action_mask"])
+        rate = 20 * n / (time.perf_counter() - t)
+        print(f"batched decisions alone (network and masked argmax), {n} robots: "
+              f"{rate / 1e3:.0f}k decisions/s")
+    # The full rule (belief plan and known-free moves), per world size: its plan reruns
+    # a Dijkstra over the robot's belief map, whose cost grows with the world.
+    from quadnav.agents.generalist.planning import BeliefPlan
+    from quadnav.envs.multiworld import _Robots
+
+    for size in ("paper", "medium", "12x10x6", "large"):
+        pool = WorldPool.from_worlds(generate_worlds(16, seed=10**6, sizes=(size,)))
+        n = 256
+        robots = _Robots(pool, n, "stay", 500, 20, 100.0)
+        rng = np.random.default_rng(0)
+        for e in range(n):
+            robots.reset(e, rng, {"world": e % len(pool)})
+        plan = BeliefPlan(n, pool.max_voxels, 20)
+        robots.step(agent.decide(robots, plan))  # the first plans: full runs
+        decide = 0.0
+        for _ in range(10):
+            t = time.perf_counter()
+            moves = agent.decide(robots, plan)
+            decide += time.perf_counter() - t
+            robots.step(moves)
+        print(f"batched full-rule decisions (belief plan), {n} robots on {size} worlds: "
+              f"{10 * n / decide / 1e3:.1f}k decisions/s")
 
 
 def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str] | None,

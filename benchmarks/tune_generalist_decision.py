@@ -8,6 +8,9 @@ greedy episode per world (success within the benchmark's budget
 cost ÷ optimum of the successes and collisions per episode.
 
     python benchmarks/tune_generalist_decision.py --mu 0 0.5 1 2 4 --known-free 0 1
+
+``--agent DIR`` evaluates other weights (a fine-tuned run, say) on the same worlds;
+``--mu 0 --known-free 0`` is the reactive rule (no plan).
 """
 
 from __future__ import annotations
@@ -37,10 +40,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--sizes", nargs="+", default=list(_COUNTS))
     parser.add_argument("--families", nargs="+", default=sorted(FAMILIES))
+    parser.add_argument("--agent", default="default", help="weights: default, a file or a run")
     args = parser.parse_args()
     if args.seed in (0, 1000):
         parser.error("validation seeds must differ from the training and evaluation seeds")
-    agent = load_generalist("default")
+    agent = load_generalist(args.agent)
     pools = {}
     for family, size in itertools.product(args.families, args.sizes):
         worlds = world_suite(_COUNTS[size], family=family, size=size, seed=args.seed)

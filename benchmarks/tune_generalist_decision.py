@@ -30,6 +30,7 @@ from quadnav.worldgen import FAMILIES
 from quadnav.worldgen.families import world_suite
 
 _COUNTS = {"paper": 20, "medium": 12, "12x10x6": 6, "large": 3}
+"""Worlds per family and size (``--count SIZE=N`` changes one)."""
 
 
 def main() -> None:
@@ -37,17 +38,28 @@ def main() -> None:
     parser.add_argument("--mu", type=float, nargs="+", default=[0.0, 1.0])
     parser.add_argument("--known-free", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--lam", type=float, nargs="+", default=[2.0])
+    parser.add_argument("--nu", type=float, nargs="+", default=[0.0],
+                        help="weights of the view gain (exploration.view_gains)")
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--sizes", nargs="+", default=list(_COUNTS))
     parser.add_argument("--families", nargs="+", default=sorted(FAMILIES))
     parser.add_argument("--agent", default="default", help="weights: default, a file or a run")
+    parser.add_argument("--count", nargs="+", default=[], metavar="SIZE=N",
+                        help="worlds per family at SIZE (defaults: paper=20 medium=12 "
+                             "12x10x6=6 large=3)")
     args = parser.parse_args()
+    counts = dict(_COUNTS)
+    for item in args.count:
+        size, _, n = item.partition("=")
+        if size not in counts or not n.isdigit() or int(n) < 1:
+            parser.error(f"--count takes SIZE=N with SIZE in {list(counts)}, got {item!r}")
+        counts[size] = int(n)
     if args.seed in (0, 1000):
         parser.error("validation seeds must differ from the training and evaluation seeds")
     agent = load_generalist(args.agent)
     pools = {}
     for family, size in itertools.product(args.families, args.sizes):
-        worlds = world_suite(_COUNTS[size], family=family, size=size, seed=args.seed)
+        worlds = world_suite(counts[size], family=family, size=size, seed=args.seed)
         pool = WorldPool.from_worlds(worlds)
         plans = [astar(VoxelGrid(pool.occupancy(w), np.zeros(3), 1.0),
                        tuple(pool.arrays.start[w]), tuple(pool.arrays.goal[w]))
@@ -55,8 +67,9 @@ def main() -> None:
         optimal = np.array([p.cost for p in plans])
         budget = np.array([step_budget(p.num_steps) for p in plans])
         pools[family, size] = (pool, optimal, budget)
-    for mu, free, lam in itertools.product(args.mu, args.known_free, args.lam):
-        agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam)
+    for mu, free, lam, nu in itertools.product(args.mu, args.known_free, args.lam, args.nu):
+        agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam,
+                              gain_weight=nu)
         tic = time.perf_counter()
         strict_all, ratio_all = [], []
         for (family, size), (pool, optimal, budget) in pools.items():
@@ -67,10 +80,10 @@ def main() -> None:
             ratio = r.cost[r.reached] / optimal[r.reached]
             strict_all.append(strict.mean())
             ratio_all.append(ratio.mean() if ratio.size else np.nan)
-            print(f"mu={mu:g} free={free} lam={lam:g} {family:8s} {size:8s} "
+            print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} {family:8s} {size:8s} "
                   f"strict {100 * strict.mean():5.1f} %  ratio {ratio_all[-1]:.3f}  "
                   f"coll/ep {r.collisions.mean():.2f}", flush=True)
-        print(f"== mu={mu:g} free={free} lam={lam:g}: mean strict "
+        print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g}: mean strict "
               f"{100 * np.mean(strict_all):.1f} %, min {100 * np.min(strict_all):.1f} %, "
               f"mean ratio {np.nanmean(ratio_all):.3f} ({time.perf_counter() - tic:.0f} s)",
               flush=True)

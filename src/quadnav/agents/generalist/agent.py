@@ -17,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from quadnav.agents.generalist.exploration import view_gains
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.planning import BeliefPlan
-from quadnav.envs.belief import MOVES, VISIT_OF_MOVE, WINDOW
+from quadnav.envs.belief import MOVES, NUM_ACTIONS, VISIT_OF_MOVE, WINDOW
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.sensing import PAPER_RAY_RANGE
@@ -66,23 +67,29 @@ class EvaluationResult:
 
 def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float, *,
            plan_delta: np.ndarray | None = None, plan_weight: float = 0.0,
-           known_free: np.ndarray | None = None) -> np.ndarray:
-    """The decision rule: ``argmax_a q(a) − λ·visits(a) − μ·Δ(a)`` over the allowed moves.
+           known_free: np.ndarray | None = None, view_gain: np.ndarray | None = None,
+           gain_weight: float = 0.0) -> np.ndarray:
+    """The decision rule: ``argmax_a q(a) − λ·visits(a) − μ·Δ(a) + ν·g(a)`` over the
+    allowed moves.
 
     ``visits(a)`` is the robot's own count of visits to the move's target (capped at
     7, from the observation); ``λ = revisit_penalty`` breaks the loops a reactive
     policy falls into where the way on lies outside its window. ``Δ(a) = c(a) +
     Cb(s′_a) − Cb(s)`` (``plan_delta``, :class:`~quadnav.agents.generalist.planning.BeliefPlan`)
     is how much the move lengthens the optimistic route on the belief map, weighted
-    by ``μ = plan_weight`` (``docs/design.md``, the decision rule). With
-    ``known_free`` (``(n, 26)`` bool: the target is known free, or the goal) a robot
-    with an allowed known-free move takes no move into an unknown voxel, so it cannot
-    collide. ``q`` is modified.
+    by ``μ = plan_weight`` (``docs/design.md``, the decision rule). ``g(a)``
+    (``view_gain``, :func:`~quadnav.agents.generalist.exploration.view_gains`) counts
+    the rays from the move's target that would reveal an unknown voxel, weighted by
+    ``ν = gain_weight``. With ``known_free`` (``(n, 26)`` bool: the target is known
+    free, or the goal) a robot with an allowed known-free move takes no move into an
+    unknown voxel, so it cannot collide. ``q`` is modified.
     """
     if revisit_penalty:
         q -= (7.0 * revisit_penalty) * np.asarray(obs)[:, VISIT_OF_MOVE]
     if plan_weight and plan_delta is not None:
         q -= plan_weight * np.minimum(plan_delta, _DEAD_END)
+    if gain_weight and view_gain is not None:
+        q += gain_weight * view_gain
     allowed = np.asarray(mask) != 0
     if known_free is not None:
         safe = allowed & known_free
@@ -96,7 +103,7 @@ _DEAD_END = 1000.0
 _BELIEF_OF_MOVE = VISIT_OF_MOVE - int(np.prod(WINDOW))
 """Observation index of the belief (+1 known free) of each move's target."""
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
-                                     "known_free_moves": True}
+                                     "known_free_moves": True, "gain_weight": 0.0}
 """The decision rule's settings where a weights file does not store them (the belief plan's
 ``μ = 2`` and known-free moves: the best measured on the validation suites of
 ``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
@@ -153,15 +160,23 @@ class GeneralistAgent:
     def decide(self, robots: _Robots, plan: BeliefPlan, active: np.ndarray | None = None
                ) -> np.ndarray:
         """Greedy moves of ``robots`` by the full rule of :func:`choose`: revisit penalty,
-        the belief plan ``plan`` (brought up to date here, for the ``active`` robots) and
-        known-free moves."""
+        the belief plan ``plan`` (brought up to date here, for the ``active`` robots),
+        the view gain and known-free moves."""
+        st = robots.state
+        shapes = robots.pool.arrays.shape
         mu = float(self.setting("plan_weight"))
-        delta = plan.update(robots.state, robots.pool.arrays.shape, active) if mu else None
-        free = (known_free_moves(robots.obs, robots.state.pos, robots.state.goal)
+        delta = plan.update(st, shapes, active) if mu else None
+        nu = float(self.setting("gain_weight"))
+        gain = None
+        if nu:
+            run = np.ones(len(st.pos), dtype=bool) if active is None else active
+            gain = view_gains(st.belief, st.world, st.pos, shapes, plan.ray_range, run,
+                              np.zeros((len(st.pos), NUM_ACTIONS)))
+        free = (known_free_moves(robots.obs, st.pos, st.goal)
                 if self.setting("known_free_moves") else None)
         return choose(self.q_values(robots.obs), robots.obs, robots.mask,
                       float(self.setting("revisit_penalty")), plan_delta=delta,
-                      plan_weight=mu, known_free=free)
+                      plan_weight=mu, known_free=free, view_gain=gain, gain_weight=nu)
 
     def warm_up(self) -> None:
         """Load (or compile) the numba kernels once, so that no decision time counts it."""

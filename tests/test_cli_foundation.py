@@ -153,8 +153,14 @@ def test_the_console_command_exits_fast_with_its_code_output_and_exit_handlers(t
 def test_the_console_command_waits_for_a_running_thread_and_its_exit_hooks(tmp_path):
     """A non-daemon thread still running when the command returns (a pool's manager, say)
     gets the interpreter's ordinary shutdown instead of the fast exit."""
+    # The thread prints once the main thread has finished (the command returned), so
+    # it is still running then, however long the command takes.
     thread = ("import threading, time\n"
-              "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done'))).start()")
+              "def wait():\n"
+              "    while threading.main_thread().is_alive():\n"
+              "        time.sleep(0.01)\n"
+              "    print('thread done')\n"
+              "threading.Thread(target=wait).start()")
     done = _console(thread, "world", "new", "--kind", "fixed", "-o", str(tmp_path / "w.json"))
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("wrote ") and done.stdout.endswith("thread done\n")

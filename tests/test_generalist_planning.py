@@ -147,4 +147,6 @@ def test_the_agent_with_the_plan_is_deterministic_and_collision_free_on_a_maze()
 
 def test_the_shipped_agent_stores_its_decision_settings() -> None:
     agent = load_generalist("default")
-    assert {"plan_weight", "known_free_moves", "revisit_penalty"} <= set(agent.settings)
+    assert {"plan_weight", "known_free_moves", "revisit_penalty", "gain_weight"} <= set(
+        agent.settings)
+    assert agent.setting("gain_weight") == 0.5

@@ -103,10 +103,10 @@ _DEAD_END = 1000.0
 _BELIEF_OF_MOVE = VISIT_OF_MOVE - int(np.prod(WINDOW))
 """Observation index of the belief (+1 known free) of each move's target."""
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
-                                     "known_free_moves": True, "gain_weight": 0.0}
+                                     "known_free_moves": True, "gain_weight": 0.5}
 """The decision rule's settings where a weights file does not store them (the belief plan's
-``μ = 2`` and known-free moves: the best measured on the validation suites of
-``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
+``μ = 2``, known-free moves and the view gain's ``ν = 0.5``: the best measured on the
+validation suites of ``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
 
 
 def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray) -> np.ndarray:

@@ -367,6 +367,21 @@ def test_fly_adds_flight_verdicts(tmp_path):
     assert read_rows(tmp_path / "results.csv") == list(rows)
 
 
+def test_a_flight_without_a_trajectory_is_not_clean_and_the_bench_goes_on(tmp_path,
+                                                                            monkeypatch):
+    import quadnav.flight
+
+    def no_trajectory(*args, **kwargs):
+        raise quadnav.flight.TrajectoryError("RotorPy's min-snap problem has no solution")
+
+    monkeypatch.setattr(quadnav.flight, "fly_path", no_trajectory)
+    rows = run_bench(bench_worlds(pillars(), corridor("sealed", gap=False)),
+                     [make_method("astar")], tmp_path, fly=True).rows
+    flown, sealed = rows
+    assert flown.success == 1 and flown.flight_success == 0
+    assert flown.flight_collided is None and sealed.flight_success is None
+
+
 @pytest.mark.parametrize("algorithm", ["PPO", "MaskablePPO"])
 def test_sb3_ppo_and_maskable_ppo_load(tmp_path, algorithm):
     pytest.importorskip("stable_baselines3")

@@ -146,6 +146,20 @@ def test_min_snap_passes_through_waypoints_at_mean_speed() -> None:
         [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
 
 
+def test_min_snap_loosens_the_speed_cap_where_the_qp_has_no_solution() -> None:
+    # A generalist's path on a benchmark forest: a short last piece after a long one.
+    # With the midpoint speed capped at 3 × the mean, RotorPy's QP has no solution.
+    from rotorpy.trajectories.minsnap import MinSnap
+
+    points = np.array([[-1.263, 1.203, 0.741], [-0.875, 1.125, 0.625], [1.375, 0.625, 1.125],
+                       [2.375, -0.375, 1.125], [2.446, -0.298, 1.197]])
+    with pytest.raises(TypeError):
+        MinSnap(points, v_avg=1.0, v_max=3.0, verbose=False)
+    traj = min_snap(points, 1.0)
+    for t, p in zip(traj.t_keyframes, points, strict=True):
+        np.testing.assert_allclose(traj.update(t)["x"], p, atol=1e-6)
+
+
 def test_safe_trajectory_is_clear_and_slowed_to_the_acceleration_limit() -> None:
     grid = VoxelGrid.from_world(WORLD)
     plan = astar(grid, (2, 2, 2), (16, 8, 6), start_point=WORLD.start, goal_point=WORLD.goal)

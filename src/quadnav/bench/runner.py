@@ -175,9 +175,14 @@ def run_row(world: BenchWorld, method: Method, seed: int, *, resolution: float =
 def _fly(row: BenchRow, problem: Problem, episode: Episode, path: np.ndarray) -> BenchRow:
     if not episode.reached_goal:
         return row
-    from quadnav.flight import fly_path
+    from quadnav.flight import TrajectoryError, fly_path
 
-    flight = fly_path(problem.world, problem.grid, path)
+    try:
+        flight = fly_path(problem.world, problem.grid, path)
+    except TrajectoryError:
+        # No trajectory could be built through the path (RotorPy's solver): not a
+        # clean flight, and the other rows still run.
+        return dataclasses.replace(row, flight_success=0)
     return dataclasses.replace(
         row, flight_success=int(flight.success), flight_collided=int(flight.collided),
         flight_at_goal=int(flight.at_goal), flight_goal_error_m=flight.goal_error_m,

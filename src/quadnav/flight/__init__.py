@@ -11,7 +11,13 @@ goal. See :func:`fly_path`.
 from quadnav.flight.judge import FlightResult, collision_points, judge
 from quadnav.flight.sandbox import fly_path, fly_waypoints
 from quadnav.flight.simulate import FlightData, FlightSettings, hover_state, simulate_flight
-from quadnav.flight.trajectory import SafeTrajectory, block_distances, min_snap, safe_trajectory
+from quadnav.flight.trajectory import (
+    SafeTrajectory,
+    TrajectoryError,
+    block_distances,
+    min_snap,
+    safe_trajectory,
+)
 from quadnav.flight.vehicles import VEHICLES, UnknownVehicleError, Vehicle, get_vehicle
 from quadnav.flight.waypoints import (
     InvalidPathError,
@@ -30,6 +36,7 @@ __all__ = [
     "InvalidPathError",
     "InvalidWindError",
     "SafeTrajectory",
+    "TrajectoryError",
     "UnknownVehicleError",
     "Vehicle",
     "WindSpec",

@@ -22,11 +22,16 @@ from quadnav.worlds import World
 __all__ = [
     "MIN_SEGMENT_M",
     "SafeTrajectory",
+    "TrajectoryError",
     "block_distances",
     "min_snap",
     "safe_trajectory",
     "sample_positions",
 ]
+
+class TrajectoryError(QuadnavError):
+    """RotorPy's min-snap solver built no trajectory through the waypoints."""
+
 
 MIN_SEGMENT_M = 0.1
 """RotorPy's MinSnap drops waypoints closer than this to the previous one (m)."""
@@ -56,10 +61,12 @@ def min_snap(waypoints: np.ndarray, speed_m_s: float) -> object:
     """RotorPy's minimum-snap trajectory through ``waypoints`` (``(n, 3)``, m).
 
     Pieces last ``length / speed_m_s``; the speed at each piece's midpoint is
-    capped at 3 × ``speed_m_s``; the trajectory starts and ends at rest with
-    zero yaw. Waypoints closer than :data:`MIN_SEGMENT_M` to the previous one
-    are merged first (RotorPy's MinSnap mis-times pieces when it drops them
-    itself).
+    capped at 3 × ``speed_m_s``, or, where RotorPy's QP finds no solution with that
+    cap (a short last piece after a long one, say), at 10 × and then 1000 ×
+    (the caller's checks slow a trajectory down that accelerates too hard); the
+    trajectory starts and ends at rest with zero yaw. Waypoints closer than
+    :data:`MIN_SEGMENT_M` to the previous one are merged first (RotorPy's MinSnap
+    mis-times pieces when it drops them itself).
 
     >>> traj = min_snap(np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]]), 0.5)
     >>> traj.t_keyframes.tolist()
@@ -68,11 +75,21 @@ def min_snap(waypoints: np.ndarray, speed_m_s: float) -> object:
     from rotorpy.trajectories.minsnap import MinSnap
 
     points = merge_close(np.asarray(waypoints, dtype=float))
-    try:
-        return MinSnap(points, v_avg=speed_m_s, v_max=3.0 * speed_m_s, verbose=False)
-    except (ValueError, ArithmeticError) as exc:  # cvxopt: a singular, ill-scaled problem
-        raise QuadnavError(f"RotorPy's min-snap solver failed at {speed_m_s:.3g} m/s "
-                           f"({exc}); try another --speed or --max-acceleration-m-s2") from None
+    for cap in _SPEED_CAPS:
+        try:
+            return MinSnap(points, v_avg=speed_m_s, v_max=cap * speed_m_s, verbose=False)
+        except TypeError:
+            continue  # the QP had no solution: RotorPy indexes the solver's None
+        except (ValueError, ArithmeticError) as exc:  # cvxopt: a singular, ill-scaled problem
+            raise TrajectoryError(f"RotorPy's min-snap solver failed at {speed_m_s:.3g} m/s "
+                               f"({exc}); try another --speed or --max-acceleration-m-s2"
+                               ) from None
+    raise TrajectoryError(f"RotorPy's min-snap problem has no solution through these "
+                       f"{len(points)} waypoints at {speed_m_s:.3g} m/s; try another --speed")
+
+
+_SPEED_CAPS = (3.0, 10.0, 1000.0)
+"""Midpoint speed caps tried in turn, × the average speed."""
 
 
 def merge_close(points: np.ndarray) -> np.ndarray:

@@ -35,6 +35,7 @@ import numpy as np
 import torch
 
 from quadnav.agents.generalist.agent import choose
+from quadnav.agents.generalist.fitting import minibatch_passes
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.settings import GeneralistSettings
 from quadnav.envs import belief
@@ -118,7 +119,7 @@ def fit_value(net: GeneralistNet, optimizer: torch.optim.Optimizer,
     """``epochs`` passes of Huber regression of the value head on ``−C(s)``; mean loss.
     The optimiser holds only the value head's parameters."""
     obs, allowed, values = (torch.from_numpy(data[i]) for i in (0, 1, 7))  # s, allowed, −C
-    return _passes(net, optimizer, settings, len(obs), gen,
+    return minibatch_passes(net, optimizer, settings, len(obs), gen,
                    lambda idx: torch.nn.functional.smooth_l1_loss(
                        net.dueling(obs[idx], allowed[idx])[1], values[idx]))
 
@@ -155,21 +156,4 @@ def fit_td(net: GeneralistNet, optimizer: torch.optim.Optimizer,
         return td + settings.teacher_weight * torch.nn.functional.smooth_l1_loss(
             adv[m], teacher[idx][m])
 
-    return _passes(net, optimizer, settings, len(obs), gen, loss)
-
-
-def _passes(net: GeneralistNet, optimizer: torch.optim.Optimizer, settings: GeneralistSettings,
-            count: int, gen: torch.Generator, loss_of: Any) -> float:
-    net.train()
-    total, batches = 0.0, 0
-    for _ in range(settings.epochs):
-        order = torch.randperm(count, generator=gen)
-        for lo in range(0, count, settings.minibatch):
-            loss = loss_of(order[lo: lo + settings.minibatch])
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            total += loss.item()
-            batches += 1
-    net.eval()
-    return total / max(batches, 1)
+    return minibatch_passes(net, optimizer, settings, len(obs), gen, loss)

@@ -39,6 +39,7 @@ import torch
 
 from quadnav.agents.generalist import fine_tuning
 from quadnav.agents.generalist.agent import choose
+from quadnav.agents.generalist.fitting import minibatch_passes
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.settings import WEIGHTS_FILE, GeneralistSettings, TrainingError
 from quadnav.envs import belief
@@ -299,19 +300,9 @@ def _fit(net: GeneralistNet, optimizer: torch.optim.Optimizer, settings: General
          data: Sequence[np.ndarray], gen: torch.Generator) -> float:
     """``epochs`` passes of Huber regression on the allowed moves' targets; mean loss."""
     obs, mask, target = (torch.from_numpy(a) for a in data)
-    net.train()
-    total, count = 0.0, 0
-    for _ in range(settings.epochs):
-        order = torch.randperm(len(obs), generator=gen)
-        for lo in range(0, len(obs), settings.minibatch):
-            idx = order[lo: lo + settings.minibatch]
-            m = mask[idx]
-            pred = net(obs[idx])
-            loss = torch.nn.functional.smooth_l1_loss(pred[m], target[idx][m])
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            total += loss.item()
-            count += 1
-    net.eval()
-    return total / max(count, 1)
+
+    def loss(idx: torch.Tensor) -> torch.Tensor:
+        m = mask[idx]
+        return torch.nn.functional.smooth_l1_loss(net(obs[idx])[m], target[idx][m])
+
+    return minibatch_passes(net, optimizer, settings, len(obs), gen, loss)

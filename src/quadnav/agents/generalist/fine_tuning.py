@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 from quadnav.agents.generalist.agent import choose
-from quadnav.agents.generalist.fitting import minibatch_passes
+from quadnav.agents.generalist.fitting import EpisodeTally, explore, minibatch_passes
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.settings import GeneralistSettings
 from quadnav.envs import belief
@@ -72,8 +72,7 @@ def collect_transitions(envs: MultiWorldVectorEnv, net: GeneralistNet,
     bootstrap = np.empty((steps, n), dtype=np.float32)
     values = np.empty((steps, n), dtype=np.float32)
     teacher = np.empty((steps, n, NUM_ACTIONS), dtype=np.float32)
-    episodes = successes = collisions = 0
-    hits = np.zeros(n, dtype=np.int64)
+    tally = EpisodeTally(n)
     for t in range(steps):
         values[t] = teacher_values(envs)
         belief.teacher_q(envs.pool.arrays, envs.state, settings.blocked_q, settings.floor_q,
@@ -82,35 +81,27 @@ def collect_transitions(envs: MultiWorldVectorEnv, net: GeneralistNet,
         with torch.no_grad():
             student = net(torch.from_numpy(obs)).numpy()
         a = choose(student, obs, mask, settings.revisit_penalty)
-        explore = rng.random(n) < settings.epsilon
-        if explore.any():
-            scores = rng.random((int(explore.sum()), NUM_ACTIONS)) + (mask[explore] != 0)
-            a[explore] = np.argmax(scores, axis=1)
+        explore(a, mask, settings.epsilon, rng)
         obs, _, terminated, truncated, info = envs.step(a)
         collided = info["collided"]
-        hits += collided
         actions[t] = a
         rewards[t] = -(_MOVE_COST[a] + settings.collision_cost * collided)
         bootstrap[t] = ~terminated
         next_obs[t] = obs
         next_mask[t] = info["action_mask"] != 0
         done = terminated | truncated
+        tally.step(done, info)
         if done.any():
             # Same-step autoreset: the state reached is the final observation; its mask
             # is unknown, so a truncated robot's target reads V(s′) (= Q of its best move).
             next_obs[t, done] = info["final_obs"][done]
             next_mask[t, done] = False
-            episodes += int(done.sum())
-            successes += int((info["is_success"] & done).sum())
-            collisions += int(hits[done].sum())
-            hits[done] = 0
         mask = info["action_mask"]
     data = (all_obs.reshape(-1, OBS_SIZE), all_mask.reshape(-1, NUM_ACTIONS),
             actions.reshape(-1), rewards.reshape(-1), next_obs.reshape(-1, OBS_SIZE),
             next_mask.reshape(-1, NUM_ACTIONS), bootstrap.reshape(-1), values.reshape(-1),
             teacher.reshape(-1, NUM_ACTIONS))
-    return obs, mask, {"data": data, "episodes": episodes, "successes": successes,
-                       "collisions": collisions}
+    return obs, mask, {"data": data, **tally.stats()}
 
 
 def fit_value(net: GeneralistNet, optimizer: torch.optim.Optimizer,

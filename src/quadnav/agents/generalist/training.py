@@ -39,7 +39,7 @@ import torch
 
 from quadnav.agents.generalist import fine_tuning
 from quadnav.agents.generalist.agent import choose
-from quadnav.agents.generalist.fitting import minibatch_passes
+from quadnav.agents.generalist.fitting import EpisodeTally, explore, minibatch_passes
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.settings import WEIGHTS_FILE, GeneralistSettings, TrainingError
 from quadnav.envs import belief
@@ -265,8 +265,7 @@ def _collect(envs: MultiWorldVectorEnv, net: GeneralistNet, settings: Generalist
     all_obs = np.empty((steps, n, OBS_SIZE), dtype=np.float32)
     all_mask = np.empty((steps, n, NUM_ACTIONS), dtype=bool)
     all_q = np.empty((steps, n, NUM_ACTIONS), dtype=np.float32)
-    episodes = successes = collisions = 0
-    hits = np.zeros(n, dtype=np.int64)
+    tally = EpisodeTally(n)
     for t in range(steps):
         q = all_q[t]
         belief.teacher_q(envs.pool.arrays, envs.state, settings.blocked_q, settings.floor_q, q)
@@ -277,23 +276,13 @@ def _collect(envs: MultiWorldVectorEnv, net: GeneralistNet, settings: Generalist
         teacher = np.argmax(q, axis=1)
         u = rng.random(n)
         actions = np.where(u < beta, teacher, actions)
-        explore = rng.random(n) < settings.epsilon
-        if explore.any():
-            scores = rng.random((int(explore.sum()), NUM_ACTIONS)) + (mask[explore] != 0)
-            actions[explore] = np.argmax(scores, axis=1)
+        explore(actions, mask, settings.epsilon, rng)
         obs, _, terminated, truncated, info = envs.step(actions)
-        hits += info["collided"]
-        done = terminated | truncated
-        if done.any():
-            episodes += int(done.sum())
-            successes += int((info["is_success"] & done).sum())
-            collisions += int(hits[done].sum())
-            hits[done] = 0
+        tally.step(terminated | truncated, info)
         mask = info["action_mask"]
     data = (all_obs.reshape(-1, OBS_SIZE), all_mask.reshape(-1, NUM_ACTIONS),
             all_q.reshape(-1, NUM_ACTIONS))
-    return obs, mask, {"data": data, "episodes": episodes, "successes": successes,
-                       "collisions": collisions}
+    return obs, mask, {"data": data, **tally.stats()}
 
 
 def _fit(net: GeneralistNet, optimizer: torch.optim.Optimizer, settings: GeneralistSettings,

@@ -94,7 +94,7 @@ def bench_decisions(agent_path: str) -> None:
         rng = np.random.default_rng(0)
         for e in range(n):
             robots.reset(e, rng, {"world": e % len(pool)})
-        plan = BeliefPlan(n, pool.max_voxels, 20)
+        plan = BeliefPlan(n, 20)
         robots.step(agent.decide(robots, plan))  # the first plans: full runs
         decide = 0.0
         for _ in range(10):

@@ -56,3 +56,25 @@ def naive_rays(occupied: np.ndarray, index: tuple[int, int, int], directions: np
                 break
         readings.append(reading)
     return readings
+
+
+def reference_choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float,
+                     plan_delta: np.ndarray | None = None, plan_weight: float = 0.0,
+                     known_free: np.ndarray | None = None, view_gain: np.ndarray | None = None,
+                     gain_weight: float = 0.0) -> np.ndarray:
+    """The generalist's decision rule in whole-array numpy (its first implementation)."""
+    from quadnav.envs.belief import VISIT_OF_MOVE
+
+    q = np.array(q, dtype=np.float32)
+    if revisit_penalty:
+        q -= (7.0 * revisit_penalty) * np.asarray(obs)[:, VISIT_OF_MOVE]
+    if plan_weight and plan_delta is not None:
+        q -= plan_weight * np.minimum(plan_delta, 1000.0)
+    if gain_weight and view_gain is not None:
+        q += gain_weight * view_gain
+    allowed = np.asarray(mask) != 0
+    if known_free is not None:
+        safe = allowed & known_free
+        allowed = np.where(safe.any(axis=1, keepdims=True), safe, allowed)
+    q[~allowed] = -np.inf
+    return np.argmax(q, axis=1).astype(np.int64)

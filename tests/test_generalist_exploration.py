@@ -88,5 +88,5 @@ def test_the_agent_with_the_gain_stays_collision_free_and_deterministic() -> Non
     # The gain reads only belief rows: its robots' decisions use no true map.
     robots = _Robots(pool, 1, "stay", 10, 20, 100.0)
     robots.reset(0, np.random.default_rng(0), {"world": 0})
-    moves = agent.decide(robots, BeliefPlan(1, pool.max_voxels, 20))
+    moves = agent.decide(robots, BeliefPlan(1, 20))
     assert moves.shape == (1,) and 0 <= moves[0] < NUM_ACTIONS

@@ -8,10 +8,20 @@ import numpy as np
 import pytest
 import torch
 
+from oracles import reference_choose
 from quadnav.agents.generalist import GeneralistAgent, GeneralistNet, load_generalist
-from quadnav.agents.generalist.agent import choose
+from quadnav.agents.generalist.agent import choose, known_free_moves
 from quadnav.agents.generalist.planning import BeliefPlan, belief_cost_to_go
-from quadnav.envs.belief import FREE, MOVES, NUM_ACTIONS, OBS_SIZE, OCCUPIED, UNKNOWN
+from quadnav.envs.belief import (
+    FREE,
+    MOVES,
+    NUM_ACTIONS,
+    OBS_SIZE,
+    OCCUPIED,
+    UNKNOWN,
+    VISIT_OF_MOVE,
+    WINDOW,
+)
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.grid import VoxelGrid
@@ -53,7 +63,7 @@ def _episode_deltas(occ: np.ndarray, start: tuple[int, int, int], goal: tuple[in
     pool = WorldPool.from_grids([occ], [start], [goal])
     robots = _Robots(pool, 1, "stay", len(actions) + 1, 20, 100.0)
     robots.reset(0, np.random.default_rng(0), {"world": 0})
-    plan = BeliefPlan(1, pool.max_voxels, 20)
+    plan = BeliefPlan(1, 20)
     lazy, full = [], []
     for a in actions:
         lazy.append(plan.update(robots.state, pool.arrays.shape)[0].copy())
@@ -69,16 +79,51 @@ def _episode_deltas(occ: np.ndarray, start: tuple[int, int, int], goal: tuple[in
     return lazy, full, plan
 
 
-def test_the_lazy_plan_equals_a_full_rerun_where_the_decision_reads_it() -> None:
-    world = world_suite(1, family="maze", size="paper", seed=77)[0]
+@pytest.mark.parametrize(("family", "size", "seed"), [
+    ("maze", "paper", 77), ("floors", "paper", 5), ("walls", "medium", 3), ("traps", "medium", 8),
+    ("clutter", "paper", 11), ("random", "medium", 2)])
+def test_the_incremental_plan_equals_a_full_rerun_where_the_decision_reads_it(
+        family: str, size: str, seed: int) -> None:
+    world = world_suite(1, family=family, size=size, seed=seed)[0]
     grid = VoxelGrid.from_world(world)
     start, goal = (grid.check_free_point(world.start, "start"),
                    grid.check_free_point(world.goal, "goal"))
-    actions = np.random.default_rng(3).integers(0, NUM_ACTIONS, 150)
+    actions = np.random.default_rng(seed).integers(0, NUM_ACTIONS, 150)
     lazy, full, plan = _episode_deltas(grid.occupied, start, goal, actions)
+    assert sum(np.isfinite(d).sum() for d in full) > 150  # the robot saw routes
     for a, b in zip(lazy, full, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-9)
-    assert 1 <= plan.runs[0] < len(actions)  # most updates reuse the last run
+    assert plan.runs[0] == 1  # one search from scratch, then only repairs
+    assert 0 < plan.expanded[0] < 150 * grid.occupied.size // 4
+
+
+def test_the_plan_starts_afresh_on_another_world_or_goal() -> None:
+    worlds = [world_suite(1, family="maze", size="paper", seed=77)[0],
+              world_suite(1, family="walls", size="medium", seed=3)[0]]
+    grids = [VoxelGrid.from_world(w) for w in worlds]
+    starts = [g.check_free_point(w.start, "start") for g, w in zip(grids, worlds, strict=True)]
+    goals = [g.check_free_point(w.goal, "goal") for g, w in zip(grids, worlds, strict=True)]
+    pool = WorldPool.from_grids([g.occupied for g in grids], starts, goals)
+    robots = _Robots(pool, 1, "stay", 100, 20, 100.0)
+    plan = BeliefPlan(1, 20)
+    rng = np.random.default_rng(0)
+    # The small world first, then the larger one (the slabs grow), then the small one
+    # again with another goal (the search restarts in the same slab).
+    for world, goal in [(0, goals[0]), (1, goals[1]), (0, starts[0])]:
+        robots.reset(0, rng, {"world": world, "start": starts[world] if goal != starts[world]
+                              else goals[world], "goal": goal})
+        occ = grids[world].occupied
+        for a in rng.integers(0, NUM_ACTIONS, 20):
+            delta = plan.update(robots.state, pool.arrays.shape)[0]
+            cb = belief_cost_to_go(robots.state.belief[0, : occ.size], occ.shape, goal)
+            p = robots.state.pos[0]
+            for m, d in enumerate(MOVES):
+                t = p + d
+                if np.all(t >= 0) and np.all(t < occ.shape):
+                    np.testing.assert_allclose(
+                        delta[m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+            robots.step(np.array([a]))
+    assert plan.runs[0] == 3
 
 
 def test_no_true_map_leaks_into_the_plan() -> None:
@@ -105,6 +150,35 @@ def test_no_true_map_leaks_into_the_plan() -> None:
     flipped[8:10, 10, 2] = False
     control, _, _ = _episode_deltas(flipped, start, goal, actions)
     assert any(not np.array_equal(a, b) for a, b in zip(lazy, control, strict=True))
+
+
+@pytest.mark.parametrize("revisit_penalty", [0.0, 2.0, 0.3])
+def test_the_fused_rule_equals_the_whole_array_rule(revisit_penalty: float) -> None:
+    rng = np.random.default_rng(int(10 * revisit_penalty))
+    n = 256
+    q = rng.normal(size=(n, NUM_ACTIONS)).astype(np.float32)
+    q[:, :6] = np.round(q[:, :6], 1)  # ties
+    obs = rng.choice([-1.0, 0.0, 1.0, 0.25, 0.5], size=(n, OBS_SIZE)).astype(np.float32)
+    mask = (rng.random((n, NUM_ACTIONS)) < 0.7).astype(np.int8)
+    mask[:4] = 0  # robots with no allowed move
+    delta = rng.choice([0.0, 0.414, 1.0, np.inf, -np.inf, np.nan, 2000.0, 0.5],
+                       size=(n, NUM_ACTIONS))
+    gain = rng.integers(0, 15, (n, NUM_ACTIONS)).astype(float)
+    free = rng.random((n, NUM_ACTIONS)) < 0.5
+    for kw in [{}, {"plan_delta": delta, "plan_weight": 2.0}, {"known_free": free},
+               {"view_gain": gain, "gain_weight": 0.5},
+               {"plan_delta": delta, "plan_weight": 2.0, "known_free": free,
+                "view_gain": gain, "gain_weight": 0.5}]:
+        before = q.copy()
+        np.testing.assert_array_equal(choose(q, obs, mask, revisit_penalty, **kw),
+                                      reference_choose(q, obs, mask, revisit_penalty, **kw))
+        np.testing.assert_array_equal(q, before)
+    pos = rng.integers(0, 5, (n, 3))
+    goal = pos + MOVES[rng.integers(0, NUM_ACTIONS, n)]
+    goal[::2] += 3
+    belief_of_move = VISIT_OF_MOVE - int(np.prod(WINDOW))
+    expected = (obs[:, belief_of_move] > 0.5) | np.all((goal - pos)[:, None] == MOVES, axis=2)
+    np.testing.assert_array_equal(known_free_moves(obs, pos, goal), expected)
 
 
 def test_known_free_moves_mask_unknown_targets_only_when_a_known_free_one_exists() -> None:
@@ -150,3 +224,29 @@ def test_the_shipped_agent_stores_its_decision_settings() -> None:
     assert {"plan_weight", "known_free_moves", "revisit_penalty", "gain_weight"} <= set(
         agent.settings)
     assert agent.setting("gain_weight") == 0.5
+
+
+def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches() -> None:
+    worlds = world_suite(20, family="walls", size="paper", seed=21)
+    pool = WorldPool.from_worlds(worlds)
+    n = len(worlds)  # at least the robots from which the update runs in parallel
+    robots = _Robots(pool, n, "stay", 100, 20, 100.0)
+    rng = np.random.default_rng(1)
+    for e in range(n):
+        robots.reset(e, rng, {"world": e})
+    plan = BeliefPlan(n, 20)
+    shapes = pool.arrays.shape
+    for _ in range(12):
+        delta = plan.update(robots.state, shapes)
+        for e in range(n):
+            shape = tuple(int(c) for c in shapes[e])
+            cb = belief_cost_to_go(robots.state.belief[e, : int(np.prod(shape))], shape,
+                                   tuple(int(c) for c in robots.state.goal[e]))
+            p = robots.state.pos[e]
+            for m, d in enumerate(MOVES):
+                t = p + d
+                if np.all(t >= 0) and np.all(t < shape):
+                    np.testing.assert_allclose(
+                        delta[e, m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+        robots.step(rng.integers(0, NUM_ACTIONS, n))
+    assert plan.runs.tolist() == [1] * n  # each robot's search was repaired, never restarted

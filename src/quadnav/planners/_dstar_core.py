@@ -47,8 +47,11 @@ from quadnav.planners.astar import _heuristic
 __all__ = [
     "DStarState",
     "compute_shortest_path",
+    "compute_shortest_path_to",
     "initialize",
+    "initialize_settled",
     "make_state",
+    "move_start",
     "next_vertex",
     "replan",
     "update_changed_vertices",
@@ -293,11 +296,52 @@ def initialize(st: DStarState, s_start: int, s_goal: int) -> None:
 
 
 @numba.njit(cache=True)
+def initialize_settled(st: DStarState, s_start: int, s_goal: int, distances: np.ndarray) -> None:
+    """The state Initialize() and a ComputeShortestPath() run to exhaustion leave, from
+    ``distances``, every padded vertex's exact distance to ``s_goal`` on the known map
+    (a Dijkstra's; ∞ for the padding, known occupied and cut-off voxels): ``g = rhs =
+    distances`` (every vertex locally consistent), ``U = ∅``, ``km = 0``, ``s_last =
+    s_start``."""
+    st.g[:] = distances
+    st.rhs[:] = distances
+    st.in_u[:] = False
+    st.heap_size[0] = 0
+    st.km[0] = 0.0
+    st.vertices[START], st.vertices[GOAL], st.vertices[LAST] = s_start, s_goal, s_start
+
+
+@numba.njit(cache=True)
 def compute_shortest_path(st: DStarState) -> int:
     """ComputeShortestPath(); returns the number of vertices expanded (g changed)."""
+    return compute_shortest_path_to(st, st.vertices[START:START + 1])
+
+
+@numba.njit(cache=True, inline="always")
+def _unsettled(st: DStarState, t: int, h_t: float, top1: float, top2: float) -> bool:
+    # The loop test of ComputeShortestPath for vertex t: U.TopKey() < CalculateKey(t)
+    # or rhs(t) > g(t).
+    m = min(st.g[t], st.rhs[t])
+    return _key_less(top1, top2, m + h_t + st.km[0], m) or st.rhs[t] > st.g[t]
+
+
+@numba.njit(cache=True)
+def compute_shortest_path_to(st: DStarState, targets: np.ndarray) -> int:
+    """ComputeShortestPath() with its stop test required of every vertex of ``targets``
+    (flat padded indices) instead of ``s_start`` alone; returns the vertices expanded.
+
+    At the stop every target ``t`` has ``rhs(t) ≤ g(t)`` and ``CalculateKey(t) ≤
+    U.TopKey()``, so ``rhs(t)`` is its exact distance to ``s_goal`` on the known map
+    (the keys of the vertices U still holds are lower bounds of the costs of the
+    paths through them). With ``targets = [s_start]`` this is the paper's procedure.
+    """
     g, rhs = st.g, st.rhs
-    s_start = st.vertices[START]
-    start = _xyz(st, s_start)
+    start = _xyz(st, st.vertices[START])
+    n_targets = targets.shape[0]
+    h_targets = np.empty(n_targets)
+    for i in range(n_targets):
+        x, y, z = _xyz(st, targets[i])
+        h_targets[i] = _h(st, x, y, z, start)
+    blocking = 0  # the target that kept the loop going last; it is tested first
     expanded = 0
     while True:
         _drop_stale_top(st)
@@ -305,8 +349,15 @@ def compute_shortest_path(st: DStarState) -> int:
             top1, top2 = st.heap_k1[0], st.heap_k2[0]
         else:
             top1, top2 = _INF, _INF
-        m = min(g[s_start], rhs[s_start])
-        if not (_key_less(top1, top2, m + st.km[0], m) or rhs[s_start] > g[s_start]):
+        unsettled = False
+        for c in range(n_targets):
+            i = blocking + c
+            if i >= n_targets:
+                i -= n_targets
+            if _unsettled(st, targets[i], h_targets[i], top1, top2):
+                blocking, unsettled = i, True
+                break
+        if not unsettled:
             break
         if st.heap_size[0] == 0:
             break  # unreachable with a consistent U; guards against an endless loop
@@ -384,6 +435,18 @@ def update_changed_vertices(st: DStarState, cells: np.ndarray) -> int:
         x, y, z = _xyz(st, v)
         _update_vertex(st, v, _h(st, x, y, z, start))
     return learned
+
+
+@numba.njit(cache=True)
+def move_start(st: DStarState, s_start: int) -> None:
+    """Move ``s_start`` and, as Main() does before a search, ``km = km + h(s_last,
+    s_start)`` and ``s_last = s_start``: the keys already in ``U`` stay lower bounds of
+    the new ones, so a search may run after any move, not only after a map change."""
+    st.vertices[START] = s_start
+    start = _xyz(st, s_start)
+    x, y, z = _xyz(st, st.vertices[LAST])
+    st.km[0] += _h(st, x, y, z, start)
+    st.vertices[LAST] = s_start
 
 
 @numba.njit(cache=True)

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from quadnav.agents.generalist.exploration import view_gains
@@ -65,6 +66,36 @@ class EvaluationResult:
         return float(np.mean(self.reached & (self.collisions == 0)))
 
 
+_DEAD_END = 1000.0
+"""``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
+_BELIEF_OF_MOVE = VISIT_OF_MOVE - int(np.prod(WINDOW))
+"""Observation index of the belief (+1 known free) of each move's target."""
+DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
+                                     "known_free_moves": True, "gain_weight": 0.5}
+"""The decision rule's settings where a weights file does not store them (the belief plan's
+``μ = 2``, known-free moves and the view gain's ``ν = 0.5``: the best measured on the
+validation suites of ``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
+
+
+def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """``(n, 26)`` bool: each move's target is known free in the belief window, or the goal."""
+    free = np.empty((len(obs), NUM_ACTIONS), dtype=bool)
+    _known_free_rows(np.asarray(obs, dtype=np.float32), np.asarray(pos, dtype=np.int64),
+                     np.asarray(goal, dtype=np.int64), free)
+    return free
+
+
+@numba.njit(cache=True)
+def _known_free_rows(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray, free: np.ndarray
+                     ) -> None:
+    for e in range(obs.shape[0]):
+        for a in range(NUM_ACTIONS):
+            free[e, a] = (obs[e, _BELIEF_OF_MOVE[a]] > 0.5
+                          or (goal[e, 0] - pos[e, 0] == MOVES[a, 0]
+                              and goal[e, 1] - pos[e, 1] == MOVES[a, 1]
+                              and goal[e, 2] - pos[e, 2] == MOVES[a, 2]))
+
+
 def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float, *,
            plan_delta: np.ndarray | None = None, plan_weight: float = 0.0,
            known_free: np.ndarray | None = None, view_gain: np.ndarray | None = None,
@@ -82,38 +113,62 @@ def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: fl
     the rays from the move's target that would reveal an unknown voxel, weighted by
     ``ν = gain_weight``. With ``known_free`` (``(n, 26)`` bool: the target is known
     free, or the goal) a robot with an allowed known-free move takes no move into an
-    unknown voxel, so it cannot collide. ``q`` is modified.
+    unknown voxel, so it cannot collide. Ties go to the first move (a NaN value, from
+    a robot the belief map cuts off from its goal, counts as the largest, as in
+    ``np.argmax``). One numba pass over the rows; the arrays are not modified.
     """
-    if revisit_penalty:
-        q -= (7.0 * revisit_penalty) * np.asarray(obs)[:, VISIT_OF_MOVE]
-    if plan_weight and plan_delta is not None:
-        q -= plan_weight * np.minimum(plan_delta, _DEAD_END)
-    if gain_weight and view_gain is not None:
-        q += gain_weight * view_gain
-    allowed = np.asarray(mask) != 0
-    if known_free is not None:
-        safe = allowed & known_free
-        allowed = np.where(safe.any(axis=1, keepdims=True), safe, allowed)
-    q[~allowed] = -np.inf
-    return np.argmax(q, axis=1).astype(np.int64)
+    n = len(q)
+    none = np.zeros((0, NUM_ACTIONS))
+    use_delta = bool(plan_weight) and plan_delta is not None
+    use_gain = bool(gain_weight) and view_gain is not None
+    out = np.empty(n, dtype=np.int64)
+    _choose_rows(np.asarray(q, dtype=np.float32), np.asarray(obs, dtype=np.float32),
+                 np.asarray(mask) != 0, np.float32(7.0 * revisit_penalty),
+                 np.asarray(plan_delta, dtype=np.float64) if use_delta else none,
+                 float(plan_weight) if use_delta else 0.0,
+                 np.asarray(known_free, dtype=bool) if known_free is not None
+                 else np.zeros((0, NUM_ACTIONS), dtype=bool),
+                 np.asarray(view_gain, dtype=np.float64) if use_gain else none,
+                 float(gain_weight) if use_gain else 0.0, out)
+    return out
 
 
-_DEAD_END = 1000.0
-"""``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
-_BELIEF_OF_MOVE = VISIT_OF_MOVE - int(np.prod(WINDOW))
-"""Observation index of the belief (+1 known free) of each move's target."""
-DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
-                                     "known_free_moves": True, "gain_weight": 0.5}
-"""The decision rule's settings where a weights file does not store them (the belief plan's
-``μ = 2``, known-free moves and the view gain's ``ν = 0.5``: the best measured on the
-validation suites of ``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
-
-
-def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
-    """``(n, 26)`` bool: each move's target is known free in the belief window, or the goal."""
-    free = np.asarray(obs)[:, _BELIEF_OF_MOVE] > 0.5
-    free |= np.all((goal - pos)[:, None, :] == MOVES[None, :, :], axis=2)
-    return free
+@numba.njit(cache=True)
+def _choose_rows(q: np.ndarray, obs: np.ndarray, allowed: np.ndarray, visit_weight: np.float32,
+                 delta: np.ndarray, mu: float, free: np.ndarray, gain: np.ndarray, nu: float,
+                 out: np.ndarray) -> None:
+    # Per row, in the arithmetic of the numpy expressions this rule was first written
+    # in: the visit term in float32, the plan and gain terms added in float64 and the
+    # sum rounded to float32 after each.
+    values = np.empty(NUM_ACTIONS, dtype=np.float32)
+    for e in range(q.shape[0]):
+        safe_exists = False
+        if free.shape[0]:
+            for a in range(NUM_ACTIONS):
+                if allowed[e, a] and free[e, a]:
+                    safe_exists = True
+                    break
+        for a in range(NUM_ACTIONS):
+            v = q[e, a]
+            if visit_weight != 0:
+                v = v - visit_weight * obs[e, VISIT_OF_MOVE[a]]
+            if delta.shape[0]:
+                d = delta[e, a]
+                v = np.float32(np.float64(v) - mu * (d if not d > _DEAD_END else _DEAD_END))
+            if gain.shape[0]:
+                v = np.float32(np.float64(v) + nu * gain[e, a])
+            ok = allowed[e, a] and (not safe_exists or free[e, a])
+            values[a] = v if ok else -np.inf
+        best, best_value = 0, values[0]
+        if not np.isnan(best_value):
+            for a in range(1, NUM_ACTIONS):
+                v = values[a]
+                if np.isnan(v):
+                    best = a
+                    break
+                if v > best_value:
+                    best, best_value = a, v
+        out[e] = best
 
 
 class GeneralistAgent:
@@ -191,7 +246,7 @@ class GeneralistAgent:
         pool = WorldPool.from_grids([task.grid.occupied], [task.start], [task.goal])
         ray_range = int(getattr(getattr(task, "sensor", None), "max_range", PAPER_RAY_RANGE))
         robots = _Robots(pool, 1, "stay", max(int(max_steps), 1), ray_range, 100.0)
-        plan = BeliefPlan(1, pool.max_voxels, ray_range)
+        plan = BeliefPlan(1, ray_range)
         path = [tuple(int(c) for c in task.start)]
         collisions = 0
         reached = False
@@ -213,7 +268,7 @@ class GeneralistAgent:
                  ray_range: int = PAPER_RAY_RANGE) -> EvaluationResult:
         """One greedy episode per world of ``pool`` (from its start), all in one batch, by
         the full rule (:meth:`decide`)."""
-        plan = BeliefPlan(len(pool), pool.max_voxels, ray_range)
+        plan = BeliefPlan(len(pool), ray_range)
         return _rollout(lambda robots, active: self.decide(robots, plan, active), pool,
                         max_steps, ray_range)
 

@@ -7,14 +7,13 @@ have not crossed taken as free and every voxel known occupied as blocked
 from what it has seen: the kernels read the belief rows of
 :class:`~quadnav.envs.belief.BatchState` and never the true map.
 
-A full Dijkstra from the goal (the kernel of :func:`quadnav.planners.cost_to_go`)
-is rerun only when a voxel that became known occupied since the last run could
-lie on an optimal route from the robot or one of its 26 neighbours: with ``Cb₀``
-the values of the last run and ``B`` the voxels blocked since, a voxel ``x``
-keeps its value unless ``Cb₀(v) + h(x, v) ≤ Cb₀(x)`` for some ``v`` in ``B``
-(``h`` the octile distance, a lower bound of the path length). Blocking only
-raises values, so where no ``v`` passes that test an old optimal route from
-``x`` survives intact and ``Cb(x) = Cb₀(x)`` exactly.
+The decision reads ``Cb`` only at the robot's voxel and its 26 neighbours, so
+each robot keeps a D* Lite search from its goal (the kernels of
+:mod:`quadnav.planners._dstar_core`, on the belief map): a voxel newly known
+occupied repairs ``g`` and ``rhs`` around it, and the search then runs until the
+stop test of ``ComputeShortestPath`` holds for all 27 voxels, where ``rhs`` is
+then exact. New occupied voxels can only appear at the ends of the current rays
+or by a bump into a neighbour, so only those are read from the belief row.
 
 >>> import numpy as np
 >>> from quadnav.envs.belief import BatchState, FREE, OCCUPIED
@@ -22,30 +21,38 @@ raises values, so where no ``v`` passes that test an old optimal route from
 >>> belief[0, 2] = OCCUPIED                              # voxel (1, 0, 0) seen occupied
 >>> state = BatchState(np.zeros(1, np.int64), np.array([[2, 0, 0]]), np.zeros((1, 3), np.int64),
 ...                    np.zeros(1, np.int64), belief, np.zeros((1, 3), np.uint8))
->>> plan = BeliefPlan(1, 6, ray_range=20)
+>>> plan = BeliefPlan(1, ray_range=20)
 >>> float(plan.update(state, np.array([[3, 2, 1]]))[0, 7])     # move (−1, +1, 0): on a route
 0.0
->>> plan.values(0, (3, 2, 1))[:, :, 0].round(3).tolist()
+>>> plan.values(0, (3, 2, 1))[:, :, 0].round(3).tolist()   # exact at (2, 0, 0) and its neighbours
 [[0.0, 1.0], [inf, 1.414], [2.828, 2.414]]
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
 from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, BatchState
-from quadnav.planners.astar import NEIGHBOR_OFFSETS, _heuristic, _search
+from quadnav.planners._dstar_core import (
+    DStarState,
+    compute_shortest_path_to,
+    initialize_settled,
+    move_start,
+    update_changed_vertices,
+)
+from quadnav.planners.astar import NEIGHBOR_OFFSETS, _search
 from quadnav.sensing import RAY_DIRECTIONS
 
 __all__ = ["BeliefPlan", "belief_cost_to_go"]
 
 _COSTS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
 _SEARCH_COSTS = np.linalg.norm(NEIGHBOR_OFFSETS, axis=1)
+_OFFSETS = np.ascontiguousarray(NEIGHBOR_OFFSETS, dtype=np.int64)
 _RAYS = np.ascontiguousarray(RAY_DIRECTIONS)
 _OCTILE = 1
-_SLACK = 1e-9
-"""Below any difference between two distinct path costs: ties count as 'on a route'."""
 
 
 @numba.njit(cache=True)
@@ -72,147 +79,216 @@ def _inside(s: np.ndarray, i: int, j: int, k: int) -> bool:
     return 0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]
 
 
-@numba.njit(cache=True)
-def _record(cb: np.ndarray, v: int, i: int, j: int, k: int, stale: np.ndarray,
-            n_stale: int) -> int:
-    """Add voxel ``v`` (known occupied) to the stale list if the last run took it as free;
-    its old value stays in the list, and ``cb[v]`` becomes ``inf`` as on the new map."""
-    if np.isfinite(cb[v]):
-        if n_stale < stale.shape[0]:
-            stale[n_stale, 0], stale[n_stale, 1], stale[n_stale, 2] = i, j, k
-            stale[n_stale, 3] = cb[v]
-        cb[v] = np.inf
-        n_stale += 1
-    return n_stale
+class _Slabs(NamedTuple):
+    """All robots' D* Lite arrays, one slab per robot laid end to end (:class:`BeliefPlan`)."""
+
+    layout: np.ndarray
+    """``(n, 5)``: per robot the start and length of its vertex slab (padded voxels), the
+    start and length of its heap slab, and the world its search is for (−1: none)."""
+    known: np.ndarray
+    g: np.ndarray
+    rhs: np.ndarray
+    in_u: np.ndarray
+    kk1: np.ndarray
+    kk2: np.ndarray
+    heap_k1: np.ndarray
+    heap_k2: np.ndarray
+    heap_s: np.ndarray
+    heap_size: np.ndarray  # (n, 1)
+    vertices: np.ndarray  # (n, 3): s_start, s_goal, s_last
+    km: np.ndarray  # (n, 1)
+    steps: np.ndarray  # (n, 26) flat neighbour offsets in robot e's padded grid
+    strides: np.ndarray  # (n, 2)
+
+
+@numba.njit(cache=True, inline="always")
+def _search_of(sl: _Slabs, e: int, s: np.ndarray) -> DStarState:
+    """Robot ``e``'s D* Lite state over its world of voxel shape ``s`` (views of the slabs)."""
+    v, h = sl.layout[e, 0], sl.layout[e, 2]
+    n = (s[0] + 2) * (s[1] + 2) * (s[2] + 2)
+    cap = 2 * s[0] * s[1] * s[2] + 64
+    return DStarState(sl.known[v:v + n], sl.g[v:v + n], sl.rhs[v:v + n], sl.in_u[v:v + n],
+                      sl.kk1[v:v + n], sl.kk2[v:v + n], sl.heap_k1[h:h + cap],
+                      sl.heap_k2[h:h + cap], sl.heap_s[h:h + cap], sl.heap_size[e],
+                      sl.vertices[e], sl.km[e], _OFFSETS, sl.steps[e], _SEARCH_COSTS,
+                      sl.strides[e], _OCTILE)
 
 
 @numba.njit(cache=True)
 def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
-                ray_range: int, fresh: bool, cb: np.ndarray, stale: np.ndarray,
-                n_stale: int, delta: np.ndarray) -> tuple[int, bool]:
-    """Bring one robot's ``cb`` up to date where its decision reads it; write the 26
-    moves' ``c(a) + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end
-    move). Returns the new stale count and whether a full run was made."""
-    ny, nz = s[1], s[2]
-    recompute = not fresh
-    if not recompute:
+                ray_range: int, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray
+                ) -> tuple[int, bool]:
+    """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
+    reads it; write the 26 moves' ``c(a) + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for
+    a blocked or dead-end move). Returns the vertices expanded and whether the search
+    started afresh."""
+    nx, ny, nz = s[0], s[1], s[2]
+    py, pz = ny + 2, nz + 2
+    st = _search_of(sl, e, s)
+    s_start = ((p[0] + 1) * py + p[1] + 1) * pz + p[2] + 1
+    s_goal = ((goal[0] + 1) * py + goal[1] + 1) * pz + goal[2] + 1
+    if fresh and st.vertices[1] != s_goal:
+        fresh = False  # a new goal (or world): the old search says nothing
+    if not fresh:
+        st.strides[0], st.strides[1] = py * pz, pz
+        for a in range(_OFFSETS.shape[0]):
+            st.steps[a] = (_OFFSETS[a, 0] * py + _OFFSETS[a, 1]) * pz + _OFFSETS[a, 2]
+        occupied = np.empty((nx, ny, nz), dtype=np.bool_)
+        st.known[:] = True  # the padding: known occupied
+        for i in range(nx):
+            for j in range(ny):
+                base = ((i + 1) * py + j + 1) * pz + 1
+                for k in range(nz):
+                    blocked = (row[(i * ny + j) * nz + k] & 3) == OCCUPIED
+                    occupied[i, j, k] = blocked
+                    st.known[base + k] = blocked
+        # A full Dijkstra from the goal (FIFO queues, faster than D* Lite's heap when
+        # every voxel is new) settles the search; it is on the same padded layout.
+        _, distances, _, _ = _search(occupied, (goal[0] * ny + goal[1]) * nz + goal[2], -1,
+                                     0.0, 0, _OFFSETS, _SEARCH_COSTS)
+        initialize_settled(st, s_start, s_goal, distances)
+    else:
+        move_start(st, s_start)
         # Voxels become known occupied only where a ray from here ends or by a bump
         # into a neighbour: the first known-occupied voxel along each ray is its end.
+        cells = np.empty((14 + NUM_ACTIONS, 3), dtype=np.int64)
+        n_cells = 0
         for d in range(14):
             for step in range(1, ray_range + 1):
                 i, j, k = p[0] + step * _RAYS[d, 0], p[1] + step * _RAYS[d, 1], \
                     p[2] + step * _RAYS[d, 2]
                 if not _inside(s, i, j, k):
                     break
-                v = (i * ny + j) * nz + k
-                if row[v] & 3 == OCCUPIED:
-                    n_stale = _record(cb, v, i, j, k, stale, n_stale)
+                if row[(i * ny + j) * nz + k] & 3 == OCCUPIED:
+                    if not st.known[((i + 1) * py + j + 1) * pz + k + 1]:
+                        cells[n_cells, 0], cells[n_cells, 1], cells[n_cells, 2] = i, j, k
+                        n_cells += 1
                     break
         for a in range(NUM_ACTIONS):
             i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
-            if _inside(s, i, j, k):
-                v = (i * ny + j) * nz + k
-                if row[v] & 3 == OCCUPIED:
-                    n_stale = _record(cb, v, i, j, k, stale, n_stale)
-        recompute = n_stale > stale.shape[0]
-        for a in range(-1, NUM_ACTIONS):
-            if recompute:
-                break
-            di, dj, dk = (0, 0, 0) if a < 0 else (MOVES[a, 0], MOVES[a, 1], MOVES[a, 2])
-            i, j, k = p[0] + di, p[1] + dj, p[2] + dk
-            if not _inside(s, i, j, k):
-                continue
-            here = cb[(i * ny + j) * nz + k]
-            if not np.isfinite(here):
-                continue  # occupied, or cut off from the goal: blocking cannot change it
-            for m in range(n_stale):
-                h = _heuristic(i - int(stale[m, 0]), j - int(stale[m, 1]),
-                               k - int(stale[m, 2]), _OCTILE)
-                if stale[m, 3] + h <= here + _SLACK:
-                    recompute = True
-                    break
-    if recompute:
-        _compute(row, s, goal, cb)
-        n_stale = 0
-    base = cb[(p[0] * ny + p[1]) * nz + p[2]]
+            if (_inside(s, i, j, k) and row[(i * ny + j) * nz + k] & 3 == OCCUPIED
+                    and not st.known[((i + 1) * py + j + 1) * pz + k + 1]):
+                cells[n_cells, 0], cells[n_cells, 1], cells[n_cells, 2] = i, j, k
+                n_cells += 1
+        if n_cells:
+            update_changed_vertices(st, cells[:n_cells])
+    targets = np.empty(NUM_ACTIONS + 1, dtype=np.int64)
+    targets[0] = s_start
+    n_targets = 1
+    for a in range(NUM_ACTIONS):
+        t = s_start + (MOVES[a, 0] * py + MOVES[a, 1]) * pz + MOVES[a, 2]
+        if not st.known[t]:
+            targets[n_targets] = t
+            n_targets += 1
+    expanded = compute_shortest_path_to(st, targets[:n_targets])
+    base = st.rhs[s_start]
     for a in range(NUM_ACTIONS):
         i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
         if _inside(s, i, j, k):
-            delta[a] = _COSTS[a] + cb[(i * ny + j) * nz + k] - base
+            delta[a] = _COSTS[a] + st.rhs[((i + 1) * py + j + 1) * pz + k + 1] - base
         else:
             delta[a] = np.inf
-    return n_stale, recompute
+    return expanded, not fresh
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
-                  shapes: np.ndarray, ray_range: int, fresh: np.ndarray, cb: np.ndarray,
-                  stale: np.ndarray, n_stale: np.ndarray, runs: np.ndarray,
-                  active: np.ndarray, delta: np.ndarray, e: int) -> None:
-    if active[e]:
-        n_stale[e], ran = _update_one(belief[e], shapes[world[e]], pos[e], goal[e], ray_range,
-                                      fresh[e], cb[e], stale[e], n_stale[e], delta[e])
-        fresh[e] = True
-        runs[e] += ran
+                  shapes: np.ndarray, ray_range: int, fresh: np.ndarray, sl: _Slabs,
+                  expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
+                  delta: np.ndarray, e: int) -> int:
+    """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
+    then left alone), else 0. Not inlined into the parallel loop: written there
+    directly, ``sl.layout`` did not keep its new values (numba 0.68 parfors lose writes
+    to a named tuple's array in a reducing prange body)."""
+    if not active[e]:
+        return 0
+    s = shapes[world[e]]
+    if ((s[0] + 2) * (s[1] + 2) * (s[2] + 2) > sl.layout[e, 1]
+            or 2 * s[0] * s[1] * s[2] + 64 > sl.layout[e, 3]):
+        return 1
+    if sl.layout[e, 4] != world[e]:
+        fresh[e] = False  # another world: the old search says nothing
+        sl.layout[e, 4] = world[e]
+    n, afresh = _update_one(belief[e], s, pos[e], goal[e], ray_range, fresh[e], sl, e,
+                            delta[e])
+    fresh[e] = True
+    expanded[e] += n
+    runs[e] += afresh
+    return 0
 
 
 @numba.njit(cache=True, parallel=True)
 def _update_batch(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
-                  shapes: np.ndarray, ray_range: int, fresh: np.ndarray, cb: np.ndarray,
-                  stale: np.ndarray, n_stale: np.ndarray, runs: np.ndarray,
-                  active: np.ndarray, delta: np.ndarray) -> None:
+                  shapes: np.ndarray, ray_range: int, fresh: np.ndarray, sl: _Slabs,
+                  expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
+                  delta: np.ndarray) -> int:
+    short = 0
     for e in numba.prange(belief.shape[0]):
-        _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, cb, stale, n_stale,
-                      runs, active, delta, e)
+        short += _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
+                               expanded, runs, active, delta, e)
+    return short
 
 
 @numba.njit(cache=True)
 def _update_batch_serial(belief: np.ndarray, world: np.ndarray, pos: np.ndarray,
                          goal: np.ndarray, shapes: np.ndarray, ray_range: int,
-                         fresh: np.ndarray, cb: np.ndarray, stale: np.ndarray,
-                         n_stale: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                         delta: np.ndarray) -> None:
+                         fresh: np.ndarray, sl: _Slabs, expanded: np.ndarray,
+                         runs: np.ndarray, active: np.ndarray, delta: np.ndarray) -> int:
     # For a few robots: waking the thread pool costs more than one robot's update.
+    short = 0
     for e in range(belief.shape[0]):
-        _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, cb, stale, n_stale,
-                      runs, active, delta, e)
+        short += _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
+                               expanded, runs, active, delta, e)
+    return short
 
 
 _PARALLEL_FROM = 16
 """Robots from which an update runs on all cores."""
 
 
+def _slabs(sizes: np.ndarray) -> _Slabs:
+    """Slabs for robots whose worlds have ``sizes`` (``(n, 3)``) voxels; no search yet."""
+    n = len(sizes)
+    layout = np.full((n, 5), -1, dtype=np.int64)
+    layout[:, 1] = np.prod(sizes + 2, axis=1)
+    layout[:, 3] = 2 * np.prod(sizes, axis=1) + 64  # D* Lite's heap capacity
+    layout[:, 0] = np.cumsum(layout[:, 1]) - layout[:, 1]
+    layout[:, 2] = np.cumsum(layout[:, 3]) - layout[:, 3]
+    nv, nh = int(layout[:, 1].sum()), int(layout[:, 3].sum())
+    return _Slabs(layout, np.ones(nv, dtype=np.bool_), np.empty(nv), np.empty(nv),
+                  np.zeros(nv, dtype=np.bool_), np.empty(nv), np.empty(nv), np.empty(nh),
+                  np.empty(nh), np.empty(nh, dtype=np.int64), np.zeros((n, 1), dtype=np.int64),
+                  np.full((n, 3), -1, dtype=np.int64), np.zeros((n, 1)),
+                  np.zeros((n, len(_OFFSETS)), dtype=np.int64), np.zeros((n, 2), dtype=np.int64))
+
+
 class BeliefPlan:
-    """Per-robot optimistic belief cost-to-go, kept lazily up to date (module docstring).
+    """Per-robot optimistic belief cost-to-go, kept up to date by D* Lite (module docstring).
 
     Parameters
     ----------
     n
         Number of robots (rows of the :class:`~quadnav.envs.belief.BatchState`).
-    max_voxels
-        Voxels of the largest world (the belief rows' length).
     ray_range
         The sensor's range in voxels (where newly occupied voxels can appear).
-    max_stale
-        Voxels blocked since the last full run that are tracked; one more forces a run.
     """
 
-    def __init__(self, n: int, max_voxels: int, ray_range: int, max_stale: int = 256) -> None:
-        self.cb = np.full((n, max_voxels), np.inf)
-        self.stale = np.zeros((n, max_stale, 4))
-        self.n_stale = np.zeros(n, dtype=np.int64)
+    def __init__(self, n: int, ray_range: int) -> None:
         self.fresh = np.zeros(n, dtype=bool)
         self.runs = np.zeros(n, dtype=np.int64)
-        """Full Dijkstra runs per robot (the rest of the updates reused ``cb``)."""
+        """Searches started afresh per robot (at its first update, or a new goal or world)."""
+        self.expanded = np.zeros(n, dtype=np.int64)
+        """Vertices expanded per robot over all its updates."""
         self.delta = np.zeros((n, NUM_ACTIONS))
         """``(n, 26)`` ``c(a) + Cb(s′_a) − Cb(s)`` after the last :meth:`update` (≥ 0 up to
         rounding; 0 on an optimistic-optimal move; ``inf`` blocked or cut off)."""
         self.ray_range = int(ray_range)
+        self._slabs = _slabs(np.zeros((n, 3), dtype=np.int64))
+        self._all = np.ones(n, dtype=bool)
 
     def reset(self, e: int | np.ndarray | None = None) -> None:
-        """Forget robot ``e``'s plan (all robots when None): its next update runs in full."""
+        """Forget robot ``e``'s plan (all robots when None): its next update starts afresh."""
         self.fresh[slice(None) if e is None else e] = False
-        self.n_stale[slice(None) if e is None else e] = 0
 
     def update(self, state: BatchState, shapes: np.ndarray,
                active: np.ndarray | None = None) -> np.ndarray:
@@ -222,17 +298,28 @@ class BeliefPlan:
         true occupancy is not an argument. Robots where ``active`` is False keep their
         old rows (an evaluation's finished robots).
         """
-        run = np.ones(len(self.fresh), dtype=bool) if active is None else np.asarray(active)
+        run = self._all if active is None else np.asarray(active)
+        shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         kernel = _update_batch if len(run) >= _PARALLEL_FROM else _update_batch_serial
-        kernel(state.belief, state.world, state.pos, state.goal,
-               np.ascontiguousarray(shapes, dtype=np.int64), self.ray_range, self.fresh,
-               self.cb, self.stale, self.n_stale, self.runs, run, self.delta)
+        args = (state.belief, state.world, state.pos, state.goal, shapes, self.ray_range,
+                self.fresh, self._slabs, self.expanded, self.runs, run, self.delta)
+        if kernel(*args):
+            # Some robot's world outgrew its slabs: lay them all out again for the
+            # worlds the robots are on now; every search starts afresh.
+            self._slabs = _slabs(shapes[state.world])
+            self.fresh[:] = False
+            args = (*args[:7], self._slabs, *args[8:])
+            kernel(*args)
         return self.delta
 
     def values(self, e: int, shape: tuple[int, int, int]) -> np.ndarray:
-        """Robot ``e``'s ``Cb`` as an array of its world's ``shape`` (exact at its voxel and
-        26 neighbours; a lower bound elsewhere until the next full run)."""
-        return self.cb[e, : int(np.prod(shape))].reshape(shape).copy()
+        """Robot ``e``'s ``rhs`` as an array of its world's ``shape``: ``Cb`` exactly at its
+        voxel and 26 neighbours after an :meth:`update`; elsewhere what the search has
+        found so far."""
+        v = int(self._slabs.layout[e, 0])
+        padded = tuple(int(c) + 2 for c in shape)
+        rhs = self._slabs.rhs[v:v + int(np.prod(padded))].reshape(padded)
+        return rhs[1:-1, 1:-1, 1:-1].copy()
 
 
 def belief_cost_to_go(belief_row: np.ndarray, shape: tuple[int, int, int],

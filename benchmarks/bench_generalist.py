@@ -55,7 +55,18 @@ def bench_env(worlds: int, num_envs: int, steps: int) -> None:
           f" (batched / peer: {rate / peer:.0f}x for collision=end)")
 
 
-def bench_decisions(agent_path: str) -> None:
+def bench_decisions(agent_path: str, blas_threads: int) -> None:
+    # The batched loops alternate numpy's BLAS (the network) with numba's parallel
+    # kernels (env, plan, gain); BLAS threads spinning after each product take the
+    # cores from numba's, so by default the loops run with one BLAS thread, as
+    # GeneralistAgent.evaluate does (``--blas-threads 0``: the library's own count).
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=blas_threads or None, user_api="blas"):
+        _bench_decisions(agent_path)
+
+
+def _bench_decisions(agent_path: str) -> None:
     from quadnav.agents.generalist import load_generalist
     from quadnav.navigation import NavigationTask
     from quadnav.worlds import paper_world
@@ -95,15 +106,18 @@ def bench_decisions(agent_path: str) -> None:
         for e in range(n):
             robots.reset(e, rng, {"world": e % len(pool)})
         plan = BeliefPlan(n, 20)
-        robots.step(agent.decide(robots, plan))  # the first plans: full runs
+        t = time.perf_counter()
+        robots.step(agent.decide(robots, plan))  # the first plans: a Dijkstra each
+        first = time.perf_counter() - t
         decide = 0.0
-        for _ in range(10):
+        for _ in range(30):  # the first repairs touch the searches' memory: counted
             t = time.perf_counter()
             moves = agent.decide(robots, plan)
             decide += time.perf_counter() - t
             robots.step(moves)
         print(f"batched full-rule decisions (belief plan), {n} robots on {size} worlds: "
-              f"{10 * n / decide / 1e3:.1f}k decisions/s")
+              f"{30 * n / decide / 1e3:.1f}k decisions/s over the 30 steps after the first "
+              f"(the first: {first / n * 1e3:.2f} ms a robot)")
 
 
 def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str] | None,
@@ -154,6 +168,8 @@ def main() -> None:
     env.add_argument("--steps", type=int, default=100)
     dec = sub.add_parser("decisions")
     dec.add_argument("--agent", default="default")
+    dec.add_argument("--blas-threads", type=int, default=1,
+                     help="numpy BLAS threads in the loops (0: no limit)")
     ev = sub.add_parser("eval")
     ev.add_argument("--agent", default="default")
     ev.add_argument("--count", type=int, default=20)
@@ -164,7 +180,7 @@ def main() -> None:
     if args.what == "env":
         bench_env(args.worlds, args.num_envs, args.steps)
     elif args.what == "decisions":
-        bench_decisions(args.agent)
+        bench_decisions(args.agent, args.blas_threads)
     else:
         bench_eval(args.agent, args.count, args.sizes, args.families, not args.no_dstar)
 

@@ -283,6 +283,18 @@ def evaluate_policy(act: Callable[[np.ndarray, np.ndarray], np.ndarray], pool: W
 
 def _rollout(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: WorldPool, max_steps: int,
              ray_range: int) -> EvaluationResult:
+    # numpy's BLAS threads spin for a while after each product (the network's); numba's
+    # parallel kernels of the env and the plan then share the cores with them and ran
+    # 3-10x slower (benchmarks/bench_generalist.py decisions). One BLAS thread gives the
+    # same products: the batch's rows are split between threads, never a dot product.
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _rollout_batch(decide, pool, max_steps, ray_range)
+
+
+def _rollout_batch(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: WorldPool,
+                   max_steps: int, ray_range: int) -> EvaluationResult:
     n = len(pool)
     robots = _Robots(pool, n, "stay", max_steps, ray_range, 100.0)
     rng = np.random.default_rng(0)

@@ -30,6 +30,7 @@ or by a bump into a neighbour, so only those are read from the belief row.
 
 from __future__ import annotations
 
+import mmap
 from typing import NamedTuple
 
 import numba
@@ -197,9 +198,8 @@ def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
-    then left alone), else 0. Not inlined into the parallel loop: written there
-    directly, ``sl.layout`` did not keep its new values (numba 0.68 parfors lose writes
-    to a named tuple's array in a reducing prange body)."""
+    then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
+    lose what a prange body writes into a named tuple's array field."""
     if not active[e]:
         return 0
     s = shapes[world[e]]
@@ -221,29 +221,41 @@ def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
 def _update_batch(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
                   shapes: np.ndarray, ray_range: int, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray) -> int:
-    short = 0
+                  delta: np.ndarray, short: np.ndarray) -> None:
+    # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
     for e in numba.prange(belief.shape[0]):
-        short += _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
-                               expanded, runs, active, delta, e)
-    return short
+        short[e] = _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
+                                 expanded, runs, active, delta, e)
 
 
 @numba.njit(cache=True)
 def _update_batch_serial(belief: np.ndarray, world: np.ndarray, pos: np.ndarray,
                          goal: np.ndarray, shapes: np.ndarray, ray_range: int,
                          fresh: np.ndarray, sl: _Slabs, expanded: np.ndarray,
-                         runs: np.ndarray, active: np.ndarray, delta: np.ndarray) -> int:
+                         runs: np.ndarray, active: np.ndarray, delta: np.ndarray,
+                         short: np.ndarray) -> None:
     # For a few robots: waking the thread pool costs more than one robot's update.
-    short = 0
     for e in range(belief.shape[0]):
-        short += _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
-                               expanded, runs, active, delta, e)
-    return short
+        short[e] = _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
+                                 expanded, runs, active, delta, e)
 
 
 _PARALLEL_FROM = 16
 """Robots from which an update runs on all cores."""
+
+
+def _fresh_pages(n: int, dtype: type) -> np.ndarray:
+    """``n`` zeros of ``dtype`` in fresh anonymous memory (``mmap``), not numpy's own.
+
+    numpy asks Linux for 2 MB pages for a large array (``madvise``), and the first
+    touch of such a page zeroes all of it. A search touches a few scattered voxels
+    of its slabs per step, so with huge pages its first repairs zeroed megabytes
+    per robot: 256 robots on large worlds decided 23x slower over their first 30
+    steps (``benchmarks/bench_generalist.py decisions``). Ordinary pages are zeroed
+    4 KB at a time, where they are touched.
+    """
+    size = max(n * np.dtype(dtype).itemsize, 1)
+    return np.frombuffer(mmap.mmap(-1, size), dtype=dtype, count=n)
 
 
 def _slabs(sizes: np.ndarray) -> _Slabs:
@@ -255,11 +267,15 @@ def _slabs(sizes: np.ndarray) -> _Slabs:
     layout[:, 0] = np.cumsum(layout[:, 1]) - layout[:, 1]
     layout[:, 2] = np.cumsum(layout[:, 3]) - layout[:, 3]
     nv, nh = int(layout[:, 1].sum()), int(layout[:, 3].sum())
-    return _Slabs(layout, np.ones(nv, dtype=np.bool_), np.empty(nv), np.empty(nv),
-                  np.zeros(nv, dtype=np.bool_), np.empty(nv), np.empty(nv), np.empty(nh),
-                  np.empty(nh), np.empty(nh, dtype=np.int64), np.zeros((n, 1), dtype=np.int64),
-                  np.full((n, 3), -1, dtype=np.int64), np.zeros((n, 1)),
-                  np.zeros((n, len(_OFFSETS)), dtype=np.int64), np.zeros((n, 2), dtype=np.int64))
+    known = _fresh_pages(nv, np.bool_)
+    known[:] = True
+    return _Slabs(layout, known, _fresh_pages(nv, np.float64), _fresh_pages(nv, np.float64),
+                  _fresh_pages(nv, np.bool_), _fresh_pages(nv, np.float64),
+                  _fresh_pages(nv, np.float64), _fresh_pages(nh, np.float64),
+                  _fresh_pages(nh, np.float64), _fresh_pages(nh, np.int64),
+                  np.zeros((n, 1), dtype=np.int64), np.full((n, 3), -1, dtype=np.int64),
+                  np.zeros((n, 1)), np.zeros((n, len(_OFFSETS)), dtype=np.int64),
+                  np.zeros((n, 2), dtype=np.int64))
 
 
 class BeliefPlan:
@@ -285,6 +301,7 @@ class BeliefPlan:
         self.ray_range = int(ray_range)
         self._slabs = _slabs(np.zeros((n, 3), dtype=np.int64))
         self._all = np.ones(n, dtype=bool)
+        self._short = np.zeros(n, dtype=np.int8)
 
     def reset(self, e: int | np.ndarray | None = None) -> None:
         """Forget robot ``e``'s plan (all robots when None): its next update starts afresh."""
@@ -302,8 +319,9 @@ class BeliefPlan:
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         kernel = _update_batch if len(run) >= _PARALLEL_FROM else _update_batch_serial
         args = (state.belief, state.world, state.pos, state.goal, shapes, self.ray_range,
-                self.fresh, self._slabs, self.expanded, self.runs, run, self.delta)
-        if kernel(*args):
+                self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self._short)
+        kernel(*args)
+        if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the
             # worlds the robots are on now; every search starts afresh.
             self._slabs = _slabs(shapes[state.world])

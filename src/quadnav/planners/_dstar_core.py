@@ -280,16 +280,22 @@ def _update_predecessors(st: DStarState, u: int, g_u: float, lowered: bool,
                                  z + st.offsets[k, 2], start))
 
 
+@numba.njit(cache=True, inline="always")
+def _empty_queue(st: DStarState, s_start: int, s_goal: int) -> None:
+    # U = ∅, km = 0, s_start, s_goal and s_last = s_start.
+    st.in_u[:] = False
+    st.heap_size[0] = 0
+    st.km[0] = 0.0
+    st.vertices[START], st.vertices[GOAL], st.vertices[LAST] = s_start, s_goal, s_start
+
+
 @numba.njit(cache=True)
 def initialize(st: DStarState, s_start: int, s_goal: int) -> None:
     """Initialize(): U = ∅, g = rhs = ∞, rhs(s_goal) = 0, U.Insert(s_goal, CalculateKey);
     ``km = 0`` and ``s_last = s_start``."""
     st.g[:] = _INF
     st.rhs[:] = _INF
-    st.in_u[:] = False
-    st.heap_size[0] = 0
-    st.km[0] = 0.0
-    st.vertices[START], st.vertices[GOAL], st.vertices[LAST] = s_start, s_goal, s_start
+    _empty_queue(st, s_start, s_goal)
     st.rhs[s_goal] = 0.0
     x, y, z = _xyz(st, s_goal)
     _update_vertex(st, s_goal, _h(st, x, y, z, _xyz(st, s_start)))
@@ -304,10 +310,7 @@ def initialize_settled(st: DStarState, s_start: int, s_goal: int, distances: np.
     s_start``."""
     st.g[:] = distances
     st.rhs[:] = distances
-    st.in_u[:] = False
-    st.heap_size[0] = 0
-    st.km[0] = 0.0
-    st.vertices[START], st.vertices[GOAL], st.vertices[LAST] = s_start, s_goal, s_start
+    _empty_queue(st, s_start, s_goal)
 
 
 @numba.njit(cache=True)

@@ -75,7 +75,7 @@ def test_paper_astar_path_flies_clean(paper_flight: FlightResult) -> None:
     assert 4.0 < r.flight_time_s < 15.0
     assert 0.0 < r.planning_time_s < 5.0
     assert 2 <= len(r.waypoints) < len(r.path)
-    assert 0.5 < r.trajectory_speed_m_s <= 1.0  # slowed to 3 m/s² at most
+    assert 0.3 < r.trajectory_speed_m_s < 0.5  # 1 m/s asked, slowed to 1.5 m/s² at most
     assert r.trajectory_safe is True and r.to_dict()["trajectory_safe"] is True
 
 

@@ -65,7 +65,7 @@ class FlightSettings:
     )
     """The desired trajectory keeps ``robot_radius_m + tracking_margin_m`` from the blocks."""
     max_acceleration_m_s2: float = field(
-        default=3.0, metadata=_help("desired acceleration limit, m/s²; a trajectory asking "
+        default=1.5, metadata=_help("desired acceleration limit, m/s²; a trajectory asking "
                                     "more is flown slower (a huge value keeps --speed)")
     )
     """A trajectory asking for more is flown slower (time-scaled), m/s²; inf: never.
@@ -73,7 +73,11 @@ class FlightSettings:
     RotorPy's min-snap times each piece by its length alone, so short pieces at
     sharp turns can ask for 6–15 m/s²; the Crazyflie's SE(3) tracking then lags
     by 0.2–0.4 m, more than the 0.05 m between the grid's margin and the robot
-    radius. At 3 m/s² the lag stays near 0.1 m, mostly along the track."""
+    radius. At 3 m/s² the lag stays near 0.1 m, mostly along the track, and of
+    the successful paths of A*, D* Lite and the generalist on the 350 paper-size
+    benchmark worlds 92–94 % flew clean; at 1.5 m/s² 96–97 %, none of them worse
+    (0.75 m/s²: 97–98 %, for half as much again of simulated time;
+    ``benchmarks/refly_bench_paths.py``)."""
     sim_rate_hz: float = field(default=100.0, metadata=_help("simulation rate, Hz"))
     """Steps per second of RotorPy's fixed-step loop, Hz."""
     settle_time_s: float = field(

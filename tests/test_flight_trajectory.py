@@ -69,3 +69,31 @@ def test_a_clearance_the_path_cannot_keep_is_still_slowed_to_the_limit(paper_pat
     unlimited = safe_trajectory(WORLD, path, keep, 1.0, 0.32)
     assert unlimited.speed_m_s == 1.0 and unlimited.peak_acceleration_m_s2 > 3.0
     np.testing.assert_array_equal(unlimited.keep, result.keep)  # the same curve, slower
+
+
+@pytest.mark.parametrize(("offset_m", "keeps_margin"), [(0.055, False), (0.065, True)])
+def test_the_bounds_margin_is_part_of_the_safety_check(offset_m: float, keeps_margin: bool
+                                                       ) -> None:
+    # An L-shaped path along two walls of an empty box, offset_m inside them; min-snap
+    # overshoots the corner outwards by about 0.012 m. The judge counts a flown point
+    # out of bounds, so a safe trajectory keeps the tracking margin inside them.
+    from quadnav.worlds import World
+
+    world = World(bounds=(0.0, 4.0, 0.0, 4.0, 0.0, 2.0))
+    leg = np.linspace(offset_m, 4.0 - offset_m, 17)
+    wall = np.full(17, 4.0 - offset_m)
+    path = np.concatenate([np.stack([leg, wall, np.ones(17)], axis=1),
+                           np.stack([wall[1:], leg[-2::-1], np.ones(16)], axis=1)])
+    keep = np.array([0, 16, len(path) - 1])
+    margin = 0.05
+
+    def inside(result: SafeTrajectory) -> float:
+        end = duration_s(result.trajectory)
+        times = np.append(np.arange(0.0, end, SAMPLE_DT_S), end)
+        p = np.array([result.trajectory.update(t)["x"] for t in times])  # type: ignore[attr-defined]
+        return float(np.min(np.minimum(p - world.lower, world.upper - p)))
+
+    loose = safe_trajectory(world, path, keep, 1.0, 0.0)
+    kept = safe_trajectory(world, path, keep, 1.0, 0.0, bounds_margin_m=margin)
+    assert loose.safe and 0.0 < inside(loose) < offset_m
+    assert kept.safe == keeps_margin == (inside(kept) >= margin)

@@ -47,6 +47,7 @@ def fly_path(
     The path is checked (:func:`~quadnav.flight.validate_path`), pruned
     (:func:`~quadnav.flight.prune_waypoints`) and turned into a min-snap
     trajectory that keeps the robot radius + ``tracking_margin_m`` from the blocks
+    (and ``tracking_margin_m`` inside the bounds)
     and asks for at most ``max_acceleration_m_s2``
     (:func:`~quadnav.flight.safe_trajectory`); RotorPy flies it and
     :func:`~quadnav.flight.judge` gives the verdict.
@@ -80,7 +81,8 @@ def fly_path(
     keep = prune_waypoints(grid, points)
     safe = safe_trajectory(world, points, keep, settings.speed_m_s,
                            settings.collision_radius_m + settings.tracking_margin_m,
-                           settings.max_acceleration_m_s2)
+                           settings.max_acceleration_m_s2,
+                           bounds_margin_m=settings.tracking_margin_m)
     planning_s = search_time_s + time.perf_counter() - began
     data = simulate_flight(world, safe.trajectory, settings, progress=progress)
     return judge(world, data, path=points, waypoints=safe.waypoints, settings=settings,

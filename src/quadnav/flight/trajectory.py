@@ -174,7 +174,8 @@ class _Check:
     peak_acceleration_m_s2: float
 
 
-def _check(world: World, trajectory: object, clearance_m: float) -> _Check:
+def _check(world: World, trajectory: object, clearance_m: float, bounds_margin_m: float
+           ) -> _Check:
     end = duration_s(trajectory)
     times = np.append(np.arange(0.0, end, SAMPLE_DT_S), end)
     update = trajectory.update  # type: ignore[attr-defined]
@@ -183,7 +184,8 @@ def _check(world: World, trajectory: object, clearance_m: float) -> _Check:
     acceleration = max(float(np.linalg.norm(f["x_ddot"])) for f in flats)
     keyframes = trajectory.t_keyframes  # type: ignore[attr-defined]
     clearance = block_distances(world, points)
-    inside = np.all((points >= world.lower) & (points <= world.upper), axis=1)
+    inside = np.all((points >= np.add(world.lower, bounds_margin_m))
+                    & (points <= np.subtract(world.upper, bounds_margin_m)), axis=1)
     bad = ~inside | (clearance < clearance_m)
     piece = np.clip(np.searchsorted(keyframes, times[bad], side="right") - 1, 0,
                     len(keyframes) - 2)
@@ -198,13 +200,16 @@ def safe_trajectory(
     clearance_m: float,
     max_acceleration_m_s2: float = np.inf,
     max_rounds: int = 30,
+    bounds_margin_m: float = 0.0,
 ) -> SafeTrajectory:
     """A min-snap trajectory through ``path[keep]`` refined until it is safe and feasible.
 
     Each round restores, for every unsafe piece, the path waypoint halfway
     between the piece's two ends (by index); pieces between neighbouring path
     waypoints cannot be split further. ``clearance_m`` is the distance to keep
-    from every block (robot radius plus a tracking margin). Once the geometry
+    from every block (robot radius plus a tracking margin), ``bounds_margin_m`` the
+    distance to keep inside the world's bounds (the judge counts a flown point out
+    of bounds, so the tracking margin alone). Once the geometry
     is safe (or no piece can be split further), a trajectory whose desired acceleration exceeds
     ``max_acceleration_m_s2`` is slowed down as a whole: acceleration grows with
     the square of a time scaling, which leaves the curve itself unchanged.
@@ -221,7 +226,7 @@ def safe_trajectory(
     for round_ in range(max_rounds + 1):
         kept = _merge_close_indices(points, kept)
         trajectory = min_snap(points[kept], speed)
-        check = _check(world, trajectory, clearance_m)
+        check = _check(world, trajectory, clearance_m, bounds_margin_m)
         if round_ == max_rounds:
             break
         added = [(kept[p] + kept[p + 1]) // 2 for p in check.unsafe

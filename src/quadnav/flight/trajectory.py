@@ -29,6 +29,7 @@ __all__ = [
     "sample_positions",
 ]
 
+
 class TrajectoryError(QuadnavError):
     """RotorPy's min-snap solver built no trajectory through the waypoints."""
 
@@ -82,10 +83,10 @@ def min_snap(waypoints: np.ndarray, speed_m_s: float) -> object:
             continue  # the QP had no solution: RotorPy indexes the solver's None
         except (ValueError, ArithmeticError) as exc:  # cvxopt: a singular, ill-scaled problem
             raise TrajectoryError(f"RotorPy's min-snap solver failed at {speed_m_s:.3g} m/s "
-                               f"({exc}); try another --speed or --max-acceleration-m-s2"
-                               ) from None
+                                  f"({exc}); try another --speed or --max-acceleration-m-s2"
+                                  ) from None
     raise TrajectoryError(f"RotorPy's min-snap problem has no solution through these "
-                       f"{len(points)} waypoints at {speed_m_s:.3g} m/s; try another --speed")
+                          f"{len(points)} waypoints at {speed_m_s:.3g} m/s; try another --speed")
 
 
 _SPEED_CAPS = (3.0, 10.0, 1000.0)

@@ -48,6 +48,7 @@ __all__ = [
     "DStarState",
     "compute_shortest_path",
     "compute_shortest_path_to",
+    "heap_capacity",
     "initialize",
     "initialize_settled",
     "make_state",
@@ -93,6 +94,12 @@ class DStarState(NamedTuple):
     kind: int
 
 
+@numba.njit(cache=True)
+def heap_capacity(voxels: int) -> int:
+    """Entries of ``U``'s heap for a grid of ``voxels`` (unpadded) voxels: ``2n + 64``."""
+    return 2 * voxels + 64
+
+
 def make_state(shape: tuple[int, int, int], offsets: np.ndarray, kind: int) -> DStarState:
     """A state for a grid of ``shape`` voxels (padding occupied, nothing else known);
     run :func:`initialize` on it before anything else."""
@@ -100,7 +107,7 @@ def make_state(shape: tuple[int, int, int], offsets: np.ndarray, kind: int) -> D
     n = px * py * pz
     known = np.ones((px, py, pz), dtype=np.bool_)
     known[1:-1, 1:-1, 1:-1] = False
-    capacity = 2 * shape[0] * shape[1] * shape[2] + 64
+    capacity = heap_capacity(shape[0] * shape[1] * shape[2])
     offsets = np.ascontiguousarray(offsets, dtype=np.int64)
     return DStarState(
         known=known.reshape(-1), g=np.empty(n), rhs=np.empty(n),

@@ -96,6 +96,11 @@ def _known_free_rows(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray, free: n
                               and goal[e, 2] - pos[e, 2] == MOVES[a, 2]))
 
 
+_NO_ROWS = np.zeros((0, NUM_ACTIONS))
+_NO_FREE_ROWS = np.zeros((0, NUM_ACTIONS), dtype=bool)
+"""The empty rows :func:`_choose_rows` takes for a term that is off."""
+
+
 def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float, *,
            plan_delta: np.ndarray | None = None, plan_weight: float = 0.0,
            known_free: np.ndarray | None = None, view_gain: np.ndarray | None = None,
@@ -118,17 +123,16 @@ def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: fl
     ``np.argmax``). One numba pass over the rows; the arrays are not modified.
     """
     n = len(q)
-    none = np.zeros((0, NUM_ACTIONS))
     use_delta = bool(plan_weight) and plan_delta is not None
     use_gain = bool(gain_weight) and view_gain is not None
     out = np.empty(n, dtype=np.int64)
     _choose_rows(np.asarray(q, dtype=np.float32), np.asarray(obs, dtype=np.float32),
                  np.asarray(mask) != 0, np.float32(7.0 * revisit_penalty),
-                 np.asarray(plan_delta, dtype=np.float64) if use_delta else none,
+                 np.asarray(plan_delta, dtype=np.float64) if use_delta else _NO_ROWS,
                  float(plan_weight) if use_delta else 0.0,
                  np.asarray(known_free, dtype=bool) if known_free is not None
-                 else np.zeros((0, NUM_ACTIONS), dtype=bool),
-                 np.asarray(view_gain, dtype=np.float64) if use_gain else none,
+                 else _NO_FREE_ROWS,
+                 np.asarray(view_gain, dtype=np.float64) if use_gain else _NO_ROWS,
                  float(gain_weight) if use_gain else 0.0, out)
     return out
 

@@ -40,6 +40,7 @@ from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, BatchState
 from quadnav.planners._dstar_core import (
     DStarState,
     compute_shortest_path_to,
+    heap_capacity,
     initialize_settled,
     move_start,
     update_changed_vertices,
@@ -57,22 +58,45 @@ _OCTILE = 1
 
 
 @numba.njit(cache=True)
-def _compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, cb: np.ndarray) -> None:
-    """Full Dijkstra from ``goal`` over the belief ``row`` (unknown = free) into ``cb``."""
+def _believed_occupied(row: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``(nx, ny, nz)`` bool: the voxels of the belief ``row`` known occupied."""
     nx, ny, nz = s[0], s[1], s[2]
     occupied = np.empty((nx, ny, nz), dtype=np.bool_)
     for i in range(nx):
         for j in range(ny):
             for k in range(nz):
                 occupied[i, j, k] = (row[(i * ny + j) * nz + k] & 3) == OCCUPIED
-    start = (goal[0] * ny + goal[1]) * nz + goal[2]
-    _, g, _, _ = _search(occupied, start, -1, 0.0, 0, NEIGHBOR_OFFSETS, _SEARCH_COSTS)
+    return occupied
+
+
+@numba.njit(cache=True)
+def _padded_distances(occupied: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Full Dijkstra from ``goal`` over ``occupied`` (the kernel of ``cost_to_go``): every
+    voxel's distance on the grid padded by one voxel (∞ on the padding)."""
+    _, ny, nz = occupied.shape
+    _, g, _, _ = _search(occupied, (goal[0] * ny + goal[1]) * nz + goal[2], -1, 0.0, 0,
+                         _OFFSETS, _SEARCH_COSTS)
+    return g
+
+
+@numba.njit(cache=True)
+def _compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, cb: np.ndarray) -> None:
+    """Full Dijkstra from ``goal`` over the belief ``row`` (unknown = free) into ``cb``."""
+    nx, ny, nz = s[0], s[1], s[2]
+    g = _padded_distances(_believed_occupied(row, s), goal)
     py, pz = ny + 2, nz + 2
     for i in range(nx):
         for j in range(ny):
             base = ((i + 1) * py + j + 1) * pz + 1
             for k in range(nz):
                 cb[(i * ny + j) * nz + k] = g[base + k]
+
+
+@numba.njit(cache=True, inline="always")
+def _slab_lengths(s: np.ndarray) -> tuple[int, int]:
+    """A search's vertex slab (padded voxels) and heap slab lengths for a world of voxel
+    shape ``s``."""
+    return (s[0] + 2) * (s[1] + 2) * (s[2] + 2), heap_capacity(s[0] * s[1] * s[2])
 
 
 @numba.njit(cache=True, inline="always")
@@ -106,8 +130,7 @@ class _Slabs(NamedTuple):
 def _search_of(sl: _Slabs, e: int, s: np.ndarray) -> DStarState:
     """Robot ``e``'s D* Lite state over its world of voxel shape ``s`` (views of the slabs)."""
     v, h = sl.layout[e, 0], sl.layout[e, 2]
-    n = (s[0] + 2) * (s[1] + 2) * (s[2] + 2)
-    cap = 2 * s[0] * s[1] * s[2] + 64
+    n, cap = _slab_lengths(s)
     return DStarState(sl.known[v:v + n], sl.g[v:v + n], sl.rhs[v:v + n], sl.in_u[v:v + n],
                       sl.kk1[v:v + n], sl.kk2[v:v + n], sl.heap_k1[h:h + cap],
                       sl.heap_k2[h:h + cap], sl.heap_s[h:h + cap], sl.heap_size[e],
@@ -134,19 +157,16 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
         st.strides[0], st.strides[1] = py * pz, pz
         for a in range(_OFFSETS.shape[0]):
             st.steps[a] = (_OFFSETS[a, 0] * py + _OFFSETS[a, 1]) * pz + _OFFSETS[a, 2]
-        occupied = np.empty((nx, ny, nz), dtype=np.bool_)
+        occupied = _believed_occupied(row, s)
         st.known[:] = True  # the padding: known occupied
         for i in range(nx):
             for j in range(ny):
                 base = ((i + 1) * py + j + 1) * pz + 1
                 for k in range(nz):
-                    blocked = (row[(i * ny + j) * nz + k] & 3) == OCCUPIED
-                    occupied[i, j, k] = blocked
-                    st.known[base + k] = blocked
+                    st.known[base + k] = occupied[i, j, k]
         # A full Dijkstra from the goal (FIFO queues, faster than D* Lite's heap when
         # every voxel is new) settles the search; it is on the same padded layout.
-        _, distances, _, _ = _search(occupied, (goal[0] * ny + goal[1]) * nz + goal[2], -1,
-                                     0.0, 0, _OFFSETS, _SEARCH_COSTS)
+        distances = _padded_distances(occupied, goal)
         initialize_settled(st, s_start, s_goal, distances)
     else:
         move_start(st, s_start)
@@ -203,8 +223,8 @@ def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
     if not active[e]:
         return 0
     s = shapes[world[e]]
-    if ((s[0] + 2) * (s[1] + 2) * (s[2] + 2) > sl.layout[e, 1]
-            or 2 * s[0] * s[1] * s[2] + 64 > sl.layout[e, 3]):
+    n_vertices, n_heap = _slab_lengths(s)
+    if n_vertices > sl.layout[e, 1] or n_heap > sl.layout[e, 3]:
         return 1
     if sl.layout[e, 4] != world[e]:
         fresh[e] = False  # another world: the old search says nothing
@@ -262,8 +282,8 @@ def _slabs(sizes: np.ndarray) -> _Slabs:
     """Slabs for robots whose worlds have ``sizes`` (``(n, 3)``) voxels; no search yet."""
     n = len(sizes)
     layout = np.full((n, 5), -1, dtype=np.int64)
-    layout[:, 1] = np.prod(sizes + 2, axis=1)
-    layout[:, 3] = 2 * np.prod(sizes, axis=1) + 64  # D* Lite's heap capacity
+    for e in range(n):
+        layout[e, 1], layout[e, 3] = _slab_lengths(sizes[e])
     layout[:, 0] = np.cumsum(layout[:, 1]) - layout[:, 1]
     layout[:, 2] = np.cumsum(layout[:, 3]) - layout[:, 3]
     nv, nh = int(layout[:, 1].sum()), int(layout[:, 3].sum())

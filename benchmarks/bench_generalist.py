@@ -95,7 +95,7 @@ def _bench_decisions(agent_path: str) -> None:
               f"{rate / 1e3:.0f}k decisions/s")
     # The full rule (belief plan and known-free moves), per world size: its plan reruns
     # a Dijkstra over the robot's belief map, whose cost grows with the world.
-    from quadnav.agents.generalist.planning import BeliefPlan
+    from quadnav.agents.generalist.planning import BeliefPlan, belief_cost_to_go
     from quadnav.envs.multiworld import _Robots
 
     for size in ("paper", "medium", "12x10x6", "large"):
@@ -115,9 +115,21 @@ def _bench_decisions(agent_path: str) -> None:
             moves = agent.decide(robots, plan)
             decide += time.perf_counter() - t
             robots.step(moves)
+        # The peer: the plan's earlier way, a full Dijkstra over each robot's belief map
+        # (it reran on most steps), timed on the same rows.
+        shapes = pool.arrays.shape
+        t = time.perf_counter()
+        for e in range(n):
+            shape = tuple(int(c) for c in shapes[robots.state.world[e]])
+            belief_cost_to_go(robots.state.belief[e, : int(np.prod(shape))], shape,
+                              tuple(int(c) for c in robots.state.goal[e]))
+        dijkstra = (time.perf_counter() - t) / n
+        per = decide / (30 * n)
         print(f"batched full-rule decisions (belief plan), {n} robots on {size} worlds: "
-              f"{30 * n / decide / 1e3:.1f}k decisions/s over the 30 steps after the first "
-              f"(the first: {first / n * 1e3:.2f} ms a robot)")
+              f"{1e-3 / per:.1f}k decisions/s over the 30 steps after the first "
+              f"(the first: {first / n * 1e3:.2f} ms a robot); one full Dijkstra over a "
+              f"robot's belief map on one core: {dijkstra * 1e3:.3f} ms = {dijkstra / per:.1f}x "
+              f"a whole batched decision's share of the 2 cores")
 
 
 def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str] | None,

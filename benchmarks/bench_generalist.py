@@ -189,6 +189,8 @@ def main() -> None:
     ev.add_argument("--families", nargs="+", default=None)
     ev.add_argument("--no-dstar", action="store_true")
     args = parser.parse_args()
+    if getattr(args, "blas_threads", 0) < 0:
+        parser.error(f"--blas-threads must be 0 (no limit) or more, got {args.blas_threads}")
     if args.what == "env":
         bench_env(args.worlds, args.num_envs, args.steps)
     elif args.what == "decisions":

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -99,3 +100,15 @@ def test_blocks_and_flights():
     assert check_flight(5.0, 1.0, math.inf, 100.0, 0.0, Limits()) == pytest.approx(5.0)
     with pytest.raises(SizeLimitError, match=r"at least 1,000 simulation steps .* 999"):
         check_flight(5.0, 1.0, 3.0, 100.0, 5.0, Limits(max_sim_steps=999))
+
+
+def test_the_generalist_estimate_covers_its_plan_s_arrays():
+    # The D* Lite slabs of one robot's plan, per voxel of its world, plus the grid, the
+    # pool's copy and the belief row, fit within the per-voxel figure navigate checks.
+    from quadnav.agents.generalist.planning import _slabs
+    from quadnav.limits import GENERALIST_BYTES_PER_VOXEL
+
+    shape = np.array([[40, 32, 12]])
+    slabs = _slabs(shape)
+    per_voxel = sum(a.nbytes for a in slabs) / shape.prod()
+    assert 80 < per_voxel + 3 <= GENERALIST_BYTES_PER_VOXEL

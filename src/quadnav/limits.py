@@ -39,6 +39,7 @@ __all__ = [
     "DEFAULT_MAX_SIM_STEPS",
     "DEFAULT_MAX_VOXELS",
     "DSTAR_BYTES_PER_VOXEL",
+    "GENERALIST_BYTES_PER_VOXEL",
     "GRID_BYTES_PER_VOXEL",
     "LEARNER_BYTES_PER_VOXEL",
     "Limits",
@@ -77,6 +78,14 @@ ASTAR_BYTES_PER_VOXEL = GRID_BYTES_PER_VOXEL + 1 + 8 + 4
 DSTAR_BYTES_PER_VOXEL = GRID_BYTES_PER_VOXEL + RAYS_BYTES_PER_VOXEL + 1 + 8 * 4 + 1 + 2 * 24
 """D* Lite: occupancy, rays, the known map, g, rhs and the two keys (float64), the
 queue flag, and a heap of capacity 2n of (k1, k2, vertex)."""
+
+GENERALIST_BYTES_PER_VOXEL = (2 * GRID_BYTES_PER_VOXEL + 1 + (1 + 8 * 4 + 1 + 2 * 24)
+                              + (1 + 1 + 8 + 4 + 3 * (8 + 4)))
+"""The generalist on one world: occupancy (the grid and its pool's copy), the belief
+row, its plan's D* Lite search (the known map, g, rhs and the two keys, the queue
+flag, a heap of capacity 2n) and the first search's Dijkstra (the occupancy it
+reads, the padded node state, g, the parent and three FIFO queues of keys and
+nodes)."""
 
 LEARNER_BYTES_PER_VOXEL = (GRID_BYTES_PER_VOXEL + RAYS_BYTES_PER_VOXEL
                            + 27 * (8 + 8 + 4) + 1 + 20 * 4)

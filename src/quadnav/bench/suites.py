@@ -39,7 +39,7 @@ import numpy as np
 from quadnav.errors import QuadnavError, SizeLimitError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import read_json
-from quadnav.limits import DSTAR_BYTES_PER_VOXEL, Limits, check_grid
+from quadnav.limits import DSTAR_BYTES_PER_VOXEL, GENERALIST_BYTES_PER_VOXEL, Limits, check_grid
 from quadnav.worlds import World
 
 __all__ = [
@@ -221,10 +221,11 @@ def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTIO
 
 
 def _check_size(world: World, name: str, resolution: float, limits: Limits) -> None:
-    """Refuse a world whose grid and planner arrays pass the limits, before building them."""
+    """Refuse a world whose grid and planner arrays pass the limits, before building them
+    (the largest per-voxel arrays of a method: the generalist's, D* Lite's)."""
     try:
         check_grid(world.lower, world.upper, resolution, limits,
-                   bytes_per_voxel=DSTAR_BYTES_PER_VOXEL)
+                   bytes_per_voxel=max(DSTAR_BYTES_PER_VOXEL, GENERALIST_BYTES_PER_VOXEL))
     except SizeLimitError as exc:
         raise SizeLimitError(f"world {name!r}: {exc}") from None
 

@@ -44,12 +44,12 @@ def _navigate(args: argparse.Namespace) -> int:
 
     from quadnav.agents.generalist import load_generalist
     from quadnav.io import staged_files
-    from quadnav.limits import DSTAR_BYTES_PER_VOXEL
+    from quadnav.limits import GENERALIST_BYTES_PER_VOXEL
     from quadnav.planners import PlanResult, astar
 
     problem = path_problem(args, f"{Path(args.world).stem}_generalist.json",
-                           bytes_per_voxel=DSTAR_BYTES_PER_VOXEL,
-                           what="the grid and the agent's belief")
+                           bytes_per_voxel=GENERALIST_BYTES_PER_VOXEL,
+                           what="the grid and the agent's belief and plan")
     output, world, grid = problem.output, problem.world, problem.grid
     start, goal = problem.start, problem.goal
     agent = load_generalist(args.agent)

@@ -56,6 +56,40 @@ def test_vector_env_equals_single_envs_step_for_step(pool: WorldPool) -> None:
     assert episodes >= 8
 
 
+def test_parallel_chunks_equal_the_serial_kernel_and_returned_arrays_stay_the_callers(
+        pool: WorldPool, monkeypatch: pytest.MonkeyPatch) -> None:
+    import quadnav.envs.multiworld as multiworld
+
+    n, seed = 96, 5
+    parallel = MultiWorldVectorEnv(n, pool, max_steps=15)
+    obs_p, _ = parallel.reset(seed=seed)
+    monkeypatch.setattr(multiworld, "_PARALLEL_FROM", 10**9)
+    serial = MultiWorldVectorEnv(n, pool, max_steps=15)
+    obs_s, _ = serial.reset(seed=seed)
+    held, held_copy = obs_p, obs_p.copy()
+    rng = np.random.default_rng(1)
+    ends = 0
+    for _ in range(40):
+        actions = _masked_random(rng, parallel.action_masks())
+        monkeypatch.setattr(multiworld, "_PARALLEL_FROM", 64)
+        obs_p, reward_p, te_p, tr_p, info_p = parallel.step(actions)
+        monkeypatch.setattr(multiworld, "_PARALLEL_FROM", 10**9)
+        obs_s, reward_s, te_s, tr_s, info_s = serial.step(actions)
+        np.testing.assert_array_equal(obs_p, obs_s)
+        np.testing.assert_array_equal(reward_p, reward_s)
+        np.testing.assert_array_equal(te_p | tr_p, te_s | tr_s)
+        done = te_p | tr_p
+        if done.any():
+            ends += int(done.sum())
+            np.testing.assert_array_equal(info_p["final_obs"], info_s["final_obs"])
+            assert not info_p["final_obs"][~done].any()
+    assert ends >= n  # max_steps=15 truncates every robot at least twice
+    # The first observation, held by the caller, was not written by any later step.
+    np.testing.assert_array_equal(held, held_copy)
+    parallel.reset(seed=seed + 1)
+    np.testing.assert_array_equal(held, held_copy)
+
+
 def test_moves_and_rewards_are_the_paper_rule() -> None:
     world = paper_world()
     env = MultiWorldEnv(WorldPool.from_worlds([world]), collision="stay")

@@ -63,8 +63,11 @@ __all__ = [
     "VISIT_OF_MOVE",
     "WINDOW",
     "BatchState",
+    "MoveScratch",
     "PoolArrays",
+    "batch_chunks",
     "move",
+    "move_scratch",
 ]
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
@@ -131,9 +134,37 @@ _CENTRE = 13
 _NO_RAY = np.full(1, -1, dtype=np.int64)
 
 
+class MoveScratch(NamedTuple):
+    """Work arrays of :func:`move`, allocated once per batch (or thread), not per step."""
+
+    block: np.ndarray  # (3, 3, 3) bool, all False between calls
+    rows: np.ndarray  # (1,) int64, the centre voxel
+    rays: np.ndarray  # (1, 14) uint8
+    nxt: np.ndarray  # (27, 1) int64
+    reward: np.ndarray  # (27, 1) float64
+    collided: np.ndarray  # (27, 1) bool
+    reached: np.ndarray  # (27, 1) bool
+    terminal: np.ndarray  # (27, 1) bool
+    sensed: np.ndarray  # (27, 1) bool
+    goal: np.ndarray  # (3,) int64, the goal in the block's coordinates
+    readings: np.ndarray  # (14,) int64, the sensor's ray readings
+
+
+@numba.njit(cache=True)
+def move_scratch() -> MoveScratch:
+    """Fresh work arrays for :func:`move` and :func:`sense`."""
+    return MoveScratch(
+        np.zeros((3, 3, 3), dtype=np.bool_), np.full(1, _CENTRE, dtype=np.int64),
+        np.zeros((1, 14), dtype=np.uint8), np.empty((27, 1), dtype=np.int64),
+        np.empty((27, 1), dtype=np.float64), np.empty((27, 1), dtype=np.bool_),
+        np.empty((27, 1), dtype=np.bool_), np.empty((27, 1), dtype=np.bool_),
+        np.empty((27, 1), dtype=np.bool_), np.empty(3, dtype=np.int64),
+        np.empty(14, dtype=np.int64))
+
+
 @numba.njit(cache=True)
 def move(pool: PoolArrays, w: int, here: np.ndarray, goal: np.ndarray, a: int,
-         rho: float) -> tuple[int, int, int, bool, bool, float]:
+         rho: float, scratch: MoveScratch) -> tuple[int, int, int, bool, bool, float]:
     """One move by the shared rule: ``(i, j, k, collided, reached, reward)``.
 
     The rule is :func:`quadnav.navigation.rules.fill_rows`, the kernel that fills
@@ -143,22 +174,18 @@ def move(pool: PoolArrays, w: int, here: np.ndarray, goal: np.ndarray, a: int,
     :class:`~quadnav.envs.QuadnavEnv`'s.
     """
     ti, tj, tk = here[0] + MOVES[a, 0], here[1] + MOVES[a, 1], here[2] + MOVES[a, 2]
-    block = np.zeros((3, 3, 3), dtype=np.bool_)
-    block[MOVES[a, 0] + 1, MOVES[a, 1] + 1, MOVES[a, 2] + 1] = _blocked(pool, w, ti, tj, tk)
-    local_goal = goal - here + 1
-    rows = np.full(1, _CENTRE, dtype=np.int64)
-    rays = np.zeros((1, 14), dtype=np.uint8)
-    nxt = np.empty((27, 1), dtype=np.int64)
-    reward = np.empty((27, 1), dtype=np.float64)
-    collided = np.empty((27, 1), dtype=np.bool_)
-    reached = np.empty((27, 1), dtype=np.bool_)
-    terminal = np.empty((27, 1), dtype=np.bool_)
-    sensed = np.empty((27, 1), dtype=np.bool_)
-    fill_rows(block, local_goal, rho, _GOAL_REWARD, _COLLISION_REWARD, False, MOVES[a:a + 1],
-              _NO_RAY, rows, rays, nxt, reward, collided, reached, terminal, sensed)
-    v = nxt[_CENTRE, 0]
+    bi, bj, bk = MOVES[a, 0] + 1, MOVES[a, 1] + 1, MOVES[a, 2] + 1
+    sc = scratch
+    sc.block[bi, bj, bk] = _blocked(pool, w, ti, tj, tk)
+    for c in range(3):
+        sc.goal[c] = goal[c] - here[c] + 1
+    fill_rows(sc.block, sc.goal, rho, _GOAL_REWARD, _COLLISION_REWARD, False,
+              MOVES[a:a + 1], _NO_RAY, sc.rows, sc.rays, sc.nxt, sc.reward, sc.collided,
+              sc.reached, sc.terminal, sc.sensed)
+    sc.block[bi, bj, bk] = False
+    v = sc.nxt[_CENTRE, 0]
     return (here[0] + v // 9 - 1, here[1] + (v // 3) % 3 - 1, here[2] + v % 3 - 1,
-            collided[_CENTRE, 0], reached[_CENTRE, 0], reward[_CENTRE, 0])
+            sc.collided[_CENTRE, 0], sc.reached[_CENTRE, 0], sc.reward[_CENTRE, 0])
 
 
 # --------------------------------------------------------------- perception
@@ -186,50 +213,63 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
           rays_out: np.ndarray) -> None:
     """March the 14 rays from robot ``e``'s voxel: record what they cross in its belief
     row and their readings (0 = nothing within range) in ``rays_out``; count a visit."""
+    # Scalars are read once: numba does not know the belief stores cannot alias them.
     w = state.world[e]
     s = pool.shape[w]
+    s0, s1, s2 = s[0], s[1], s[2]
+    base = pool.offset[w]
+    occupied = pool.occupied
     row = state.belief[e]
     blocks = state.blocks[e]
-    p = state.pos[e]
+    p0, p1, p2 = state.pos[e, 0], state.pos[e, 1], state.pos[e, 2]
     for d in range(14):
+        di, dj, dk = _RAYS[d, 0], _RAYS[d, 1], _RAYS[d, 2]
         reading = 0
+        i, j, k = p0, p1, p2
         for step in range(1, ray_range + 1):
-            i = p[0] + step * _RAYS[d, 0]
-            j = p[1] + step * _RAYS[d, 1]
-            k = p[2] + step * _RAYS[d, 2]
-            inside = 0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]
-            if not inside:
+            i += di
+            j += dj
+            k += dk
+            if not (0 <= i < s0 and 0 <= j < s1 and 0 <= k < s2):
                 reading = step
                 break
-            if pool.occupied[pool.offset[w] + _flat(s, i, j, k)]:
+            v = (i * s1 + j) * s2 + k
+            if occupied[base + v]:
                 _mark(row, blocks, s, i, j, k, OCCUPIED)
                 reading = step
                 break
-            _mark(row, blocks, s, i, j, k, FREE)
+            if row[v] & 3 == UNKNOWN:
+                _mark(row, blocks, s, i, j, k, FREE)
         rays_out[d] = reading
-    _mark(row, blocks, s, p[0], p[1], p[2], FREE)
-    v = _flat(s, p[0], p[1], p[2])
+    _mark(row, blocks, s, p0, p1, p2, FREE)
+    v = (p0 * s1 + p1) * s2 + p2
     if row[v] < 4:
-        blocks[3 * block_of(s, p[0], p[1], p[2]) + 2] += 1
+        blocks[3 * block_of(s, p0, p1, p2) + 2] += 1
     if row[v] < 0xFC:
         row[v] += 4
 
 
 @numba.njit(cache=True)
-def _observe_coarse(s: np.ndarray, blocks: np.ndarray, p: np.ndarray, obs: np.ndarray) -> None:
+def _observe_coarse(s0: int, s1: int, s2: int, blocks: np.ndarray, p0: int, p1: int,
+                    p2: int, obs: np.ndarray) -> None:
     """The coarse window: the 7 × 7 × 3 blocks around the robot's block, per block the
-    share of its 27 voxels known free, known occupied or outside the grid, visited."""
+    share of its 27 voxels known free, known occupied or outside the grid, visited
+    (world shape ``s0, s1, s2``, robot at ``p0, p1, p2``)."""
     inv = 1.0 / (BLOCK * BLOCK * BLOCK)
-    n = ((s[0] + BLOCK - 1) // BLOCK, (s[1] + BLOCK - 1) // BLOCK, (s[2] + BLOCK - 1) // BLOCK)
-    ci, cj, ck = p[0] // BLOCK, p[1] // BLOCK, p[2] // BLOCK
+    n = ((s0 + BLOCK - 1) // BLOCK, (s1 + BLOCK - 1) // BLOCK, (s2 + BLOCK - 1) // BLOCK)
+    ci, cj, ck = p0 // BLOCK, p1 // BLOCK, p2 // BLOCK
     b = 0
     for bi in range(ci - COARSE[0] // 2, ci + COARSE[0] // 2 + 1):
+        in_i = 0 <= bi < n[0]
+        size_i = min(BLOCK, s0 - BLOCK * bi)
         for bj in range(cj - COARSE[1] // 2, cj + COARSE[1] // 2 + 1):
+            in_ij = in_i and 0 <= bj < n[1]
+            size_ij = size_i * min(BLOCK, s1 - BLOCK * bj)
+            base = (bi * n[1] + bj) * n[2]
             for bk in range(ck - COARSE[2] // 2, ck + COARSE[2] // 2 + 1):
-                if 0 <= bi < n[0] and 0 <= bj < n[1] and 0 <= bk < n[2]:
-                    inside = (min(BLOCK, s[0] - BLOCK * bi) * min(BLOCK, s[1] - BLOCK * bj)
-                              * min(BLOCK, s[2] - BLOCK * bk))
-                    q = 3 * ((bi * n[1] + bj) * n[2] + bk)
+                if in_ij and 0 <= bk < n[2]:
+                    inside = size_ij * min(BLOCK, s2 - BLOCK * bk)
+                    q = 3 * (base + bk)
                     obs[FINE_SIZE + b] = blocks[q] * inv
                     obs[FINE_SIZE + _BLOCKS + b] = (blocks[q + 1] + BLOCK**3 - inside) * inv
                     obs[FINE_SIZE + 2 * _BLOCKS + b] = blocks[q + 2] * inv
@@ -240,36 +280,51 @@ def _observe_coarse(s: np.ndarray, blocks: np.ndarray, p: np.ndarray, obs: np.nd
                 b += 1
 
 
+_BELIEF_OBS = np.array([1.0 if c & 3 == FREE else -1.0 if c & 3 == OCCUPIED else 0.0
+                        for c in range(256)], dtype=np.float32)
+"""The window's belief value of each byte of a belief row (+1 free, −1 occupied, 0 unknown)."""
+_VISIT_OBS = np.array([min(c >> 2, 7) / 7.0 for c in range(256)], dtype=np.float32)
+"""The window's visit value of each byte of a belief row, ``min(visits, 7) / 7``."""
+
+
 @numba.njit(cache=True)
 def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_range: int,
             obs: np.ndarray, mask: np.ndarray) -> None:
     """Write robot ``e``'s observation (see the module docstring) and its action mask
     (1 unless the belief knows the move's target is occupied or outside the grid)."""
+    # Scalars are read once: numba does not know the float32 stores cannot alias them.
     w = state.world[e]
     s = pool.shape[w]
+    s0, s1, s2 = s[0], s[1], s[2]
     row = state.belief[e]
     p = state.pos[e]
+    p0, p1, p2 = p[0], p[1], p[2]
     hx, hy, hz = WINDOW[0] // 2, WINDOW[1] // 2, WINDOW[2] // 2
     c = 0
-    for di in range(-hx, hx + 1):
-        for dj in range(-hy, hy + 1):
-            for dk in range(-hz, hz + 1):
-                i, j, k = p[0] + di, p[1] + dj, p[2] + dk
-                if 0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]:
-                    b = row[_flat(s, i, j, k)]
-                    kind = b & 3
-                    obs[c] = 1.0 if kind == FREE else (-1.0 if kind == OCCUPIED else 0.0)
-                    obs[_CELLS + c] = min(b >> 2, 7) / 7.0
-                else:
+    for i in range(p0 - hx, p0 + hx + 1):
+        for j in range(p1 - hy, p1 + hy + 1):
+            if 0 <= i < s0 and 0 <= j < s1:
+                base = (i * s1 + j) * s2
+                for k in range(p2 - hz, p2 + hz + 1):
+                    if 0 <= k < s2:
+                        b = row[base + k]
+                        obs[c] = _BELIEF_OBS[b]
+                        obs[_CELLS + c] = _VISIT_OBS[b]
+                    else:
+                        obs[c] = -1.0
+                        obs[_CELLS + c] = 0.0
+                    c += 1
+            else:
+                for _ in range(WINDOW[2]):
                     obs[c] = -1.0
                     obs[_CELLS + c] = 0.0
-                c += 1
+                    c += 1
     c = 2 * _CELLS
     for d in range(14):
         obs[c + d] = 1.0 if rays[d] == 0 else rays[d] / (ray_range + 1.0)
     c += 14
     g = state.goal[e]
-    dx, dy, dz = float(g[0] - p[0]), float(g[1] - p[1]), float(g[2] - p[2])
+    dx, dy, dz = float(g[0] - p0), float(g[1] - p1), float(g[2] - p2)
     dist = np.sqrt(dx * dx + dy * dy + dz * dz)
     inv = 1.0 / dist if dist > 0.0 else 0.0
     obs[c], obs[c + 1], obs[c + 2] = dx * inv, dy * inv, dz * inv
@@ -277,14 +332,14 @@ def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_r
     obs[c + 4] = min(max(dy / 10.0, -1.0), 1.0)
     obs[c + 5] = min(max(dz / 10.0, -1.0), 1.0)
     obs[c + 6] = dist / (dist + 10.0)
-    obs[c + 7] = min(row[_flat(s, p[0], p[1], p[2])] >> 2, 16) / 16.0
-    _observe_coarse(s, state.blocks[e], p, obs)
+    obs[c + 7] = min(row[(p0 * s1 + p1) * s2 + p2] >> 2, 16) / 16.0
+    _observe_coarse(s0, s1, s2, state.blocks[e], p0, p1, p2, obs)
     for a in range(NUM_ACTIONS):
-        i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
-        if not (0 <= i < s[0] and 0 <= j < s[1] and 0 <= k < s[2]):
+        i, j, k = p0 + MOVES[a, 0], p1 + MOVES[a, 1], p2 + MOVES[a, 2]
+        if not (0 <= i < s0 and 0 <= j < s1 and 0 <= k < s2):
             mask[a] = 0
         else:
-            mask[a] = 0 if (row[_flat(s, i, j, k)] & 3) == OCCUPIED else 1
+            mask[a] = 0 if (row[(i * s1 + j) * s2 + k] & 3) == OCCUPIED else 1
 
 
 # ----------------------------------------------------------------- batches
@@ -308,7 +363,7 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
 def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: float,
              ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
              mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
-             reached: np.ndarray, truncated: np.ndarray) -> None:
+             reached: np.ndarray, truncated: np.ndarray, scratch: MoveScratch) -> None:
     """Step robot ``e``: move, sense, observe; its reward and flags.
 
     A terminated robot is not reset here: the env resets it (drawing its next world
@@ -316,7 +371,7 @@ def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: floa
     """
     w = state.world[e]
     p = state.pos[e]
-    i, j, k, hit, done, r = move(pool, w, p, state.goal[e], action, rho)
+    i, j, k, hit, done, r = move(pool, w, p, state.goal[e], action, rho, scratch)
     reward[e], collided[e], reached[e] = r, hit, done
     state.steps[e] += 1
     if hit:
@@ -326,22 +381,35 @@ def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: floa
         if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
             _mark(state.belief[e], state.blocks[e], s, ti, tj, tk, OCCUPIED)
     p[0], p[1], p[2] = i, j, k
-    rays = np.empty(14, dtype=np.int64)
+    rays = scratch.readings
     sense(pool, state, e, ray_range, rays)
     observe(pool, state, e, rays, ray_range, obs[e], mask[e])
     ended = done or (hit and not stay_on_collision)
     truncated[e] = (not ended) and state.steps[e] >= max_steps
 
 
+_CHUNKS_PER_THREAD = 4
+
+
+def batch_chunks(robots: int) -> int:
+    """How many runs of robots :func:`step_batch` makes: a few per thread (load balance),
+    each allocating its work arrays once."""
+    return max(1, min(robots, _CHUNKS_PER_THREAD * numba.get_num_threads()))
+
+
 @numba.njit(cache=True, parallel=True)
 def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
                ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
                mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
-               reached: np.ndarray, truncated: np.ndarray) -> None:
-    """:func:`step_one` for every robot, in parallel."""
-    for e in numba.prange(len(actions)):
-        step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision, max_steps,
-                 obs, mask, reward, collided, reached, truncated)
+               reached: np.ndarray, truncated: np.ndarray, chunks: int) -> None:
+    """:func:`step_one` for every robot, in parallel: ``chunks`` runs of robots, each
+    with its own work arrays (:func:`batch_chunks` of the robots)."""
+    n = len(actions)
+    for c in numba.prange(chunks):
+        scratch = move_scratch()
+        for e in range(c * n // chunks, (c + 1) * n // chunks):
+            step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision,
+                     max_steps, obs, mask, reward, collided, reached, truncated, scratch)
 
 
 @numba.njit(cache=True)
@@ -351,9 +419,10 @@ def step_batch_serial(pool: PoolArrays, state: BatchState, actions: np.ndarray, 
                       collided: np.ndarray, reached: np.ndarray, truncated: np.ndarray) -> None:
     """:func:`step_one` for every robot on one thread: for a few robots, where starting
     threads costs more than it saves (and competes with the agent's BLAS threads)."""
+    scratch = move_scratch()
     for e in range(len(actions)):
         step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision, max_steps,
-                 obs, mask, reward, collided, reached, truncated)
+                 obs, mask, reward, collided, reached, truncated, scratch)
 
 
 @numba.njit(cache=True, parallel=True)

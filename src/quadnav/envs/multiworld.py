@@ -128,10 +128,13 @@ class _Robots:
                 f"actions must be {self.n} integers, got shape {a.shape} of {a.dtype}")
         if self.n and (a.min() < 0 or a.max() >= NUM_ACTIONS):
             raise EnvArgumentError(f"actions must lie in 0..{NUM_ACTIONS - 1}")
-        kernel = belief.step_batch if self.n >= _PARALLEL_FROM else belief.step_batch_serial
-        kernel(self.pool.arrays, self.state, a.astype(np.int64, copy=False),
-                          self.rho, self.ray_range, self.stay, self.max_steps, self.obs,
-                          self.mask, self.reward, self.collided, self.reached, self.truncated)
+        args = (self.pool.arrays, self.state, a.astype(np.int64, copy=False), self.rho,
+                self.ray_range, self.stay, self.max_steps, self.obs, self.mask, self.reward,
+                self.collided, self.reached, self.truncated)
+        if self.n >= _PARALLEL_FROM:
+            belief.step_batch(*args, belief.batch_chunks(self.n))
+        else:
+            belief.step_batch_serial(*args)
 
     def terminated(self) -> np.ndarray:
         return self.reached | self.collided if not self.stay else self.reached.copy()
@@ -281,25 +284,32 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             raise EnvArgumentError(f"reset needs {self.num_envs} seeds, got {len(seeds)}")
         super().reset(seed=seeds[0])
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        r = self._robots
+        r.obs = np.empty_like(r.obs)  # every row is written below; see step
         for e in range(self.num_envs):
-            self._robots.reset(e, self._rngs[e], options)
+            r.reset(e, self._rngs[e], options)
         none = np.zeros(self.num_envs, dtype=bool)
-        return self._robots.obs.copy(), self._info(none, none, None)
+        return r.obs, self._info(none, none, None)
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:
         r = self._robots
+        # The kernel writes every robot's row into a fresh array, which is returned as
+        # it is: the caller owns it, no later step or reset writes into it (the same
+        # guarantee as a copy, without copying 3.8 KB a robot every step).
+        r.obs = np.empty_like(r.obs)
         r.step(np.asarray(actions))
         terminated, truncated = r.terminated(), r.truncated.copy()
         done = np.flatnonzero(terminated | truncated)
         final_obs = None
         if done.size:
-            final_obs = r.obs.copy()
+            final_obs = np.zeros_like(r.obs)
+            final_obs[done] = r.obs[done]
             size = len(self.pool)
             worlds = np.array([self._rngs[e].integers(size) for e in done], dtype=np.int64)
             belief.reset_batch(self.pool.arrays, r.state, done.astype(np.int64), worlds,
                                r.ray_range, r.obs, r.mask)
-        return (r.obs.copy(), r.reward.copy(), terminated, truncated,
+        return (r.obs, r.reward.copy(), terminated, truncated,
                 self._info(r.collided.copy(), r.reached.copy(), final_obs,
                            terminated | truncated))
 
@@ -316,7 +326,7 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             "world": self._robots.state.world.copy(), "_world": self._all,
         }
         if final_obs is not None and done is not None:
-            info["final_obs"] = np.where(done[:, None], final_obs, 0.0).astype(np.float32)
+            info["final_obs"] = final_obs  # zero rows where not done
             info["_final_obs"] = done
             info["final_info"] = {"is_success": reached & done, "_is_success": done,
                                   "collided": collided & done, "_collided": done}

@@ -3,6 +3,8 @@ settings, and count clean flights per method against the folder's own verdicts.
 
     python benchmarks/refly_bench_paths.py runs/bench-generalist-fly-paper \\
         --tracking-margin-m 0.1 --jobs 2
+    python benchmarks/refly_bench_paths.py runs/bench-generalist-fly-paper \\
+        --methods generalist --output /tmp/refly.csv --only-unclean-in /tmp/refly.csv
 
 Each row's world and path are the folder's (``worlds/``, ``paths/``); the grid is
 the bench's (its ``bench.json`` resolution and margin). Only the flight settings
@@ -47,6 +49,12 @@ def main() -> None:
     parser.add_argument("--speed-m-s", type=float, default=None)
     parser.add_argument("--max-acceleration-m-s2", type=float, default=None)
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--methods", nargs="+", default=None,
+                        help="fly only these methods' paths (default: all)")
+    parser.add_argument("--only-unclean-in", default=None, metavar="CSV",
+                        help="fly only the flights an earlier --output CSV judged not clean")
+    parser.add_argument("--output", default=None, metavar="CSV",
+                        help="write each flight's verdict (world, method, flight_success)")
     args = parser.parse_args()
     settings = {k: v for k, v in {"tracking_margin_m": args.tracking_margin_m,
                                   "speed_m_s": args.speed_m_s,
@@ -55,7 +63,13 @@ def main() -> None:
     folder = Path(args.folder)
     bench = json.loads((folder / "bench.json").read_text())
     rows = [r for r in csv.DictReader((folder / "results.csv").open())
-            if r["success"] == "1" and r.get("flight_success", "") != ""]
+            if r["success"] == "1" and r.get("flight_success", "") != ""
+            and (args.methods is None or r["method"] in args.methods)]
+    if args.only_unclean_in:
+        unclean = {(r["world"], r["method"]) for r in
+                   csv.DictReader(Path(args.only_unclean_in).open())
+                   if r["flight_success"] == "0"}
+        rows = [r for r in rows if (r["world"], r["method"]) in unclean]
     jobs = [(str(folder), r["world"], r["method"], float(bench["resolution_m"]),
              float(bench["margin_m"]), settings) for r in rows]
     before = {(r["world"], r["method"]): int(r["flight_success"]) for r in rows}
@@ -69,6 +83,12 @@ def main() -> None:
         c[2] += ok
         c[3] += ok and not before[key]
         c[4] += before[key] and not ok
+    if args.output:
+        from quadnav.io import atomic_write_text
+
+        lines = ["world,method,flight_success"] + [f"{w},{m},{ok}" for (w, m), ok in
+                                                  sorted(after.items())]
+        atomic_write_text(args.output, "\n".join(lines) + "\n")
     print(f"flight settings: {settings or 'defaults'}")
     print("| method | flights | clean before | clean now | became clean | no longer clean |")
     print("|---|---|---|---|---|---|")

@@ -22,10 +22,24 @@ def paper_path() -> tuple[np.ndarray, np.ndarray]:
     return plan.metric_path, prune_waypoints(grid, plan.metric_path)
 
 
+def _along(path: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """The points at positions ``keep`` along ``path`` (``i + 0.5``: a segment's midpoint)."""
+    low = np.floor(keep).astype(np.int64)
+    half = keep != low
+    points = path[low].copy()
+    points[half] = 0.5 * (path[low[half]] + path[low[half] + 1])
+    return points
+
+
 def _assert_self_consistent(path: np.ndarray, result: SafeTrajectory) -> None:
+    _assert_self_consistent_at(path, result, CLEARANCE_M)
+
+
+def _assert_self_consistent_at(path: np.ndarray, result: SafeTrajectory, clearance_m: float
+                               ) -> None:
     """Speed, waypoints and figures are those of ``result.trajectory`` itself."""
     trajectory = result.trajectory
-    np.testing.assert_array_equal(result.waypoints, path[result.keep])
+    np.testing.assert_array_equal(result.waypoints, _along(path, result.keep))
     np.testing.assert_allclose(trajectory.points, result.waypoints)  # type: ignore[attr-defined]
     lengths = np.linalg.norm(np.diff(result.waypoints, axis=0), axis=1)
     assert duration_s(trajectory) == pytest.approx(lengths.sum() / result.speed_m_s)
@@ -38,7 +52,7 @@ def _assert_self_consistent(path: np.ndarray, result: SafeTrajectory) -> None:
     assert result.min_clearance_m == pytest.approx(clearance)
     assert result.peak_acceleration_m_s2 == pytest.approx(peak)
     inside = np.all((points >= WORLD.lower) & (points <= WORLD.upper), axis=1).all()
-    assert result.safe == bool(inside and clearance >= CLEARANCE_M)
+    assert result.safe == bool(inside and clearance >= clearance_m)
 
 
 @pytest.mark.parametrize("max_rounds", [1, 2, 3, 4, 6])
@@ -59,14 +73,27 @@ def test_enough_rounds_give_a_safe_trajectory_within_the_limit(paper_path) -> No
     assert result.peak_acceleration_m_s2 <= 3.0
 
 
-def test_a_clearance_the_path_cannot_keep_is_still_slowed_to_the_limit(paper_path) -> None:
-    # The Hummingbird's 0.27 m + 0.05 m: the paper grid's A* path passes nearer the
-    # pillars than 0.32 m, so no waypoint can fix it; the acceleration limit still holds.
+def test_segment_midpoints_keep_a_clearance_the_path_points_alone_could_not(paper_path) -> None:
+    # The Hummingbird's 0.27 m + 0.05 m: restoring every path point leaves pieces
+    # between neighbouring voxel centres that bow nearer the pillars than 0.32 m; their
+    # segments' midpoints pin them to the path's straight lines, 0.354 m from a block.
     path, keep = paper_path
     result = safe_trajectory(WORLD, path, keep, 1.0, 0.32, max_acceleration_m_s2=3.0)
-    assert not result.safe and result.min_clearance_m < 0.32
+    _assert_self_consistent_at(path, result, 0.32)
+    assert result.safe and result.min_clearance_m >= 0.32
+    assert np.any(result.keep % 1 == 0.5)
+    points = _along(path, np.arange(len(path), dtype=float))
+    assert result.waypoints.shape[0] <= 2 * len(points) - 1
+
+
+def test_a_clearance_the_path_cannot_keep_is_still_slowed_to_the_limit(paper_path) -> None:
+    # The A* path's own straight segments come within 0.354 m of a pillar, so no
+    # waypoint can keep 0.36 m; the acceleration limit still holds.
+    path, keep = paper_path
+    result = safe_trajectory(WORLD, path, keep, 1.0, 0.36, max_acceleration_m_s2=3.0)
+    assert not result.safe and result.min_clearance_m < 0.36
     assert result.speed_m_s < 1.0 and result.peak_acceleration_m_s2 <= 3.0
-    unlimited = safe_trajectory(WORLD, path, keep, 1.0, 0.32)
+    unlimited = safe_trajectory(WORLD, path, keep, 1.0, 0.36)
     assert unlimited.speed_m_s == 1.0 and unlimited.peak_acceleration_m_s2 > 3.0
     np.testing.assert_array_equal(unlimited.keep, result.keep)  # the same curve, slower
 
@@ -97,3 +124,36 @@ def test_the_bounds_margin_is_part_of_the_safety_check(offset_m: float, keeps_ma
     kept = safe_trajectory(world, path, keep, 1.0, 0.0, bounds_margin_m=margin)
     assert loose.safe and 0.0 < inside(loose) < offset_m
     assert kept.safe == keeps_margin == (inside(kept) >= margin)
+
+
+def test_a_path_that_loops_back_is_split_at_a_point_rotorpy_keeps() -> None:
+    # The piece from A to B passes 0.25 m over a block (0.3 m asked). Halfway by index
+    # the path is back at A: restoring that point would be merged away (RotorPy drops
+    # a waypoint within 0.1 m of the previous one) and the rounds would stall on it,
+    # never reaching the acceleration limit. The nearest point RotorPy keeps splits it.
+    from quadnav.worlds import World
+    from quadnav.worlds.world import Block
+
+    world = World(bounds=(0.0, 4.0, 0.0, 2.0, 0.0, 3.0),
+                  blocks=(Block((1.8, 2.2, 0.5, 1.5, 0.2, 0.75)),))
+    a, b = [1.0, 1.0, 1.0], [3.0, 1.0, 1.0]
+    path = np.array([a, [1.5, 1.0, 2.0], a, [2.5, 1.0, 2.0], b])
+    result = safe_trajectory(world, path, np.array([0, 4]), 1.0, 0.3, 1.5)
+    assert result.safe and result.min_clearance_m >= 0.3
+    assert result.speed_m_s < 1.0 and result.peak_acceleration_m_s2 <= 1.5
+    assert 2.0 not in result.keep.tolist()
+    np.testing.assert_array_equal(result.waypoints, _along(path, result.keep))
+
+
+def test_split_points() -> None:
+    from quadnav.flight.trajectory import _split_point
+
+    line = np.stack([np.arange(9) * 0.125, np.zeros(9), np.zeros(9)], axis=1)  # 0.125 m apart
+    assert _split_point(line, 0, 8) == 4  # the path point halfway by index
+    assert _split_point(line, 0, 2) == 1  # neighbours: their segment's midpoint
+    assert _split_point(line, 0, 1) == -1  # a midpoint piece
+    short = line / 2.0  # halves of 0.031 m: RotorPy would drop the midpoint
+    assert _split_point(short, 0, 2) == -1
+    back = line.copy()
+    back[4] = back[0]  # the halfway point is the piece's start
+    assert _split_point(back, 0, 8) in (2, 6)

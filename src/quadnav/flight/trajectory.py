@@ -7,7 +7,9 @@ straight segment (half a metre on the paper map). :func:`safe_trajectory`
 therefore samples the trajectory and, for every piece that leaves the free
 voxels or comes closer than ``robot_radius + tracking_margin`` to a block,
 restores the dropped path waypoint in the middle of that piece and solves
-again — the fix of Richter, Bry & Roy (2016) for polynomial trajectories.
+again — the fix of Richter, Bry & Roy (2016) for polynomial trajectories. A
+piece between two neighbouring path points gets the midpoint of their straight
+segment as a waypoint instead.
 """
 
 from __future__ import annotations
@@ -145,7 +147,8 @@ class SafeTrajectory:
     waypoints
         ``(m, 3)`` waypoints it interpolates, m.
     keep
-        Their indices in the path.
+        Their positions along the path (float): ``i`` for path point ``i``,
+        ``i + 0.5`` for the midpoint of the segment from point ``i`` to ``i + 1``.
     speed_m_s
         The mean speed it was timed with, m/s: the one asked for, or lower when
         that asked for more than the acceleration limit.
@@ -193,6 +196,32 @@ def _check(world: World, trajectory: object, clearance_m: float, bounds_margin_m
     return _Check({int(p) for p in piece}, float(clearance.min(initial=np.inf)), acceleration)
 
 
+def _split_point(dense: np.ndarray, a: int, b: int) -> int:
+    """The waypoint (index in ``dense``) that splits the piece from ``dense[a]`` to
+    ``dense[b]``, or −1 when it cannot be split.
+
+    The path point halfway between the two by index, or the one nearest to it that
+    RotorPy keeps (at least :data:`MIN_SEGMENT_M` from both ends: a path that loops
+    back can put the halfway point onto an end); between neighbouring path points
+    the midpoint of their segment.
+    """
+
+    def kept_apart(c: int) -> bool:
+        return bool(min(np.linalg.norm(dense[c] - dense[a]),
+                        np.linalg.norm(dense[b] - dense[c])) >= MIN_SEGMENT_M)
+
+    half = (a + b) // 4 * 2  # path points are the even indices
+    if half <= a:
+        half += 2
+    for offset in range(0, b - a, 2):
+        for c in (half - offset, half + offset) if offset else (half,):
+            if a < c < b and kept_apart(c):
+                return c
+    if b - a == 2 and a % 2 == 0 and kept_apart(a + 1):
+        return a + 1
+    return -1
+
+
 def safe_trajectory(
     world: World,
     path: np.ndarray,
@@ -206,8 +235,9 @@ def safe_trajectory(
     """A min-snap trajectory through ``path[keep]`` refined until it is safe and feasible.
 
     Each round restores, for every unsafe piece, the path waypoint halfway
-    between the piece's two ends (by index); pieces between neighbouring path
-    waypoints cannot be split further. ``clearance_m`` is the distance to keep
+    between the piece's two ends (by index); a piece between neighbouring path
+    points gets the midpoint of their segment (on the path's straight line, so as
+    clear of the blocks as the path itself there); its halves cannot be split further. ``clearance_m`` is the distance to keep
     from every block (robot radius plus a tracking margin), ``bounds_margin_m`` the
     distance to keep inside the world's bounds (the judge counts a flown point out
     of bounds, so the tracking margin alone). Once the geometry
@@ -219,21 +249,29 @@ def safe_trajectory(
     it returns (the last one built and checked), even when the rounds run out.
     """
     points = np.asarray(path, dtype=float)
-    kept = np.asarray(keep, dtype=np.int64)
     speed = float(speed_m_s)
-    if len(kept) < 2:
-        return SafeTrajectory(min_snap(points[kept], speed), points[kept], kept, speed, True,
+    if len(keep) < 2:
+        kept = np.asarray(keep, dtype=np.int64)
+        return SafeTrajectory(min_snap(points[kept], speed), points[kept],
+                              kept.astype(float), speed, True,
                               world.distance_to_blocks(points[kept[0]]), 0.0)
+    # The path with the midpoint of every segment between its points: path point i is
+    # dense[2 i], the midpoint of segment i dense[2 i + 1].
+    dense = np.empty((2 * len(points) - 1, 3))
+    dense[0::2] = points
+    dense[1::2] = 0.5 * (points[:-1] + points[1:])
+    kept = 2 * np.asarray(keep, dtype=np.int64)
     for round_ in range(max_rounds + 1):
-        kept = _merge_close_indices(points, kept)
-        trajectory = min_snap(points[kept], speed)
+        kept = _merge_close_indices(dense, kept)
+        trajectory = min_snap(dense[kept], speed)
         check = _check(world, trajectory, clearance_m, bounds_margin_m)
         if round_ == max_rounds:
             break
-        added = [(kept[p] + kept[p + 1]) // 2 for p in check.unsafe
-                 if kept[p + 1] - kept[p] > 1]
-        if added:
-            kept = np.union1d(kept, added)
+        added = np.array([_split_point(dense, kept[p], kept[p + 1]) for p in check.unsafe],
+                         dtype=np.int64)
+        refined = _merge_close_indices(dense, np.union1d(kept, added[added >= 0]))
+        if not np.array_equal(refined, kept):
+            kept = refined
             continue
         # The geometry is as safe as the path allows (a trajectory that cannot keep the
         # clearance is still slowed: a larger vehicle's tracking lag needs it most).
@@ -241,5 +279,5 @@ def safe_trajectory(
             break
         # 1 % below the exact factor so that sampling does not leave it just above.
         speed *= 0.99 * float(np.sqrt(max_acceleration_m_s2 / check.peak_acceleration_m_s2))
-    return SafeTrajectory(trajectory, points[kept], kept, speed, not check.unsafe,
+    return SafeTrajectory(trajectory, dense[kept], kept / 2.0, speed, not check.unsafe,
                           check.min_clearance_m, check.peak_acceleration_m_s2)

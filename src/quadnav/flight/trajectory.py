@@ -235,13 +235,14 @@ def safe_trajectory(
     """A min-snap trajectory through ``path[keep]`` refined until it is safe and feasible.
 
     Each round restores, for every unsafe piece, the path waypoint halfway
-    between the piece's two ends (by index); a piece between neighbouring path
-    points gets the midpoint of their segment (on the path's straight line, so as
-    clear of the blocks as the path itself there); its halves cannot be split further. ``clearance_m`` is the distance to keep
+    between the piece's two ends by index (or the nearest one RotorPy keeps); a
+    piece between neighbouring path points gets the midpoint of their segment (on
+    the path's straight line, so as clear of the blocks as the path itself there),
+    and its halves cannot be split further. ``clearance_m`` is the distance to keep
     from every block (robot radius plus a tracking margin), ``bounds_margin_m`` the
     distance to keep inside the world's bounds (the judge counts a flown point out
-    of bounds, so the tracking margin alone). Once the geometry
-    is safe (or no piece can be split further), a trajectory whose desired acceleration exceeds
+    of bounds, so the tracking margin alone). Once the geometry is safe (or no
+    piece can be split further), a trajectory whose desired acceleration exceeds
     ``max_acceleration_m_s2`` is slowed down as a whole: acceleration grows with
     the square of a time scaling, which leaves the curve itself unchanged.
 

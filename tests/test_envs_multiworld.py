@@ -217,3 +217,23 @@ def test_sb3_adapter_trains_maskable_ppo_and_dqn(pool: WorldPool) -> None:
         if dones.any():
             break
     assert dones.any() and "terminal_observation" in infos[int(np.flatnonzero(dones)[0])]
+
+
+@pytest.mark.parametrize("num_envs", [3, 80])  # the serial and the parallel kernel
+def test_an_action_out_of_range_is_refused_before_any_robot_moves(pool: WorldPool,
+                                                                  num_envs: int) -> None:
+    envs = MultiWorldVectorEnv(num_envs, pool)
+    envs.reset(seed=0)
+    before = (envs.voxels, envs.state.steps.copy(), envs.state.belief.copy())
+    actions = np.zeros(num_envs, dtype=np.int64)
+    actions[-1] = 26
+    with pytest.raises(EnvArgumentError, match=f"0..25, got 26 for robot {num_envs - 1}"):
+        envs.step(actions)
+    np.testing.assert_array_equal(envs.voxels, before[0])
+    np.testing.assert_array_equal(envs.state.steps, before[1])
+    np.testing.assert_array_equal(envs.state.belief, before[2])
+    actions[-1] = -1
+    with pytest.raises(EnvArgumentError, match="got -1"):
+        envs.step(actions)
+    envs.step(np.zeros(num_envs, dtype=np.int64))  # still usable
+    assert (envs.state.steps == 1).all()

@@ -401,28 +401,47 @@ def batch_chunks(robots: int) -> int:
 def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
                ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
                mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
-               reached: np.ndarray, truncated: np.ndarray, chunks: int) -> None:
+               reached: np.ndarray, truncated: np.ndarray, chunks: int) -> int:
     """:func:`step_one` for every robot, in parallel: ``chunks`` runs of robots, each
-    with its own work arrays (:func:`batch_chunks` of the robots)."""
+    with its own work arrays (:func:`batch_chunks` of the robots). Returns −1, or the
+    first robot whose action is not a move (then nothing is stepped)."""
     n = len(actions)
+    bad = first_invalid_action(actions)
+    if bad >= 0:
+        return bad
     for c in numba.prange(chunks):
         scratch = move_scratch()
         for e in range(c * n // chunks, (c + 1) * n // chunks):
             step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision,
                      max_steps, obs, mask, reward, collided, reached, truncated, scratch)
+    return -1
 
 
 @numba.njit(cache=True)
 def step_batch_serial(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
                       ray_range: int, stay_on_collision: bool, max_steps: int,
                       obs: np.ndarray, mask: np.ndarray, reward: np.ndarray,
-                      collided: np.ndarray, reached: np.ndarray, truncated: np.ndarray) -> None:
+                      collided: np.ndarray, reached: np.ndarray, truncated: np.ndarray) -> int:
     """:func:`step_one` for every robot on one thread: for a few robots, where starting
-    threads costs more than it saves (and competes with the agent's BLAS threads)."""
+    threads costs more than it saves (and competes with the agent's BLAS threads).
+    Returns as :func:`step_batch`."""
+    bad = first_invalid_action(actions)
+    if bad >= 0:
+        return bad
     scratch = move_scratch()
     for e in range(len(actions)):
         step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision, max_steps,
                  obs, mask, reward, collided, reached, truncated, scratch)
+    return -1
+
+
+@numba.njit(cache=True)
+def first_invalid_action(actions: np.ndarray) -> int:
+    """The first index whose action is not one of the :data:`NUM_ACTIONS` moves, or −1."""
+    for e in range(len(actions)):
+        if not 0 <= actions[e] < NUM_ACTIONS:
+            return e
+    return -1
 
 
 @numba.njit(cache=True, parallel=True)

@@ -126,15 +126,18 @@ class _Robots:
         if a.shape != (self.n,) or a.dtype.kind not in "iu":
             raise EnvArgumentError(
                 f"actions must be {self.n} integers, got shape {a.shape} of {a.dtype}")
-        if self.n and (a.min() < 0 or a.max() >= NUM_ACTIONS):
-            raise EnvArgumentError(f"actions must lie in 0..{NUM_ACTIONS - 1}")
-        args = (self.pool.arrays, self.state, a.astype(np.int64, copy=False), self.rho,
-                self.ray_range, self.stay, self.max_steps, self.obs, self.mask, self.reward,
-                self.collided, self.reached, self.truncated)
+        moves = a.astype(np.int64, copy=False)
+        args = (self.pool.arrays, self.state, moves, self.rho, self.ray_range, self.stay,
+                self.max_steps, self.obs, self.mask, self.reward, self.collided, self.reached,
+                self.truncated)
+        # The kernels check the actions before they step anything.
         if self.n >= _PARALLEL_FROM:
-            belief.step_batch(*args, belief.batch_chunks(self.n))
+            bad = belief.step_batch(*args, belief.batch_chunks(self.n))
         else:
-            belief.step_batch_serial(*args)
+            bad = belief.step_batch_serial(*args)
+        if bad >= 0:
+            raise EnvArgumentError(
+                f"actions must lie in 0..{NUM_ACTIONS - 1}, got {int(a[bad])} for robot {bad}")
 
     def terminated(self) -> np.ndarray:
         return self.reached | self.collided if not self.stay else self.reached.copy()

@@ -243,25 +243,12 @@ def _update_batch(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
+    # This parallel loop also serves a single robot: numba compiles its body (as a
+    # gufunc) faster than the same body in a plain loop (one robot's decisions on
+    # large worlds took 0.20 ms a step that way, 0.17 ms this way).
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
                                  expanded, runs, active, delta, e)
-
-
-@numba.njit(cache=True)
-def _update_batch_serial(belief: np.ndarray, world: np.ndarray, pos: np.ndarray,
-                         goal: np.ndarray, shapes: np.ndarray, ray_range: int,
-                         fresh: np.ndarray, sl: _Slabs, expanded: np.ndarray,
-                         runs: np.ndarray, active: np.ndarray, delta: np.ndarray,
-                         short: np.ndarray) -> None:
-    # For a few robots: waking the thread pool costs more than one robot's update.
-    for e in range(belief.shape[0]):
-        short[e] = _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
-                                 expanded, runs, active, delta, e)
-
-
-_PARALLEL_FROM = 16
-"""Robots from which an update runs on all cores."""
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -337,17 +324,16 @@ class BeliefPlan:
         """
         run = self._all if active is None else np.asarray(active)
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
-        kernel = _update_batch if len(run) >= _PARALLEL_FROM else _update_batch_serial
         args = (state.belief, state.world, state.pos, state.goal, shapes, self.ray_range,
                 self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self._short)
-        kernel(*args)
+        _update_batch(*args)
         if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the
             # worlds the robots are on now; every search starts afresh.
             self._slabs = _slabs(shapes[state.world])
             self.fresh[:] = False
             args = (*args[:7], self._slabs, *args[8:])
-            kernel(*args)
+            _update_batch(*args)
         return self.delta
 
     def values(self, e: int, shape: tuple[int, int, int]) -> np.ndarray:

@@ -236,8 +236,10 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     Each robot behaves as :class:`MultiWorldEnv` (robot ``i`` as the single env
     seeded ``seed + i``). Autoreset is same-step: a robot that terminated or
     truncated is put into a fresh world at once; its last observation is in
-    ``info["final_obs"]`` (rows flagged by ``info["_final_obs"]``). Every info key
-    comes with its ``_key`` mask, as in Gymnasium's own vector envs.
+    ``info["final_obs"]`` (rows flagged by ``info["_final_obs"]``, zeros elsewhere).
+    Every info key comes with its ``_key`` mask, as in Gymnasium's own vector envs.
+    Each ``reset`` and ``step`` returns a new observation array that the env never
+    writes again (what a copy would give, without the copy).
 
     >>> from quadnav.worldgen import world_suite
     >>> from quadnav.worlds import paper_world

@@ -143,3 +143,22 @@ def test_not_a_path_file(tmp_path, capsys) -> None:
     bad.write_text(json.dumps({"points": []}))
     assert main(["fly", "fixed", "--path", str(bad)]) == 2
     assert "is not a path file" in _error_line(capsys)
+
+
+def test_a_benchmark_path_file_names_its_world(planned: Path, tmp_path, capsys) -> None:
+    # quadnav bench writes OUT/worlds/NAME.json and paths whose "world" is NAME.
+    world_file = tmp_path / "worlds" / "paper-0.json"
+    world_file.parent.mkdir()
+    paper_world().to_file(world_file)
+    path = json.loads(planned.read_text())["path"]
+    bench_path = tmp_path / "astar_s0.json"
+    write_json(bench_path, {"world": "paper-0", "method": "astar", "seed": 0, "path": path})
+    out = tmp_path / "flight"
+    assert main(["fly", str(world_file), "--path", str(bench_path), "--output-dir", str(out),
+                 "--no-progress"]) == 0
+    assert (out / "flight.json").is_file()
+    write_json(bench_path, {"world": "paper-1", "method": "astar", "seed": 0, "path": path})
+    assert main(["fly", str(world_file), "--path", str(bench_path), "--output-dir",
+                 str(tmp_path / "o2")]) == 2
+    assert "planned for the world 'paper-1', not for the one given ('paper-0')" in (
+        _error_line(capsys))

@@ -63,13 +63,20 @@ def read_path_document(path: str | os.PathLike[str], world: World) -> dict[str, 
     Raises
     ------
     QuadnavError
-        If the file is not a JSON object with a ``path`` key, or names another world.
+        If the file is not a JSON object with a ``path`` key, or is for another world
+        (its ``world`` is the world itself, or the name of a benchmark's world file).
     """
     document = read_json(path)
     if not isinstance(document, dict) or "path" not in document:
         raise QuadnavError(f"{os.fspath(path)!r} is not a path file: expected a JSON object "
                            f"with key 'path' (a list of [x, y, z] points in m)")
-    if "world" in document:
+    if isinstance(document.get("world"), str):
+        # A benchmark's path file names its world (``OUT/worlds/NAME.json``).
+        if document["world"] != world.name:
+            raise QuadnavError(
+                f"{os.fspath(path)!r} was planned for the world {document['world']!r}, "
+                f"not for the one given ({world.name!r})")
+    elif "world" in document:
         planned_for = World.from_dict(document["world"])
         if planned_for != world:
             raise QuadnavError(

@@ -49,8 +49,10 @@ def _assert_self_consistent_at(path: np.ndarray, result: SafeTrajectory, clearan
     points = np.array([f["x"] for f in flats])
     clearance = float(block_distances(WORLD, points).min())
     peak = max(float(np.linalg.norm(f["x_ddot"])) for f in flats)
+    jerk = max(float(np.linalg.norm(f["x_dddot"])) for f in flats)
     assert result.min_clearance_m == pytest.approx(clearance)
     assert result.peak_acceleration_m_s2 == pytest.approx(peak)
+    assert result.peak_jerk_m_s3 == pytest.approx(jerk)
     inside = np.all((points >= WORLD.lower) & (points <= WORLD.upper), axis=1).all()
     assert result.safe == bool(inside and clearance >= clearance_m)
 
@@ -157,3 +159,16 @@ def test_split_points() -> None:
     back = line.copy()
     back[4] = back[0]  # the halfway point is the piece's start
     assert _split_point(back, 0, 8) in (2, 6)
+
+
+@pytest.mark.parametrize("max_jerk", [3.0, 1.0])
+def test_the_jerk_limit_slows_the_same_curve(paper_path, max_jerk: float) -> None:
+    path, keep = paper_path
+    loose = safe_trajectory(WORLD, path, keep, 1.0, CLEARANCE_M, max_acceleration_m_s2=1.5)
+    limited = safe_trajectory(WORLD, path, keep, 1.0, CLEARANCE_M, max_acceleration_m_s2=1.5,
+                              max_jerk_m_s3=max_jerk)
+    _assert_self_consistent(path, limited)
+    assert loose.peak_jerk_m_s3 > max_jerk  # the limit binds
+    assert limited.peak_jerk_m_s3 <= max_jerk and limited.peak_acceleration_m_s2 <= 1.5
+    assert limited.speed_m_s < loose.speed_m_s
+    np.testing.assert_array_equal(limited.keep, loose.keep)  # the same waypoints, slower

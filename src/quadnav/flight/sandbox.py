@@ -48,7 +48,7 @@ def fly_path(
     (:func:`~quadnav.flight.prune_waypoints`) and turned into a min-snap
     trajectory that keeps the robot radius + ``tracking_margin_m`` from the blocks
     (and ``tracking_margin_m`` inside the bounds)
-    and asks for at most ``max_acceleration_m_s2``
+    and asks for at most ``max_acceleration_m_s2`` and ``max_jerk_m_s3``
     (:func:`~quadnav.flight.safe_trajectory`); RotorPy flies it and
     :func:`~quadnav.flight.judge` gives the verdict.
 
@@ -82,7 +82,8 @@ def fly_path(
     safe = safe_trajectory(world, points, keep, settings.speed_m_s,
                            settings.collision_radius_m + settings.tracking_margin_m,
                            settings.max_acceleration_m_s2,
-                           bounds_margin_m=settings.tracking_margin_m)
+                           bounds_margin_m=settings.tracking_margin_m,
+                           max_jerk_m_s3=settings.max_jerk_m_s3)
     planning_s = search_time_s + time.perf_counter() - began
     data = simulate_flight(world, safe.trajectory, settings, progress=progress)
     return judge(world, data, path=points, waypoints=safe.waypoints, settings=settings,

@@ -78,6 +78,18 @@ class FlightSettings:
     benchmark worlds 92–94 % flew clean; at 1.5 m/s² 96–97 %, none of them worse
     (0.75 m/s²: 97–98 %, for half as much again of simulated time;
     ``benchmarks/refly_bench_paths.py``)."""
+    max_jerk_m_s3: float = field(
+        default=3.0, metadata=_help("desired jerk limit, m/s³; a trajectory asking more is "
+                                    "flown slower (a huge value keeps --speed)")
+    )
+    """A trajectory asking for more jerk is flown slower (time-scaled), m/s³; inf: never.
+
+    With the acceleration limit alone, 4 of the 1,049 successful paths of A*, D* Lite
+    and the generalist on the 350 paper-size benchmark worlds still strayed 6–7 cm
+    off their desired trajectories (0.05 m kept) in their first two seconds, which
+    asked for 3.9–6.1 m/s³; the Crazyflie's thrust direction must turn as fast as
+    the desired acceleration does. At 3 m/s³ all of them flew clean
+    (``benchmarks/refly_bench_paths.py``)."""
     sim_rate_hz: float = field(default=100.0, metadata=_help("simulation rate, Hz"))
     """Steps per second of RotorPy's fixed-step loop, Hz."""
     settle_time_s: float = field(
@@ -92,9 +104,10 @@ class FlightSettings:
                 0 <= self.wind_seed < 2**32):
             raise QuadnavError(
                 f"wind_seed must be an integer in [0, 2**32), got {self.wind_seed!r}")
-        for name in ("speed_m_s", "sim_rate_hz", "max_acceleration_m_s2"):
+        limits = ("max_acceleration_m_s2", "max_jerk_m_s3")
+        for name in ("speed_m_s", "sim_rate_hz", *limits):
             value = getattr(self, name)
-            if not (value > 0 and (math.isfinite(value) or name == "max_acceleration_m_s2")):
+            if not (value > 0 and (math.isfinite(value) or name in limits)):
                 raise QuadnavError(f"{name} must be a positive number, got {value!r}")
         for name in ("robot_radius_m", "goal_tolerance_m", "rest_speed_m_s",
                      "tracking_margin_m", "settle_time_s"):

@@ -160,6 +160,8 @@ class SafeTrajectory:
         Smallest distance from the sampled trajectory to a block, m.
     peak_acceleration_m_s2
         Largest desired acceleration along it, m/s².
+    peak_jerk_m_s3
+        Largest desired jerk along it, m/s³.
     """
 
     trajectory: object
@@ -169,6 +171,7 @@ class SafeTrajectory:
     safe: bool
     min_clearance_m: float
     peak_acceleration_m_s2: float
+    peak_jerk_m_s3: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -176,6 +179,7 @@ class _Check:
     unsafe: set[int]
     min_clearance_m: float
     peak_acceleration_m_s2: float
+    peak_jerk_m_s3: float
 
 
 def _check(world: World, trajectory: object, clearance_m: float, bounds_margin_m: float
@@ -186,6 +190,7 @@ def _check(world: World, trajectory: object, clearance_m: float, bounds_margin_m
     flats = [update(t) for t in times]
     points = np.array([f["x"] for f in flats])
     acceleration = max(float(np.linalg.norm(f["x_ddot"])) for f in flats)
+    jerk = max(float(np.linalg.norm(f["x_dddot"])) for f in flats)
     keyframes = trajectory.t_keyframes  # type: ignore[attr-defined]
     clearance = block_distances(world, points)
     inside = np.all((points >= np.add(world.lower, bounds_margin_m))
@@ -193,7 +198,8 @@ def _check(world: World, trajectory: object, clearance_m: float, bounds_margin_m
     bad = ~inside | (clearance < clearance_m)
     piece = np.clip(np.searchsorted(keyframes, times[bad], side="right") - 1, 0,
                     len(keyframes) - 2)
-    return _Check({int(p) for p in piece}, float(clearance.min(initial=np.inf)), acceleration)
+    return _Check({int(p) for p in piece}, float(clearance.min(initial=np.inf)), acceleration,
+                  jerk)
 
 
 def _split_point(dense: np.ndarray, a: int, b: int) -> int:
@@ -231,6 +237,7 @@ def safe_trajectory(
     max_acceleration_m_s2: float = np.inf,
     max_rounds: int = 30,
     bounds_margin_m: float = 0.0,
+    max_jerk_m_s3: float = np.inf,
 ) -> SafeTrajectory:
     """A min-snap trajectory through ``path[keep]`` refined until it is safe and feasible.
 
@@ -243,8 +250,9 @@ def safe_trajectory(
     distance to keep inside the world's bounds (the judge counts a flown point out
     of bounds, so the tracking margin alone). Once the geometry is safe (or no
     piece can be split further), a trajectory whose desired acceleration exceeds
-    ``max_acceleration_m_s2`` is slowed down as a whole: acceleration grows with
-    the square of a time scaling, which leaves the curve itself unchanged.
+    ``max_acceleration_m_s2`` (or whose jerk exceeds ``max_jerk_m_s3``) is slowed
+    down as a whole: acceleration grows with the square of a time scaling and jerk
+    with its cube, and the curve itself stays unchanged.
 
     At most ``max_rounds`` refinements; the result always describes the trajectory
     it returns (the last one built and checked), even when the rounds run out.
@@ -276,9 +284,15 @@ def safe_trajectory(
             continue
         # The geometry is as safe as the path allows (a trajectory that cannot keep the
         # clearance is still slowed: a larger vehicle's tracking lag needs it most).
-        if check.peak_acceleration_m_s2 <= max_acceleration_m_s2 * (1 + 1e-6):
+        scale = 1.0
+        if check.peak_acceleration_m_s2 > max_acceleration_m_s2 * (1 + 1e-6):
+            scale = float(np.sqrt(max_acceleration_m_s2 / check.peak_acceleration_m_s2))
+        if check.peak_jerk_m_s3 > max_jerk_m_s3 * (1 + 1e-6):
+            scale = min(scale, float(np.cbrt(max_jerk_m_s3 / check.peak_jerk_m_s3)))
+        if scale == 1.0:
             break
         # 1 % below the exact factor so that sampling does not leave it just above.
-        speed *= 0.99 * float(np.sqrt(max_acceleration_m_s2 / check.peak_acceleration_m_s2))
+        speed *= 0.99 * scale
     return SafeTrajectory(trajectory, dense[kept], kept / 2.0, speed, not check.unsafe,
-                          check.min_clearance_m, check.peak_acceleration_m_s2)
+                          check.min_clearance_m, check.peak_acceleration_m_s2,
+                          check.peak_jerk_m_s3)

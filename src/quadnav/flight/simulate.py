@@ -88,8 +88,9 @@ class FlightSettings:
     and the generalist on the 350 paper-size benchmark worlds still strayed 6–7 cm
     off their desired trajectories (0.05 m kept) in their first two seconds, which
     asked for 3.9–6.1 m/s³; the Crazyflie's thrust direction must turn as fast as
-    the desired acceleration does. At 3 m/s³ all of them flew clean
-    (``benchmarks/refly_bench_paths.py``)."""
+    the desired acceleration does. At 3 m/s³ three of them flew clean and none
+    of the others became unclean; the fourth is a path that itself passes nearer
+    a block than radius + margin (``benchmarks/refly_bench_paths.py``)."""
     sim_rate_hz: float = field(default=100.0, metadata=_help("simulation rate, Hz"))
     """Steps per second of RotorPy's fixed-step loop, Hz."""
     settle_time_s: float = field(

@@ -142,6 +142,8 @@ CASES: list[Case] = [
     C("reproduce", "--resolution", "0.025", "--jobs", "2", message=r"for 2 runs at once"),
     # ---------------------------------------------------------------------- fly
     C(*FLY, "--max-acceleration-m-s2", "1e-9", message=r"simulation steps.*--max-sim-steps"),
+    C(*FLY, "--max-jerk-m-s3", "1e-12", message=r"simulation steps.*--max-jerk-m-s3"),
+    C(*FLY, "--max-jerk-m-s3", "0", message=r"max_jerk_m_s3 must be a positive number"),
     C(*FLY, "--sim-rate-hz", "1e6", message=r"at 1e\+06 Hz.*--max-sim-steps 1,000,000"),
     C(*FLY, "--sim-rate-hz", "0", message=r"sim_rate_hz must be a positive number"),
     C(*FLY, "--speed", "0", message=r"speed_m_s must be a positive number"),

@@ -180,7 +180,8 @@ def test_safe_trajectory_is_clear_and_slowed_to_the_acceleration_limit() -> None
                                    fast.trajectory.update(t)["x"], atol=1e-4)
 
 
-@pytest.mark.parametrize("field", ["speed_m_s", "sim_rate_hz", "max_acceleration_m_s2"])
+@pytest.mark.parametrize("field", ["speed_m_s", "sim_rate_hz", "max_acceleration_m_s2",
+                                   "max_jerk_m_s3"])
 def test_settings_reject_non_positive(field: str) -> None:
     with pytest.raises(QuadnavError, match=field):
         FlightSettings(**{field: 0.0})

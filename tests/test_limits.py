@@ -98,6 +98,11 @@ def test_blocks_and_flights():
     assert check_flight(5.0, 100.0, 0.05, 100.0, 0.0, Limits()) == pytest.approx(
         2 * math.sqrt(100.0))
     assert check_flight(5.0, 1.0, math.inf, 100.0, 0.0, Limits()) == pytest.approx(5.0)
+    # ... and at jerk j at least (32 L / j)^(1/3): 4 m at 0.5 m/s^3 takes 6.35 s
+    assert check_flight(4.0, 100.0, math.inf, 100.0, 0.0, Limits(),
+                        max_jerk_m_s3=0.5) == pytest.approx(256.0 ** (1 / 3))
+    assert check_flight(4.0, 100.0, math.inf, 100.0, 0.0, Limits(),
+                        max_jerk_m_s3=3.0) == pytest.approx((128.0 / 3.0) ** (1 / 3))
     with pytest.raises(SizeLimitError, match=r"at least 1,000 simulation steps .* 999"):
         check_flight(5.0, 1.0, 3.0, 100.0, 5.0, Limits(max_sim_steps=999))
 

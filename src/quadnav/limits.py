@@ -219,14 +219,16 @@ def check_blocks(count: int, limits: Limits, what: str = "the picture") -> None:
 
 
 def check_flight(length_m: float, speed_m_s: float, max_acceleration_m_s2: float,
-                 sim_rate_hz: float, settle_time_s: float, limits: Limits) -> float:
+                 sim_rate_hz: float, settle_time_s: float, limits: Limits,
+                 max_jerk_m_s3: float = math.inf) -> float:
     """Refuse a flight whose simulation would take more than ``limits.max_sim_steps``
     steps; returns the shortest possible flight time, s.
 
     The trajectory flies ``length_m`` at ``speed_m_s`` at most, from rest to rest
     with at most ``max_acceleration_m_s2`` (which needs ``2 sqrt(L / a)`` at
-    least), and the simulation runs ``settle_time_s`` beyond it at
-    ``sim_rate_hz``: a lower bound, known before the trajectory is solved.
+    least) and ``max_jerk_m_s3`` (``(32 L / j)^(1/3)`` at least: jerk ``±j`` for a
+    quarter of the time each), and the simulation runs ``settle_time_s`` beyond it
+    at ``sim_rate_hz``: a lower bound, known before the trajectory is solved.
 
     >>> round(check_flight(5.0, 1.0, 3.0, 100.0, 5.0, Limits()), 3)
     10.0
@@ -235,12 +237,15 @@ def check_flight(length_m: float, speed_m_s: float, max_acceleration_m_s2: float
     duration = length / speed_m_s
     if math.isfinite(max_acceleration_m_s2):
         duration = max(duration, 2.0 * math.sqrt(length / max_acceleration_m_s2))
+    if math.isfinite(max_jerk_m_s3):
+        duration = max(duration, (32.0 * length / max_jerk_m_s3) ** (1.0 / 3.0))
     duration += settle_time_s
     steps = duration * sim_rate_hz
     if not steps <= limits.max_sim_steps:
         raise SizeLimitError(
             f"the flight would take at least {steps:,.0f} simulation steps ({duration:,.0f} s "
             f"of flight at {sim_rate_hz:g} Hz), more than --max-sim-steps "
-            f"{limits.max_sim_steps:,}; ask for a higher --max-acceleration-m-s2 or --speed, "
+            f"{limits.max_sim_steps:,}; ask for a higher --max-acceleration-m-s2, "
+            "--max-jerk-m-s3 or --speed, "
             "a lower --sim-rate-hz, or raise --max-sim-steps")
     return duration

@@ -130,7 +130,8 @@ def _fly(args: argparse.Namespace) -> int:
     points = validate_path(grid, world, path)
     length_m = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
     check_flight(length_m, settings.speed_m_s, settings.max_acceleration_m_s2,
-                 settings.sim_rate_hz, settings.settle_time_s, limits)
+                 settings.sim_rate_hz, settings.settle_time_s, limits,
+                 max_jerk_m_s3=settings.max_jerk_m_s3)
 
     progress = not args.no_progress
     result = fly_path(world, grid, path, settings, search_time_s=search_s, progress=progress)

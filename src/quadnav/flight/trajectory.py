@@ -85,8 +85,8 @@ def min_snap(waypoints: np.ndarray, speed_m_s: float) -> object:
             continue  # the QP had no solution: RotorPy indexes the solver's None
         except (ValueError, ArithmeticError) as exc:  # cvxopt: a singular, ill-scaled problem
             raise TrajectoryError(f"RotorPy's min-snap solver failed at {speed_m_s:.3g} m/s "
-                                  f"({exc}); try another --speed or --max-acceleration-m-s2"
-                                  ) from None
+                                  f"({exc}); try another --speed, --max-acceleration-m-s2 "
+                                  "or --max-jerk-m-s3") from None
     raise TrajectoryError(f"RotorPy's min-snap problem has no solution through these "
                           f"{len(points)} waypoints at {speed_m_s:.3g} m/s; try another --speed")
 

@@ -238,8 +238,7 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
                 _mark(row, blocks, s, i, j, k, OCCUPIED)
                 reading = step
                 break
-            if row[v] & 3 == UNKNOWN:
-                _mark(row, blocks, s, i, j, k, FREE)
+            _mark(row, blocks, s, i, j, k, FREE)
         rays_out[d] = reading
     _mark(row, blocks, s, p0, p1, p2, FREE)
     v = (p0 * s1 + p1) * s2 + p2

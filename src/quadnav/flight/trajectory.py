@@ -171,7 +171,7 @@ class SafeTrajectory:
     safe: bool
     min_clearance_m: float
     peak_acceleration_m_s2: float
-    peak_jerk_m_s3: float = 0.0
+    peak_jerk_m_s3: float
 
 
 @dataclass(frozen=True)
@@ -263,7 +263,7 @@ def safe_trajectory(
         kept = np.asarray(keep, dtype=np.int64)
         return SafeTrajectory(min_snap(points[kept], speed), points[kept],
                               kept.astype(float), speed, True,
-                              world.distance_to_blocks(points[kept[0]]), 0.0)
+                              world.distance_to_blocks(points[kept[0]]), 0.0, 0.0)
     # The path with the midpoint of every segment between its points: path point i is
     # dense[2 i], the midpoint of segment i dense[2 i + 1].
     dense = np.empty((2 * len(points) - 1, 3))

@@ -56,6 +56,14 @@ def main() -> None:
     parser.add_argument("--output", default=None, metavar="CSV",
                         help="write each flight's verdict (world, method, flight_success)")
     args = parser.parse_args()
+    if args.jobs < 1:
+        parser.error(f"--jobs must be 1 or more, got {args.jobs}")
+    for name, file in (("folder", Path(args.folder) / "bench.json"),
+                       ("--only-unclean-in", args.only_unclean_in)):
+        if file is not None and not Path(file).is_file():
+            parser.error(f"{name}: no file {str(file)!r}"
+                         + (" (expected a quadnav bench --fly output folder)"
+                            if name == "folder" else ""))
     settings = {k: v for k, v in {"tracking_margin_m": args.tracking_margin_m,
                                   "speed_m_s": args.speed_m_s,
                                   "max_acceleration_m_s2": args.max_acceleration_m_s2}.items()
@@ -65,6 +73,9 @@ def main() -> None:
     rows = [r for r in csv.DictReader((folder / "results.csv").open())
             if r["success"] == "1" and r.get("flight_success", "") != ""
             and (args.methods is None or r["method"] in args.methods)]
+    if not rows:
+        parser.error(f"no successful flown paths in {args.folder!r}"
+                     + (f" for the methods {args.methods}" if args.methods else ""))
     if args.only_unclean_in:
         unclean = {(r["world"], r["method"]) for r in
                    csv.DictReader(Path(args.only_unclean_in).open())

@@ -34,12 +34,16 @@ def bench_env(worlds: int, num_envs: int, steps: int) -> None:
         envs.reset(seed=0)
         envs.step(np.zeros(num_envs, dtype=np.int64))
         actions = rng.integers(26, size=(steps, num_envs))
-        t = time.perf_counter()
-        for a in actions:
-            envs.step(a)
-        rate = steps * num_envs / (time.perf_counter() - t)
+        rates = []
+        for _ in range(3):  # passes: this VM's speed drifts from one second to the next
+            t = time.perf_counter()
+            for a in actions:
+                envs.step(a)
+            rates.append(steps * num_envs / (time.perf_counter() - t))
+        rate = max(rates)
         print(f"MultiWorldVectorEnv, {num_envs} robots, collision={collision}, random moves: "
-              f"{rate / 1e6:.2f}M steps/s")
+              f"{rate / 1e6:.2f}M steps/s (best of 3 passes of {steps} steps: "
+              f"{', '.join(f'{r / 1e6:.2f}' for r in rates)})")
     # The peer: Gymnasium's own vector env over the same single env and pool.
     peer_envs = 16
     sync = gymnasium.vector.SyncVectorEnv(

@@ -90,6 +90,28 @@ def test_parallel_chunks_equal_the_serial_kernel_and_returned_arrays_stay_the_ca
     np.testing.assert_array_equal(held, held_copy)
 
 
+def test_an_observation_array_is_reused_only_once_the_caller_lets_go_of_it(
+        pool: WorldPool) -> None:
+    envs = MultiWorldVectorEnv(6, pool, collision="stay")
+    rng = np.random.default_rng(3)
+    obs, _ = envs.reset(seed=0)
+    ids = []
+    for _ in range(4):  # the caller keeps only the latest array: two buffers take turns
+        obs, *_ = envs.step(_masked_random(rng, envs.action_masks()))
+        ids.append(id(obs))
+    assert ids[0] == ids[2] and ids[1] == ids[3] and ids[0] != ids[1]
+    held, view = obs, obs[2]  # kept whole, or as a view of one row
+    held_copy, view_copy = held.copy(), view.copy()
+    del obs
+    obs, *_ = envs.step(_masked_random(rng, envs.action_masks()))
+    del held
+    for _ in range(4):
+        obs, *_ = envs.step(_masked_random(rng, envs.action_masks()))
+        assert not np.shares_memory(obs, view)
+    np.testing.assert_array_equal(view, view_copy)
+    assert view_copy.shape == held_copy[2].shape
+
+
 def test_moves_and_rewards_are_the_paper_rule() -> None:
     world = paper_world()
     env = MultiWorldEnv(WorldPool.from_worlds([world]), collision="stay")

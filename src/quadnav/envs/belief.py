@@ -34,7 +34,7 @@ offset    size   content
 ========  =====  =====================================================
 
 The move rule (next voxel, collision, goal, reward) is the shared one,
-:func:`quadnav.navigation.rules.fill_rows`, applied by :func:`move`; the tests
+:func:`quadnav.navigation.rules.transition`, applied by :func:`move`; the tests
 hold it step for step against the rule of ``NavigationTask``.
 """
 
@@ -47,10 +47,11 @@ import numpy as np
 
 from quadnav.grid import ACTIONS, action_set
 from quadnav.navigation import PAPER_COLLISION_REWARD, PAPER_GOAL_REWARD
-from quadnav.navigation.rules import fill_rows
+from quadnav.navigation.rules import goal_distance, transition
 from quadnav.sensing import RAY_DIRECTIONS
 
 __all__ = [
+    "BELIEF_OF_MOVE",
     "BLOCK",
     "COARSE",
     "FINE_SIZE",
@@ -63,11 +64,9 @@ __all__ = [
     "VISIT_OF_MOVE",
     "WINDOW",
     "BatchState",
-    "MoveScratch",
     "PoolArrays",
     "batch_chunks",
     "move",
-    "move_scratch",
 ]
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
@@ -88,6 +87,9 @@ VISIT_OF_MOVE: np.ndarray = (_CELLS + ((MOVES[:, 0] + WINDOW[0] // 2) * WINDOW[1
                              + MOVES[:, 1] + WINDOW[1] // 2) * WINDOW[2]
                              + MOVES[:, 2] + WINDOW[2] // 2).astype(np.int64)
 """Observation index of the visit count (``min(visits, 7) / 7``) of each move's target."""
+BELIEF_OF_MOVE: np.ndarray = VISIT_OF_MOVE - _CELLS
+"""Observation index of the belief (+1 known free, −1 known occupied or outside the
+grid, 0 unknown) of each move's target."""
 _COSTS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
 _RAYS = np.ascontiguousarray(RAY_DIRECTIONS)
 _GOAL_REWARD, _COLLISION_REWARD = PAPER_GOAL_REWARD, PAPER_COLLISION_REWARD
@@ -129,63 +131,19 @@ def _blocked(pool: PoolArrays, w: int, i: int, j: int, k: int) -> bool:
     return pool.occupied[pool.offset[w] + _flat(s, i, j, k)] != 0
 
 
-_CENTRE = 13
-"""Flat index of the centre voxel (1, 1, 1) of a 3 × 3 × 3 block."""
-_NO_RAY = np.full(1, -1, dtype=np.int64)
-
-
-class MoveScratch(NamedTuple):
-    """Work arrays of :func:`move`, allocated once per batch (or thread), not per step."""
-
-    block: np.ndarray  # (3, 3, 3) bool, all False between calls
-    rows: np.ndarray  # (1,) int64, the centre voxel
-    rays: np.ndarray  # (1, 14) uint8
-    nxt: np.ndarray  # (27, 1) int64
-    reward: np.ndarray  # (27, 1) float64
-    collided: np.ndarray  # (27, 1) bool
-    reached: np.ndarray  # (27, 1) bool
-    terminal: np.ndarray  # (27, 1) bool
-    sensed: np.ndarray  # (27, 1) bool
-    goal: np.ndarray  # (3,) int64, the goal in the block's coordinates
-    readings: np.ndarray  # (14,) int64, the sensor's ray readings
-
-
-@numba.njit(cache=True)
-def move_scratch() -> MoveScratch:
-    """Fresh work arrays for :func:`move` and :func:`sense`."""
-    return MoveScratch(
-        np.zeros((3, 3, 3), dtype=np.bool_), np.full(1, _CENTRE, dtype=np.int64),
-        np.zeros((1, 14), dtype=np.uint8), np.empty((27, 1), dtype=np.int64),
-        np.empty((27, 1), dtype=np.float64), np.empty((27, 1), dtype=np.bool_),
-        np.empty((27, 1), dtype=np.bool_), np.empty((27, 1), dtype=np.bool_),
-        np.empty((27, 1), dtype=np.bool_), np.empty(3, dtype=np.int64),
-        np.empty(14, dtype=np.int64))
-
-
 @numba.njit(cache=True)
 def move(pool: PoolArrays, w: int, here: np.ndarray, goal: np.ndarray, a: int,
-         rho: float, scratch: MoveScratch) -> tuple[int, int, int, bool, bool, float]:
+         rho: float) -> tuple[int, int, int, bool, bool, float]:
     """One move by the shared rule: ``(i, j, k, collided, reached, reward)``.
 
-    The rule is :func:`quadnav.navigation.rules.fill_rows`, the kernel that fills
-    every task's transition table, run on the robot's 3 × 3 × 3 neighbourhood (the
-    move's target marked occupied when it is an obstacle or outside the world; the
-    goal in the block's coordinates), so the rule cannot drift from
-    :class:`~quadnav.envs.QuadnavEnv`'s.
+    The rule is :func:`quadnav.navigation.rules.transition`, the one that fills every
+    task's transition table, applied to the true occupancy of the move's target, so
+    the rule cannot drift from :class:`~quadnav.envs.QuadnavEnv`'s.
     """
-    ti, tj, tk = here[0] + MOVES[a, 0], here[1] + MOVES[a, 1], here[2] + MOVES[a, 2]
-    bi, bj, bk = MOVES[a, 0] + 1, MOVES[a, 1] + 1, MOVES[a, 2] + 1
-    sc = scratch
-    sc.block[bi, bj, bk] = _blocked(pool, w, ti, tj, tk)
-    for c in range(3):
-        sc.goal[c] = goal[c] - here[c] + 1
-    fill_rows(sc.block, sc.goal, rho, _GOAL_REWARD, _COLLISION_REWARD, False,
-              MOVES[a:a + 1], _NO_RAY, sc.rows, sc.rays, sc.nxt, sc.reward, sc.collided,
-              sc.reached, sc.terminal, sc.sensed)
-    sc.block[bi, bj, bk] = False
-    v = sc.nxt[_CENTRE, 0]
-    return (here[0] + v // 9 - 1, here[1] + (v // 3) % 3 - 1, here[2] + v % 3 - 1,
-            sc.collided[_CENTRE, 0], sc.reached[_CENTRE, 0], sc.reward[_CENTRE, 0])
+    i, j, k = here[0], here[1], here[2]
+    ti, tj, tk = i + MOVES[a, 0], j + MOVES[a, 1], k + MOVES[a, 2]
+    return transition(i, j, k, ti, tj, tk, not _blocked(pool, w, ti, tj, tk), goal,
+                      goal_distance(i, j, k, goal), rho, _GOAL_REWARD, _COLLISION_REWARD)
 
 
 # --------------------------------------------------------------- perception
@@ -198,14 +156,20 @@ def block_of(s: np.ndarray, i: int, j: int, k: int) -> int:
 
 
 @numba.njit(cache=True, inline="always")
-def _mark(row: np.ndarray, blocks: np.ndarray, s: np.ndarray, i: int, j: int, k: int,
-          kind: int) -> None:
-    """Record voxel ``(i, j, k)`` as ``kind``; its block counts it once. (Voxels only go
-    from unknown to known: the sensor and the bumps report the true, unchanging map.)"""
-    v = _flat(s, i, j, k)
+def _mark(row: np.ndarray, blocks: np.ndarray, s: np.ndarray, v: int, i: int, j: int,
+          k: int, kind: int) -> None:
+    """Record voxel ``(i, j, k)`` (flat index ``v``) as ``kind``; its block counts it
+    once. (Voxels only go from unknown to known: the sensor and the bumps report the
+    true, unchanging map.)"""
     if row[v] & 3 == UNKNOWN:
         row[v] |= kind
         blocks[3 * block_of(s, i, j, k) + kind - 1] += 1
+
+
+@numba.njit(cache=True, inline="always")
+def _steps_inside(p: int, d: int, size: int) -> int:
+    """How many steps of ``d`` (−1, 0 or 1) a ray from ``p`` takes inside ``0..size − 1``."""
+    return size - 1 - p if d > 0 else p if d < 0 else 1 << 30
 
 
 @numba.njit(cache=True)
@@ -222,30 +186,36 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
     row = state.belief[e]
     blocks = state.blocks[e]
     p0, p1, p2 = state.pos[e, 0], state.pos[e, 1], state.pos[e, 2]
+    here = (p0 * s1 + p1) * s2 + p2
     for d in range(14):
         di, dj, dk = _RAYS[d, 0], _RAYS[d, 1], _RAYS[d, 2]
-        reading = 0
-        i, j, k = p0, p1, p2
-        for step in range(1, ray_range + 1):
+        # The ray's steps inside the grid, counted up front: the march needs no bounds
+        # test, and a ray that leaves the grid within range reads the step it leaves at.
+        inside = min(_steps_inside(p0, di, s0), _steps_inside(p1, dj, s1),
+                     _steps_inside(p2, dk, s2))
+        last, reading = (inside, inside + 1) if inside < ray_range else (ray_range, 0)
+        stride = (di * s1 + dj) * s2 + dk
+        v, i, j, k = here, p0, p1, p2
+        for step in range(1, last + 1):
+            v += stride
             i += di
             j += dj
             k += dk
-            if not (0 <= i < s0 and 0 <= j < s1 and 0 <= k < s2):
-                reading = step
-                break
-            v = (i * s1 + j) * s2 + k
             if occupied[base + v]:
-                _mark(row, blocks, s, i, j, k, OCCUPIED)
+                _mark(row, blocks, s, v, i, j, k, OCCUPIED)
                 reading = step
                 break
-            _mark(row, blocks, s, i, j, k, FREE)
+            _mark(row, blocks, s, v, i, j, k, FREE)
         rays_out[d] = reading
-    _mark(row, blocks, s, p0, p1, p2, FREE)
-    v = (p0 * s1 + p1) * s2 + p2
-    if row[v] < 4:
+    _mark(row, blocks, s, here, p0, p1, p2, FREE)
+    if row[here] < 4:
         blocks[3 * block_of(s, p0, p1, p2) + 2] += 1
-    if row[v] < 0xFC:
-        row[v] += 4
+    if row[here] < 0xFC:
+        row[here] += 4
+
+
+_SHARE = np.array([c * (1.0 / BLOCK**3) for c in range(BLOCK**3 + 1)], dtype=np.float32)
+"""The share ``c / 27`` of a block's voxels, per count ``c`` (rounded from float64)."""
 
 
 @numba.njit(cache=True)
@@ -254,7 +224,6 @@ def _observe_coarse(s0: int, s1: int, s2: int, blocks: np.ndarray, p0: int, p1: 
     """The coarse window: the 7 × 7 × 3 blocks around the robot's block, per block the
     share of its 27 voxels known free, known occupied or outside the grid, visited
     (world shape ``s0, s1, s2``, robot at ``p0, p1, p2``)."""
-    inv = 1.0 / (BLOCK * BLOCK * BLOCK)
     n = ((s0 + BLOCK - 1) // BLOCK, (s1 + BLOCK - 1) // BLOCK, (s2 + BLOCK - 1) // BLOCK)
     ci, cj, ck = p0 // BLOCK, p1 // BLOCK, p2 // BLOCK
     b = 0
@@ -269,9 +238,9 @@ def _observe_coarse(s0: int, s1: int, s2: int, blocks: np.ndarray, p0: int, p1: 
                 if in_ij and 0 <= bk < n[2]:
                     inside = size_ij * min(BLOCK, s2 - BLOCK * bk)
                     q = 3 * (base + bk)
-                    obs[FINE_SIZE + b] = blocks[q] * inv
-                    obs[FINE_SIZE + _BLOCKS + b] = (blocks[q + 1] + BLOCK**3 - inside) * inv
-                    obs[FINE_SIZE + 2 * _BLOCKS + b] = blocks[q + 2] * inv
+                    obs[FINE_SIZE + b] = _SHARE[blocks[q]]
+                    obs[FINE_SIZE + _BLOCKS + b] = _SHARE[blocks[q + 1] + BLOCK**3 - inside]
+                    obs[FINE_SIZE + 2 * _BLOCKS + b] = _SHARE[blocks[q + 2]]
                 else:
                     obs[FINE_SIZE + b] = 0.0
                     obs[FINE_SIZE + _BLOCKS + b] = 1.0
@@ -333,12 +302,9 @@ def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_r
     obs[c + 6] = dist / (dist + 10.0)
     obs[c + 7] = min(row[(p0 * s1 + p1) * s2 + p2] >> 2, 16) / 16.0
     _observe_coarse(s0, s1, s2, state.blocks[e], p0, p1, p2, obs)
+    # The window holds every move's target: −1 there is known occupied or outside.
     for a in range(NUM_ACTIONS):
-        i, j, k = p0 + MOVES[a, 0], p1 + MOVES[a, 1], p2 + MOVES[a, 2]
-        if not (0 <= i < s0 and 0 <= j < s1 and 0 <= k < s2):
-            mask[a] = 0
-        else:
-            mask[a] = 0 if (row[(i * s1 + j) * s2 + k] & 3) == OCCUPIED else 1
+        mask[a] = 0 if obs[BELIEF_OF_MOVE[a]] == -1.0 else 1
 
 
 # ----------------------------------------------------------------- batches
@@ -362,15 +328,16 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
 def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: float,
              ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
              mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
-             reached: np.ndarray, truncated: np.ndarray, scratch: MoveScratch) -> None:
+             reached: np.ndarray, truncated: np.ndarray, rays: np.ndarray) -> None:
     """Step robot ``e``: move, sense, observe; its reward and flags.
 
-    A terminated robot is not reset here: the env resets it (drawing its next world
-    from its own random generator) and overwrites its rows.
+    ``rays`` (14 int64) is work space for the ray readings. A terminated robot is not
+    reset here: the env resets it (drawing its next world from its own random
+    generator) and overwrites its rows.
     """
     w = state.world[e]
     p = state.pos[e]
-    i, j, k, hit, done, r = move(pool, w, p, state.goal[e], action, rho, scratch)
+    i, j, k, hit, done, r = move(pool, w, p, state.goal[e], action, rho)
     reward[e], collided[e], reached[e] = r, hit, done
     state.steps[e] += 1
     if hit:
@@ -378,9 +345,9 @@ def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: floa
         s = pool.shape[w]
         ti, tj, tk = p[0] + MOVES[action, 0], p[1] + MOVES[action, 1], p[2] + MOVES[action, 2]
         if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
-            _mark(state.belief[e], state.blocks[e], s, ti, tj, tk, OCCUPIED)
+            _mark(state.belief[e], state.blocks[e], s, _flat(s, ti, tj, tk), ti, tj, tk,
+                  OCCUPIED)
     p[0], p[1], p[2] = i, j, k
-    rays = scratch.readings
     sense(pool, state, e, ray_range, rays)
     observe(pool, state, e, rays, ray_range, obs[e], mask[e])
     ended = done or (hit and not stay_on_collision)
@@ -409,10 +376,10 @@ def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: fl
     if bad >= 0:
         return bad
     for c in numba.prange(chunks):
-        scratch = move_scratch()
+        rays = np.empty(14, dtype=np.int64)
         for e in range(c * n // chunks, (c + 1) * n // chunks):
             step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision,
-                     max_steps, obs, mask, reward, collided, reached, truncated, scratch)
+                     max_steps, obs, mask, reward, collided, reached, truncated, rays)
     return -1
 
 
@@ -427,10 +394,10 @@ def step_batch_serial(pool: PoolArrays, state: BatchState, actions: np.ndarray, 
     bad = first_invalid_action(actions)
     if bad >= 0:
         return bad
-    scratch = move_scratch()
+    rays = np.empty(14, dtype=np.int64)
     for e in range(len(actions)):
         step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision, max_steps,
-                 obs, mask, reward, collided, reached, truncated, scratch)
+                 obs, mask, reward, collided, reached, truncated, rays)
     return -1
 
 

@@ -15,6 +15,7 @@ rays, the goal's direction and distance. It never contains the true map.
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any, SupportsFloat
 
 import gymnasium
@@ -270,6 +271,7 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._rngs = [seeding.np_random(None)[0] for _ in range(num_envs)]
         self._all = np.ones(num_envs, dtype=bool)
+        self._spare: np.ndarray | None = None
 
     @property
     def state(self) -> BatchState:
@@ -290,7 +292,7 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         super().reset(seed=seeds[0])
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         r = self._robots
-        r.obs = np.empty_like(r.obs)  # every row is written below; see step
+        r.obs = self._fresh_obs()  # every row is written below; see step
         for e in range(self.num_envs):
             r.reset(e, self._rngs[e], options)
         none = np.zeros(self.num_envs, dtype=bool)
@@ -299,10 +301,11 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:
         r = self._robots
-        # The kernel writes every robot's row into a fresh array, which is returned as
-        # it is: the caller owns it, no later step or reset writes into it (the same
-        # guarantee as a copy, without copying 3.8 KB a robot every step).
-        r.obs = np.empty_like(r.obs)
+        # The kernel writes every robot's row into an array no caller holds, which is
+        # returned as it is: the caller owns it, no later step or reset writes into it
+        # while it is held (the same guarantee as a copy, without copying 3.8 KB a
+        # robot every step).
+        r.obs = self._fresh_obs()
         r.step(np.asarray(actions))
         terminated, truncated = r.terminated(), r.truncated.copy()
         done = np.flatnonzero(terminated | truncated)
@@ -317,6 +320,17 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         return (r.obs, r.reward.copy(), terminated, truncated,
                 self._info(r.collided.copy(), r.reached.copy(), final_obs,
                            terminated | truncated))
+
+    def _fresh_obs(self) -> np.ndarray:
+        """An observation array that no caller holds: the one returned before the last,
+        when the caller has let go of it (no reference or view is left but ours), else
+        a new one. A new array of 4,096 robots' rows is 15.6 MB of fresh pages, whose
+        first writes cost the step about 10 % of its time."""
+        spare, self._spare = self._spare, self._robots.obs
+        # Two references are left when the caller let go: ``spare`` and the argument.
+        if spare is not None and sys.getrefcount(spare) == 2:
+            return spare
+        return np.empty_like(self._robots.obs)
 
     def action_masks(self) -> np.ndarray:
         """``(num_envs, 26)`` bool: moves not known to be blocked (for MaskablePPO)."""

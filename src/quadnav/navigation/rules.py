@@ -1,9 +1,11 @@
 """The rules of a move, written once, compiled with numba (docs/design.md, "Rules").
 
-:func:`fill_rows` computes, for given voxels and each of the 27 actions, the next
-voxel, the full reward, the collision, goal and terminal flags and whether the
-robot's own rays say the move is blocked. :class:`~quadnav.navigation.NavigationTask`
-stores them in its transition table; every env and agent reads that table.
+:func:`transition` is the rule of one move. :func:`fill_rows` applies it to given
+voxels and each of the 27 actions: the next voxel, the full reward, the collision,
+goal and terminal flags and whether the robot's own rays say the move is blocked.
+:class:`~quadnav.navigation.NavigationTask` stores them in its transition table;
+the paper's learner and the one-world envs read that table, and the multi-world env
+(:mod:`quadnav.envs.belief`) calls :func:`transition` itself.
 
 :func:`advance_one` applies the episode rule to one robot: it reads the table,
 bans a move that collided at the robot's voxel until the robot next moves, and
@@ -31,7 +33,8 @@ from quadnav.grid import ACTIONS
 from quadnav.sensing import RAY_DIRECTIONS
 
 __all__ = ["RAY_OF_ACTION", "action_mask", "action_mask_row", "advance", "advance_and_mask",
-           "advance_autoreset", "advance_one", "entry_point", "fill_rows"]
+           "advance_autoreset", "advance_one", "entry_point", "fill_rows", "goal_distance",
+           "transition"]
 
 
 def _ray_of_action() -> np.ndarray:
@@ -49,9 +52,37 @@ RAY_OF_ACTION.setflags(write=False)
 
 
 @njit(cache=True)
-def _distance(i: int, j: int, k: int, goal: np.ndarray) -> float:
+def goal_distance(i: int, j: int, k: int, goal: np.ndarray) -> float:
+    """Straight-line distance from voxel ``(i, j, k)`` to the goal voxel, in voxels."""
     di, dj, dk = float(i - goal[0]), float(j - goal[1]), float(k - goal[2])
     return math.sqrt(di * di + dj * dj + dk * dk)
+
+
+@njit(cache=True, inline="always")
+def transition(i: int, j: int, k: int, ti: int, tj: int, tk: int, free: bool,
+               goal: np.ndarray, d_current: float, rho: float, goal_reward: float,
+               collision_reward: float) -> tuple[int, int, int, bool, bool, float]:
+    """The rule of one move from voxel ``(i, j, k)`` towards ``(ti, tj, tk)``, whose
+    target is ``free`` (inside the grid and not occupied): ``(next i, next j, next k,
+    collided, reached, reward)``.
+
+    A move into an occupied voxel or out of the grid collides: the robot stays,
+    the reward is ``collision_reward``. A move onto the goal earns ``goal_reward``.
+    Any other move earns ``ρ·(Dc − Dn)/Dc`` (0 when already at the goal), with
+    ``Dc = d_current``, ``Dn`` the straight-line distances to the goal in voxels
+    before and after it (``d_current`` is the caller's :func:`goal_distance` of
+    ``(i, j, k)``, computed once for all the moves from it).
+    """
+    if not free:
+        return i, j, k, True, False, collision_reward
+    at_goal = ti == goal[0] and tj == goal[1] and tk == goal[2]
+    if at_goal:
+        reward = goal_reward
+    elif d_current == 0.0:
+        reward = 0.0
+    else:
+        reward = rho * (d_current - goal_distance(ti, tj, tk, goal)) / d_current
+    return ti, tj, tk, False, at_goal, reward
 
 
 @njit(cache=True)
@@ -60,13 +91,9 @@ def fill_rows(occupied: np.ndarray, goal: np.ndarray, rho: float, goal_reward: f
               ray_of_action: np.ndarray, rows: np.ndarray, rays: np.ndarray,
               next_voxel: np.ndarray, reward: np.ndarray, collided: np.ndarray,
               reached: np.ndarray, terminal: np.ndarray, sensed_blocked: np.ndarray) -> None:
-    """Fill the table rows of the flat voxel indices ``rows`` (``rays``: their readings).
-
-    A move into an occupied voxel or out of the grid collides: the robot stays,
-    the reward is ``collision_reward``. A move onto the goal earns ``goal_reward``.
-    Any other move earns ``ρ·(Dc − Dn)/Dc`` (0 when already at the goal), with
-    ``Dc``, ``Dn`` the straight-line distances to the goal in voxels before and
-    after it. Terminal: the goal is reached, or a collision when collisions end.
+    """Fill the table rows of the flat voxel indices ``rows`` (``rays``: their readings)
+    by :func:`transition` for each action. Terminal: the goal is reached, or a
+    collision when collisions end.
     """
     nx, ny, nz = occupied.shape
     for r in range(rows.shape[0]):
@@ -74,31 +101,20 @@ def fill_rows(occupied: np.ndarray, goal: np.ndarray, rho: float, goal_reward: f
         i = v // (ny * nz)
         j = (v // nz) % ny
         k = v % nz
-        d_current = _distance(i, j, k, goal)
+        d_current = goal_distance(i, j, k, goal)
         for a in range(actions.shape[0]):
             ti, tj, tk = i + actions[a, 0], j + actions[a, 1], k + actions[a, 2]
             free = (0 <= ti < nx and 0 <= tj < ny and 0 <= tk < nz
                     and not occupied[ti, tj, tk])
             ray = ray_of_action[a]
             sensed_blocked[v, a] = ray >= 0 and rays[r, ray] == 1
-            if not free:
-                next_voxel[v, a] = v
-                reward[v, a] = collision_reward
-                collided[v, a] = True
-                reached[v, a] = False
-                terminal[v, a] = collision_ends
-                continue
-            at_goal = ti == goal[0] and tj == goal[1] and tk == goal[2]
-            next_voxel[v, a] = (ti * ny + tj) * nz + tk
-            collided[v, a] = False
+            ni, nj, nk, hit, at_goal, r_move = transition(
+                i, j, k, ti, tj, tk, free, goal, d_current, rho, goal_reward, collision_reward)
+            next_voxel[v, a] = (ni * ny + nj) * nz + nk
+            reward[v, a] = r_move
+            collided[v, a] = hit
             reached[v, a] = at_goal
-            terminal[v, a] = at_goal
-            if at_goal:
-                reward[v, a] = goal_reward
-            elif d_current == 0.0:
-                reward[v, a] = 0.0
-            else:
-                reward[v, a] = rho * (d_current - _distance(ti, tj, tk, goal)) / d_current
+            terminal[v, a] = collision_ends if hit else at_goal
 
 
 @njit(cache=True)

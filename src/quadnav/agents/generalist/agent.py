@@ -21,7 +21,7 @@ import numpy as np
 from quadnav.agents.generalist.exploration import view_gains
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.planning import BeliefPlan
-from quadnav.envs.belief import MOVES, NUM_ACTIONS, VISIT_OF_MOVE, WINDOW
+from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, VISIT_OF_MOVE
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.sensing import PAPER_RAY_RANGE
@@ -68,8 +68,6 @@ class EvaluationResult:
 
 _DEAD_END = 1000.0
 """``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
-_BELIEF_OF_MOVE = VISIT_OF_MOVE - int(np.prod(WINDOW))
-"""Observation index of the belief (+1 known free) of each move's target."""
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
                                      "known_free_moves": True, "gain_weight": 0.5}
 """The decision rule's settings where a weights file does not store them (the belief plan's
@@ -90,7 +88,7 @@ def _known_free_rows(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray, free: n
                      ) -> None:
     for e in range(obs.shape[0]):
         for a in range(NUM_ACTIONS):
-            free[e, a] = (obs[e, _BELIEF_OF_MOVE[a]] > 0.5
+            free[e, a] = (obs[e, BELIEF_OF_MOVE[a]] > 0.5
                           or (goal[e, 0] - pos[e, 0] == MOVES[a, 0]
                               and goal[e, 1] - pos[e, 1] == MOVES[a, 1]
                               and goal[e, 2] - pos[e, 2] == MOVES[a, 2]))

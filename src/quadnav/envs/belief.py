@@ -131,7 +131,7 @@ def _blocked(pool: PoolArrays, w: int, i: int, j: int, k: int) -> bool:
     return pool.occupied[pool.offset[w] + _flat(s, i, j, k)] != 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def move(pool: PoolArrays, w: int, here: np.ndarray, goal: np.ndarray, a: int,
          rho: float) -> tuple[int, int, int, bool, bool, float]:
     """One move by the shared rule: ``(i, j, k, collided, reached, reward)``.
@@ -172,7 +172,7 @@ def _steps_inside(p: int, d: int, size: int) -> int:
     return size - 1 - p if d > 0 else p if d < 0 else 1 << 30
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
           rays_out: np.ndarray) -> None:
     """March the 14 rays from robot ``e``'s voxel: record what they cross in its belief
@@ -255,7 +255,7 @@ _VISIT_OBS = np.array([min(c >> 2, 7) / 7.0 for c in range(256)], dtype=np.float
 """The window's visit value of each byte of a belief row, ``min(visits, 7) / 7``."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_range: int,
             obs: np.ndarray, mask: np.ndarray) -> None:
     """Write robot ``e``'s observation (see the module docstring) and its action mask
@@ -325,33 +325,39 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
 
 
 @numba.njit(cache=True)
-def step_one(pool: PoolArrays, state: BatchState, e: int, action: int, rho: float,
-             ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
-             mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
-             reached: np.ndarray, truncated: np.ndarray, rays: np.ndarray) -> None:
-    """Step robot ``e``: move, sense, observe; its reward and flags.
+def step_robots(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: float,
+                ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
+                mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
+                reached: np.ndarray, truncated: np.ndarray, first: int, stop: int) -> None:
+    """Step robots ``first..stop − 1``: move, sense, observe; their rewards and flags.
 
-    ``rays`` (14 int64) is work space for the ray readings. A terminated robot is not
-    reset here: the env resets it (drawing its next world from its own random
-    generator) and overwrites its rows.
+    One call per run of robots, not per robot: a call passes some twenty arrays,
+    which cost a tenth of a robot's step. (A per-robot function compiled with
+    ``inline="always"`` into the parallel loop instead gave wrong truncation flags
+    and bump marks in numba 0.68; the test of parallel against serial steps caught
+    it.) A terminated robot is not reset here: the env resets it (drawing its next
+    world from its own random generator) and overwrites its rows.
     """
-    w = state.world[e]
-    p = state.pos[e]
-    i, j, k, hit, done, r = move(pool, w, p, state.goal[e], action, rho)
-    reward[e], collided[e], reached[e] = r, hit, done
-    state.steps[e] += 1
-    if hit:
-        # A bump is sensed too: the target is known to be occupied (when inside).
-        s = pool.shape[w]
-        ti, tj, tk = p[0] + MOVES[action, 0], p[1] + MOVES[action, 1], p[2] + MOVES[action, 2]
-        if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
-            _mark(state.belief[e], state.blocks[e], s, _flat(s, ti, tj, tk), ti, tj, tk,
-                  OCCUPIED)
-    p[0], p[1], p[2] = i, j, k
-    sense(pool, state, e, ray_range, rays)
-    observe(pool, state, e, rays, ray_range, obs[e], mask[e])
-    ended = done or (hit and not stay_on_collision)
-    truncated[e] = (not ended) and state.steps[e] >= max_steps
+    rays = np.empty(14, dtype=np.int64)
+    for e in range(first, stop):
+        w = state.world[e]
+        p = state.pos[e]
+        action = actions[e]
+        i, j, k, hit, done, r = move(pool, w, p, state.goal[e], action, rho)
+        reward[e], collided[e], reached[e] = r, hit, done
+        state.steps[e] += 1
+        if hit:
+            # A bump is sensed too: the target is known to be occupied (when inside).
+            s = pool.shape[w]
+            ti, tj, tk = p[0] + MOVES[action, 0], p[1] + MOVES[action, 1], p[2] + MOVES[action, 2]
+            if 0 <= ti < s[0] and 0 <= tj < s[1] and 0 <= tk < s[2]:
+                _mark(state.belief[e], state.blocks[e], s, _flat(s, ti, tj, tk), ti, tj, tk,
+                      OCCUPIED)
+        p[0], p[1], p[2] = i, j, k
+        sense(pool, state, e, ray_range, rays)
+        observe(pool, state, e, rays, ray_range, obs[e], mask[e])
+        ended = done or (hit and not stay_on_collision)
+        truncated[e] = (not ended) and state.steps[e] >= max_steps
 
 
 _CHUNKS_PER_THREAD = 4
@@ -368,18 +374,17 @@ def step_batch(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: fl
                ray_range: int, stay_on_collision: bool, max_steps: int, obs: np.ndarray,
                mask: np.ndarray, reward: np.ndarray, collided: np.ndarray,
                reached: np.ndarray, truncated: np.ndarray, chunks: int) -> int:
-    """:func:`step_one` for every robot, in parallel: ``chunks`` runs of robots, each
-    with its own work arrays (:func:`batch_chunks` of the robots). Returns −1, or the
-    first robot whose action is not a move (then nothing is stepped)."""
+    """:func:`step_robots` for every robot, in parallel: ``chunks`` runs of robots
+    (:func:`batch_chunks` of the robots). Returns −1, or the first robot whose action
+    is not a move (then nothing is stepped)."""
     n = len(actions)
     bad = first_invalid_action(actions)
     if bad >= 0:
         return bad
     for c in numba.prange(chunks):
-        rays = np.empty(14, dtype=np.int64)
-        for e in range(c * n // chunks, (c + 1) * n // chunks):
-            step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision,
-                     max_steps, obs, mask, reward, collided, reached, truncated, rays)
+        step_robots(pool, state, actions, rho, ray_range, stay_on_collision, max_steps, obs,
+                    mask, reward, collided, reached, truncated, c * n // chunks,
+                    (c + 1) * n // chunks)
     return -1
 
 
@@ -388,16 +393,14 @@ def step_batch_serial(pool: PoolArrays, state: BatchState, actions: np.ndarray, 
                       ray_range: int, stay_on_collision: bool, max_steps: int,
                       obs: np.ndarray, mask: np.ndarray, reward: np.ndarray,
                       collided: np.ndarray, reached: np.ndarray, truncated: np.ndarray) -> int:
-    """:func:`step_one` for every robot on one thread: for a few robots, where starting
-    threads costs more than it saves (and competes with the agent's BLAS threads).
-    Returns as :func:`step_batch`."""
+    """:func:`step_robots` for every robot on one thread: for a few robots, where
+    starting threads costs more than it saves (and competes with the agent's BLAS
+    threads). Returns as :func:`step_batch`."""
     bad = first_invalid_action(actions)
     if bad >= 0:
         return bad
-    rays = np.empty(14, dtype=np.int64)
-    for e in range(len(actions)):
-        step_one(pool, state, e, actions[e], rho, ray_range, stay_on_collision, max_steps,
-                 obs, mask, reward, collided, reached, truncated, rays)
+    step_robots(pool, state, actions, rho, ray_range, stay_on_collision, max_steps, obs, mask,
+                reward, collided, reached, truncated, 0, len(actions))
     return -1
 
 

@@ -320,10 +320,13 @@ def initialize_settled(st: DStarState, s_start: int, s_goal: int, distances: np.
     _empty_queue(st, s_start, s_goal)
 
 
+_AT_START = np.zeros((1, 3), dtype=np.int64)
+
+
 @numba.njit(cache=True)
 def compute_shortest_path(st: DStarState) -> int:
     """ComputeShortestPath(); returns the number of vertices expanded (g changed)."""
-    return compute_shortest_path_to(st, st.vertices[START:START + 1])
+    return compute_shortest_path_to(st, _AT_START)
 
 
 @numba.njit(cache=True, inline="always")
@@ -335,22 +338,28 @@ def _unsettled(st: DStarState, t: int, h_t: float, top1: float, top2: float) -> 
 
 
 @numba.njit(cache=True)
-def compute_shortest_path_to(st: DStarState, targets: np.ndarray) -> int:
-    """ComputeShortestPath() with its stop test required of every vertex of ``targets``
-    (flat padded indices) instead of ``s_start`` alone; returns the vertices expanded.
+def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
+    """ComputeShortestPath() with its stop test required of every target vertex
+    instead of ``s_start`` alone; returns the vertices expanded. The targets are
+    given by their ``(m, 3)`` voxel ``offsets`` from ``s_start`` (``[[0, 0, 0]]`` is
+    ``s_start``), which gives their heuristics without dividing vertex indices.
 
     At the stop every target ``t`` has ``rhs(t) ≤ g(t)`` and ``CalculateKey(t) ≤
     U.TopKey()``, so ``rhs(t)`` is its exact distance to ``s_goal`` on the known map
     (the keys of the vertices U still holds are lower bounds of the costs of the
-    paths through them). With ``targets = [s_start]`` this is the paper's procedure.
+    paths through them). With ``offsets = [[0, 0, 0]]`` this is the paper's procedure.
     """
     g, rhs = st.g, st.rhs
-    start = _xyz(st, st.vertices[START])
-    n_targets = targets.shape[0]
+    s_start = st.vertices[START]
+    start = _xyz(st, s_start)
+    row, col = st.strides[0], st.strides[1]
+    n_targets = offsets.shape[0]
+    targets = np.empty(n_targets, dtype=np.int64)
     h_targets = np.empty(n_targets)
     for i in range(n_targets):
-        x, y, z = _xyz(st, targets[i])
-        h_targets[i] = _h(st, x, y, z, start)
+        dx, dy, dz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
+        targets[i] = s_start + dx * row + dy * col + dz
+        h_targets[i] = _h(st, start[0] + dx, start[1] + dy, start[2] + dz, start)
     blocking = 0  # the target that kept the loop going last; it is tested first
     expanded = 0
     while True:

@@ -193,13 +193,12 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
                 n_cells += 1
         if n_cells:
             update_changed_vertices(st, cells[:n_cells])
-    targets = np.empty(NUM_ACTIONS + 1, dtype=np.int64)
-    targets[0] = s_start
+    targets = np.empty((NUM_ACTIONS + 1, 3), dtype=np.int64)  # offsets from s_start
+    targets[0] = 0
     n_targets = 1
     for a in range(NUM_ACTIONS):
-        t = s_start + (MOVES[a, 0] * py + MOVES[a, 1]) * pz + MOVES[a, 2]
-        if not st.known[t]:
-            targets[n_targets] = t
+        if not st.known[s_start + (MOVES[a, 0] * py + MOVES[a, 1]) * pz + MOVES[a, 2]]:
+            targets[n_targets] = MOVES[a]
             n_targets += 1
     expanded = compute_shortest_path_to(st, targets[:n_targets])
     base = st.rhs[s_start]

@@ -37,19 +37,30 @@ _RAYS = np.ascontiguousarray(RAY_DIRECTIONS, dtype=np.int64)
 
 
 @numba.njit(cache=True, inline="always")
+def _steps_inside(p: int, d: int, size: int) -> int:
+    """How many steps of ``d`` (−1, 0 or 1) a ray from ``p`` takes inside ``0..size − 1``."""
+    return size - 1 - p if d > 0 else p if d < 0 else 1 << 30
+
+
+@numba.njit(cache=True, inline="always")
 def _gain_of_move(row: np.ndarray, nx: int, ny: int, nz: int, x0: int, y0: int, z0: int,
                   ray_range: int) -> int:
     if not (0 <= x0 < nx and 0 <= y0 < ny and 0 <= z0 < nz):
         return 0
-    if row[(x0 * ny + y0) * nz + z0] & 3 == OCCUPIED:
+    v0 = (x0 * ny + y0) * nz + z0
+    if row[v0] & 3 == OCCUPIED:
         return 0
     gain = 0
     for d in range(_RAYS.shape[0]):
-        for k in range(1, ray_range + 1):
-            x, y, z = x0 + k * _RAYS[d, 0], y0 + k * _RAYS[d, 1], z0 + k * _RAYS[d, 2]
-            if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz):
-                break
-            belief = row[(x * ny + y) * nz + z] & 3
+        # The ray's steps inside the grid and range, counted up front; a flat stride.
+        di, dj, dk = _RAYS[d, 0], _RAYS[d, 1], _RAYS[d, 2]
+        last = min(_steps_inside(x0, di, nx), _steps_inside(y0, dj, ny),
+                   _steps_inside(z0, dk, nz), ray_range)
+        stride = (di * ny + dj) * nz + dk
+        v = v0
+        for _ in range(last):
+            v += stride
+            belief = row[v] & 3
             if belief == UNKNOWN:
                 gain += 1
                 break

@@ -67,6 +67,7 @@ __all__ = [
     "PoolArrays",
     "batch_chunks",
     "move",
+    "steps_inside",
 ]
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
@@ -167,7 +168,7 @@ def _mark(row: np.ndarray, blocks: np.ndarray, s: np.ndarray, v: int, i: int, j:
 
 
 @numba.njit(cache=True, inline="always")
-def _steps_inside(p: int, d: int, size: int) -> int:
+def steps_inside(p: int, d: int, size: int) -> int:
     """How many steps of ``d`` (−1, 0 or 1) a ray from ``p`` takes inside ``0..size − 1``."""
     return size - 1 - p if d > 0 else p if d < 0 else 1 << 30
 
@@ -191,8 +192,8 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
         di, dj, dk = _RAYS[d, 0], _RAYS[d, 1], _RAYS[d, 2]
         # The ray's steps inside the grid, counted up front: the march needs no bounds
         # test, and a ray that leaves the grid within range reads the step it leaves at.
-        inside = min(_steps_inside(p0, di, s0), _steps_inside(p1, dj, s1),
-                     _steps_inside(p2, dk, s2))
+        inside = min(steps_inside(p0, di, s0), steps_inside(p1, dj, s1),
+                     steps_inside(p2, dk, s2))
         last, reading = (inside, inside + 1) if inside < ray_range else (ray_range, 0)
         stride = (di * s1 + dj) * s2 + dk
         v, i, j, k = here, p0, p1, p2

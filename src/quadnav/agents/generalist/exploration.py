@@ -28,18 +28,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, UNKNOWN
+from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, UNKNOWN, steps_inside
 from quadnav.sensing import RAY_DIRECTIONS
 
 __all__ = ["view_gains"]
 
 _RAYS = np.ascontiguousarray(RAY_DIRECTIONS, dtype=np.int64)
-
-
-@numba.njit(cache=True, inline="always")
-def _steps_inside(p: int, d: int, size: int) -> int:
-    """How many steps of ``d`` (−1, 0 or 1) a ray from ``p`` takes inside ``0..size − 1``."""
-    return size - 1 - p if d > 0 else p if d < 0 else 1 << 30
 
 
 @numba.njit(cache=True, inline="always")
@@ -54,8 +48,8 @@ def _gain_of_move(row: np.ndarray, nx: int, ny: int, nz: int, x0: int, y0: int, 
     for d in range(_RAYS.shape[0]):
         # The ray's steps inside the grid and range, counted up front; a flat stride.
         di, dj, dk = _RAYS[d, 0], _RAYS[d, 1], _RAYS[d, 2]
-        last = min(_steps_inside(x0, di, nx), _steps_inside(y0, dj, ny),
-                   _steps_inside(z0, dk, nz), ray_range)
+        last = min(steps_inside(x0, di, nx), steps_inside(y0, dj, ny),
+                   steps_inside(z0, dk, nz), ray_range)
         stride = (di * ny + dj) * nz + dk
         v = v0
         for _ in range(last):

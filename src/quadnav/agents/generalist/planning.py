@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, BatchState
+from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, BatchState, steps_inside
 from quadnav.planners._dstar_core import (
     DStarState,
     compute_shortest_path_to,
@@ -174,15 +174,23 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
         # into a neighbour: the first known-occupied voxel along each ray is its end.
         cells = np.empty((14 + NUM_ACTIONS, 3), dtype=np.int64)
         n_cells = 0
+        p0, p1, p2 = p[0], p[1], p[2]
         for d in range(14):
-            for step in range(1, ray_range + 1):
-                i, j, k = p[0] + step * _RAYS[d, 0], p[1] + step * _RAYS[d, 1], \
-                    p[2] + step * _RAYS[d, 2]
-                if not _inside(s, i, j, k):
-                    break
-                if row[(i * ny + j) * nz + k] & 3 == OCCUPIED:
-                    if not st.known[((i + 1) * py + j + 1) * pz + k + 1]:
-                        cells[n_cells, 0], cells[n_cells, 1], cells[n_cells, 2] = i, j, k
+            # The ray's steps inside the grid and range, counted up front; flat strides
+            # in the belief row (v) and the padded search grid (u).
+            di, dj, dk = _RAYS[d, 0], _RAYS[d, 1], _RAYS[d, 2]
+            last = min(steps_inside(p0, di, nx), steps_inside(p1, dj, ny),
+                       steps_inside(p2, dk, nz), ray_range)
+            v, dv = (p0 * ny + p1) * nz + p2, (di * ny + dj) * nz + dk
+            u, du = s_start, (di * py + dj) * pz + dk
+            for step in range(1, last + 1):
+                v += dv
+                u += du
+                if row[v] & 3 == OCCUPIED:
+                    if not st.known[u]:
+                        cells[n_cells, 0] = p0 + step * di
+                        cells[n_cells, 1] = p1 + step * dj
+                        cells[n_cells, 2] = p2 + step * dk
                         n_cells += 1
                     break
         for a in range(NUM_ACTIONS):

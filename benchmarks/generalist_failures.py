@@ -1,0 +1,77 @@
+"""Why the generalist's failed bench episodes failed: looping, or still exploring?
+
+For every row of ``quadnav bench … --methods generalist`` results that did not reach
+the goal, the episode is flown again (the same greedy decisions, so the same path,
+which is checked against the row's step count) and this prints the share of its
+path's voxels that are distinct, and, when the robot ended above a slab it had to
+pass downwards (a z layer at least 80 % occupied between it and the goal), how
+many free voxels that slab's top layer has (its opening), the share of the layer
+its rays had seen and how many voxels of the opening.
+
+    python benchmarks/generalist_failures.py runs/bench-generalist-v2/floors [DIR …]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from quadnav.agents.generalist import load_generalist
+from quadnav.agents.generalist.planning import BeliefPlan
+from quadnav.envs.belief import UNKNOWN
+from quadnav.envs.multiworld import _Robots
+from quadnav.envs.pool import WorldPool
+from quadnav.worlds import World
+
+
+def explain(run: Path, agent_path: str) -> None:
+    results = run / "results.csv"
+    if not results.is_file():
+        raise SystemExit(f"{run}: no results.csv (expected a quadnav bench output folder)")
+    agent = load_generalist(agent_path)
+    for row in csv.DictReader(results.open()):
+        if row["method"] != "generalist" or row["success"] == "1":
+            continue
+        world = World.from_file(run / "worlds" / f"{row['world']}.json")
+        pool = WorldPool.from_worlds([world])
+        occupied = pool.occupancy(0)
+        budget = int(row["max_steps"])
+        robots = _Robots(pool, 1, "stay", budget, 20, 100.0)
+        plan = BeliefPlan(1, 20)
+        robots.reset(0, np.random.default_rng(0), {"world": 0})
+        path = [tuple(robots.state.pos[0])]
+        for _ in range(budget):
+            robots.step(agent.decide(robots, plan))
+            path.append(tuple(robots.state.pos[0]))
+        if len(path) - 1 != int(row["steps"]):
+            raise SystemExit(f"{row['world']}: {len(path) - 1} steps flown again, the row "
+                             f"says {row['steps']} (another agent or resolution?)")
+        line = (f"{row['world']:26s} {budget:5d} steps, "
+                f"{100 * len(set(path)) / len(path):3.0f} % of the voxels distinct")
+        z, goal_z = int(robots.state.pos[0, 2]), int(pool.arrays.goal[0, 2])
+        slabs = [k for k in range(goal_z + 1, z) if occupied[:, :, k].mean() >= 0.8]
+        if slabs:
+            top = max(slabs)
+            belief = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
+            seen = belief[:, :, top] != UNKNOWN
+            opening = ~occupied[:, :, top]
+            line += (f"; above the slab at z = {top}: opening {int(opening.sum())} of "
+                     f"{opening.size} voxels, {100 * seen.mean():.0f} % of the layer seen, "
+                     f"{int((opening & seen).sum())} voxels of the opening")
+        print(line, flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="quadnav bench output folders")
+    parser.add_argument("--agent", default="default", help="the weights the bench used")
+    args = parser.parse_args()
+    for run in args.runs:
+        explain(run, args.agent)
+
+
+if __name__ == "__main__":
+    main()

@@ -112,6 +112,36 @@ def test_an_observation_array_is_reused_only_once_the_caller_lets_go_of_it(
     assert view_copy.shape == held_copy[2].shape
 
 
+_RECORDED_STEPS = "076c6e79be1b5fec72dc739ddf55bfc1774ab0602faaea027c67a3606cb65490"
+"""SHA-256 of the steps below, recorded when the kernels were rewritten for speed (the
+rule of one move, counted ray marches, one call per run of robots): the bytes of
+observations, rewards, flags, masks, worlds and final observations from before."""
+
+
+def test_the_kernels_give_the_recorded_steps_byte_for_byte() -> None:
+    # The other tests compare the env with itself (batched and single, parallel and
+    # serial run the same kernels); this one holds every byte of 160 steps of 100
+    # robots in both collision modes, autoresets included, to what they were. A change
+    # meant to alter the observation must record the new hash here.
+    import hashlib
+
+    pool = WorldPool.from_worlds(generate_worlds(20, seed=3))
+    digest = hashlib.sha256()
+    for collision in ("stay", "end"):
+        envs = MultiWorldVectorEnv(100, pool, collision=collision, max_steps=30)
+        obs, _ = envs.reset(seed=0)
+        digest.update(obs.tobytes())
+        rng = np.random.default_rng(0)
+        for _ in range(80):
+            obs, reward, terminated, truncated, info = envs.step(rng.integers(26, size=100))
+            for array in (obs, reward, terminated, truncated, info["action_mask"],
+                          info["world"]):
+                digest.update(np.ascontiguousarray(array).tobytes())
+            if "final_obs" in info:
+                digest.update(info["final_obs"].tobytes())
+    assert digest.hexdigest() == _RECORDED_STEPS
+
+
 def test_moves_and_rewards_are_the_paper_rule() -> None:
     world = paper_world()
     env = MultiWorldEnv(WorldPool.from_worlds([world]), collision="stay")

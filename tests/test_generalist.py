@@ -105,6 +105,29 @@ def test_run_episode_reports_the_path_and_its_counts() -> None:
     assert episode.decision_seconds > 0 and episode.collisions >= 0
 
 
+def test_an_episode_runs_on_one_thread_and_gives_the_threads_back(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import numba
+    from threadpoolctl import threadpool_info
+
+    agent = load_generalist("default")
+    seen = []
+    decide = agent.decide
+
+    def recording(*args, **kwargs):
+        blas = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+        seen.append((numba.get_num_threads(), max(blas, default=1)))
+        return decide(*args, **kwargs)
+
+    monkeypatch.setattr(agent, "decide", recording)
+    before = numba.get_num_threads()
+    occupied = np.zeros((8, 3, 3), dtype=bool)
+    episode = agent.run_episode(_Task(occupied, (0, 1, 1), (7, 1, 1)), max_steps=30)
+    assert episode.steps == len(seen) > 0
+    assert set(seen) == {(1, 1)}
+    assert numba.get_num_threads() == before
+
+
 def test_masked_decisions_never_pick_a_known_blocked_move() -> None:
     torch.manual_seed(0)
     agent = GeneralistAgent(GeneralistNet(16))

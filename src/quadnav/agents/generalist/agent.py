@@ -244,7 +244,23 @@ class GeneralistAgent:
 
     def run_episode(self, task: Any, max_steps: int) -> GeneralistEpisode:
         """Fly one episode on ``task`` (a :class:`~quadnav.navigation.NavigationTask`:
-        its grid, start and goal); a collision leaves the robot in place and counts."""
+        its grid, start and goal); a collision leaves the robot in place and counts.
+
+        One robot runs on one thread (numba's and BLAS's): there is nothing to share
+        out, and several episodes run side by side (``quadnav bench --jobs 2``) then
+        do not wait on each other's threads. With two threads each, two such episodes
+        took 5-8 ms a decision on 2 cores instead of 0.14 ms."""
+        from threadpoolctl import threadpool_limits
+
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            with threadpool_limits(limits=1, user_api="blas"):
+                return self._run_episode(task, max_steps)
+        finally:
+            numba.set_num_threads(threads)
+
+    def _run_episode(self, task: Any, max_steps: int) -> GeneralistEpisode:
         pool = WorldPool.from_grids([task.grid.occupied], [task.start], [task.goal])
         ray_range = int(getattr(getattr(task, "sensor", None), "max_range", PAPER_RAY_RANGE))
         robots = _Robots(pool, 1, "stay", max(int(max_steps), 1), ray_range, 100.0)

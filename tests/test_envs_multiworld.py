@@ -142,6 +142,26 @@ def test_the_kernels_give_the_recorded_steps_byte_for_byte() -> None:
     assert digest.hexdigest() == _RECORDED_STEPS
 
 
+def test_a_final_obs_array_the_caller_keeps_is_never_written_again(pool: WorldPool) -> None:
+    envs = MultiWorldVectorEnv(12, pool, collision="end", max_steps=6)
+    envs.reset(seed=1)
+    rng = np.random.default_rng(2)
+    kept, ids, ends = None, set(), 0
+    for t in range(60):
+        _, _, terminated, truncated, info = envs.step(_masked_random(rng, envs.action_masks()))
+        done = terminated | truncated
+        if done.any():
+            ends += 1
+            final = info["final_obs"]
+            ids.add(id(final))
+            assert not final[~done].any() and final[done].any()
+            if kept is None and t > 10:
+                kept, kept_copy = final, final.copy()
+    assert ends > 20 and kept is not None
+    np.testing.assert_array_equal(kept, kept_copy)
+    assert len(ids) <= 4  # the arrays the caller let go of were reused
+
+
 def test_moves_and_rewards_are_the_paper_rule() -> None:
     world = paper_world()
     env = MultiWorldEnv(WorldPool.from_worlds([world]), collision="stay")

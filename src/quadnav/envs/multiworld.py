@@ -272,6 +272,9 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._rngs = [seeding.np_random(None)[0] for _ in range(num_envs)]
         self._all = np.ones(num_envs, dtype=bool)
         self._spare: np.ndarray | None = None
+        no_rows = np.zeros(0, dtype=np.int64)
+        self._final_spare: tuple[np.ndarray | None, np.ndarray] = (None, no_rows)
+        self._final_last: tuple[np.ndarray | None, np.ndarray] = (None, no_rows)
 
     @property
     def state(self) -> BatchState:
@@ -311,8 +314,7 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         done = np.flatnonzero(terminated | truncated)
         final_obs = None
         if done.size:
-            final_obs = np.zeros_like(r.obs)
-            final_obs[done] = r.obs[done]
+            final_obs = self._final_obs(done)
             size = len(self.pool)
             worlds = np.array([self._rngs[e].integers(size) for e in done], dtype=np.int64)
             belief.reset_batch(self.pool.arrays, r.state, done.astype(np.int64), worlds,
@@ -331,6 +333,22 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if spare is not None and sys.getrefcount(spare) == 2:
             return spare
         return np.empty_like(self._robots.obs)
+
+    def _final_obs(self, done: np.ndarray) -> np.ndarray:
+        """``info["final_obs"]``: the rows ``done`` of this step's observations, zeros
+        elsewhere, in the array of the last step but one that had such rows when the
+        caller has let go of it (then only its old rows are zeroed), else a new one."""
+        spare, rows = self._final_spare
+        self._final_spare = self._final_last
+        # Two references are left when the caller let go: ``spare`` and the argument.
+        if spare is not None and sys.getrefcount(spare) == 2:
+            spare[rows] = 0
+            out = spare
+        else:
+            out = np.zeros_like(self._robots.obs)
+        out[done] = self._robots.obs[done]
+        self._final_last = (out, done)
+        return out
 
     def action_masks(self) -> np.ndarray:
         """``(num_envs, 26)`` bool: moves not known to be blocked (for MaskablePPO)."""

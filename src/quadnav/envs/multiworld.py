@@ -239,8 +239,9 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     truncated is put into a fresh world at once; its last observation is in
     ``info["final_obs"]`` (rows flagged by ``info["_final_obs"]``, zeros elsewhere).
     Every info key comes with its ``_key`` mask, as in Gymnasium's own vector envs.
-    Each ``reset`` and ``step`` returns a new observation array that the env never
-    writes again (what a copy would give, without the copy).
+    The observation array of each ``reset`` and ``step``, and ``info["final_obs"]``,
+    are never written again while the caller holds them, or a view of them (what a
+    copy would give, without the copy); an array the caller has let go of is reused.
 
     >>> from quadnav.worldgen import world_suite
     >>> from quadnav.worlds import paper_world

@@ -19,19 +19,17 @@ from pathlib import Path
 
 import numpy as np
 
-from quadnav.agents.generalist import load_generalist
+from quadnav.agents.generalist import GeneralistAgent, load_generalist
 from quadnav.agents.generalist.planning import BeliefPlan
 from quadnav.envs.belief import UNKNOWN
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
+from quadnav.errors import QuadnavError
 from quadnav.worlds import World
 
 
-def explain(run: Path, agent_path: str) -> None:
+def explain(run: Path, agent: GeneralistAgent) -> None:
     results = run / "results.csv"
-    if not results.is_file():
-        raise SystemExit(f"{run}: no results.csv (expected a quadnav bench output folder)")
-    agent = load_generalist(agent_path)
     for row in csv.DictReader(results.open()):
         if row["method"] != "generalist" or row["success"] == "1":
             continue
@@ -70,7 +68,14 @@ def main() -> None:
     parser.add_argument("--agent", default="default", help="the weights the bench used")
     args = parser.parse_args()
     for run in args.runs:
-        explain(run, args.agent)
+        if not (run / "results.csv").is_file():
+            parser.error(f"{str(run)!r} has no results.csv (expected a quadnav bench folder)")
+    try:
+        agent = load_generalist(args.agent)
+    except QuadnavError as error:
+        parser.error(str(error))
+    for run in args.runs:
+        explain(run, agent)
 
 
 if __name__ == "__main__":

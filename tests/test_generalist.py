@@ -147,18 +147,7 @@ def test_one_row_s_move_values_equal_numpy_s(monkeypatch: pytest.MonkeyPatch) ->
     obs = np.random.default_rng(3).uniform(-1, 1, (200, OBS_SIZE)).astype(np.float32)
     obs[::2] = np.round(obs[::2])  # belief-like values too: -1, 0, 1
     compiled = [agent.q_values(row[None]) for row in obs]
-
-    def numpy_row(x, w_window, w_goal, w_coarse, bias, w_hidden, b_hidden, w_out, b_out,
-                  split, fine):
-        h = x[:, :split] @ w_window
-        h += x[:, split:fine] @ w_goal
-        h += x[:, fine:] @ w_coarse
-        h += bias
-        h = np.maximum(h, 0.0)
-        h = np.maximum(h @ w_hidden + b_hidden, 0.0)
-        return h @ w_out + b_out
-
-    monkeypatch.setattr(agent_module, "_q_row", numpy_row)
+    monkeypatch.setattr(agent_module, "_q_row", agent_module._q_rows)
     for row, values in zip(obs, compiled, strict=True):
         np.testing.assert_array_equal(values, agent.q_values(row[None]))
 

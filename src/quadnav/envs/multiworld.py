@@ -231,6 +231,33 @@ class MultiWorldEnv(gymnasium.Env[np.ndarray, np.int64]):
                 "is_success": bool(r.reached[0]), "world": self.world_index}
 
 
+class _Recycled:
+    """Arrays handed to the caller, taken back once the caller has let go of them.
+
+    The caller may still hold the array handed out last; the one before it is taken
+    back when no reference or view of it is left but this object's, with what was
+    noted beside it when it was handed out.
+    """
+
+    def __init__(self) -> None:
+        self._last: tuple[np.ndarray, Any] | None = None
+        self._spare: tuple[np.ndarray, Any] | None = None
+
+    def take(self) -> tuple[np.ndarray | None, Any]:
+        """The array handed out before the last and its note, or ``(None, None)``."""
+        spare, self._spare, self._last = self._spare, self._last, None
+        if spare is None:
+            return None, None
+        array, note = spare
+        del spare
+        # Two references are left when the caller let go: ``array`` and the argument.
+        return (array, note) if sys.getrefcount(array) == 2 else (None, None)
+
+    def hand_out(self, array: np.ndarray, note: Any) -> None:
+        """Record ``array`` (and ``note``) as handed out now."""
+        self._last = (array, note)
+
+
 class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     """``num_envs`` robots over a pool of worlds, stepped by one parallel numba call.
 
@@ -272,10 +299,7 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._rngs = [seeding.np_random(None)[0] for _ in range(num_envs)]
         self._all = np.ones(num_envs, dtype=bool)
-        self._spare: np.ndarray | None = None
-        no_rows = np.zeros(0, dtype=np.int64)
-        self._final_spare: tuple[np.ndarray | None, np.ndarray] = (None, no_rows)
-        self._final_last: tuple[np.ndarray | None, np.ndarray] = (None, no_rows)
+        self._obs_arrays, self._final_arrays = _Recycled(), _Recycled()
 
     @property
     def state(self) -> BatchState:
@@ -325,30 +349,26 @@ class MultiWorldVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
                            terminated | truncated))
 
     def _fresh_obs(self) -> np.ndarray:
-        """An observation array that no caller holds: the one returned before the last,
-        when the caller has let go of it (no reference or view is left but ours), else
-        a new one. A new array of 4,096 robots' rows is 15.6 MB of fresh pages, whose
-        first writes cost the step about 10 % of its time."""
-        spare, self._spare = self._spare, self._robots.obs
-        # Two references are left when the caller let go: ``spare`` and the argument.
-        if spare is not None and sys.getrefcount(spare) == 2:
-            return spare
-        return np.empty_like(self._robots.obs)
+        """An observation array that no caller holds (:class:`_Recycled`). A new array of
+        4,096 robots' rows is 15.6 MB of fresh pages, whose first writes cost the step
+        about 10 % of its time."""
+        out, _ = self._obs_arrays.take()
+        if out is None:
+            out = np.empty_like(self._robots.obs)
+        self._obs_arrays.hand_out(out, None)
+        return out
 
     def _final_obs(self, done: np.ndarray) -> np.ndarray:
         """``info["final_obs"]``: the rows ``done`` of this step's observations, zeros
-        elsewhere, in the array of the last step but one that had such rows when the
-        caller has let go of it (then only its old rows are zeroed), else a new one."""
-        spare, rows = self._final_spare
-        self._final_spare = self._final_last
-        # Two references are left when the caller let go: ``spare`` and the argument.
-        if spare is not None and sys.getrefcount(spare) == 2:
-            spare[rows] = 0
-            out = spare
-        else:
+        elsewhere, in an array that no caller holds (:class:`_Recycled`; then only its
+        old rows are zeroed)."""
+        out, rows = self._final_arrays.take()
+        if out is None:
             out = np.zeros_like(self._robots.obs)
+        else:
+            out[rows] = 0
         out[done] = self._robots.obs[done]
-        self._final_last = (out, done)
+        self._final_arrays.hand_out(out, done)
         return out
 
     def action_masks(self) -> np.ndarray:

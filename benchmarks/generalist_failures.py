@@ -3,10 +3,11 @@
 For every row of ``quadnav bench … --methods generalist`` results that did not reach
 the goal, the episode is flown again (the same greedy decisions, so the same path,
 which is checked against the row's step count) and this prints the share of its
-path's voxels that are distinct, and, when the robot ended above a slab it had to
-pass downwards (a z layer at least 80 % occupied between it and the goal), how
-many free voxels that slab's top layer has (its opening), the share of the layer
-its rays had seen and how many voxels of the opening.
+path's voxels that are distinct, and, when the robot ended before a sheet it had to
+pass (a layer across x, y or z at least 80 % occupied between it and the goal: a
+floor's slab, a wall), how many free voxels the sheet's layer nearest the robot
+has (its opening), the share of the layer its rays had seen and how many voxels
+of the opening.
 
     python benchmarks/generalist_failures.py runs/bench-generalist-v2/floors [DIR …]
 """
@@ -26,6 +27,32 @@ from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.errors import QuadnavError
 from quadnav.worlds import World
+
+_AXES = "xyz"
+
+
+def _sheet_between(occupied: np.ndarray, belief: np.ndarray, robot: np.ndarray,
+                   goal: np.ndarray) -> str:
+    """The nearest sheet (a layer across an axis at least 80 % occupied: a slab, a wall)
+    between the robot and its goal: its opening, and how much of it the rays had seen."""
+    best: tuple[int, int, int] | None = None
+    for axis in range(3):
+        r, g = int(robot[axis]), int(goal[axis])
+        step = 1 if g > r else -1
+        for k in range(r + step, g, step):
+            layer = np.take(occupied, k, axis=axis)
+            if layer.mean() >= 0.8:
+                if best is None or abs(k - r) < best[0]:
+                    best = (abs(k - r), axis, k)
+                break
+    if best is None:
+        return ""
+    _, axis, k = best
+    seen = np.take(belief, k, axis=axis) != UNKNOWN
+    opening = ~np.take(occupied, k, axis=axis)
+    return (f"; before the sheet at {_AXES[axis]} = {k}: opening {int(opening.sum())} of "
+            f"{opening.size} voxels, {100 * seen.mean():.0f} % of the sheet seen, "
+            f"{int((opening & seen).sum())} voxels of the opening")
 
 
 def explain(run: Path, agent: GeneralistAgent) -> None:
@@ -49,16 +76,8 @@ def explain(run: Path, agent: GeneralistAgent) -> None:
                              f"says {row['steps']} (another agent or resolution?)")
         line = (f"{row['world']:26s} {budget:5d} steps, "
                 f"{100 * len(set(path)) / len(path):3.0f} % of the voxels distinct")
-        z, goal_z = int(robots.state.pos[0, 2]), int(pool.arrays.goal[0, 2])
-        slabs = [k for k in range(goal_z + 1, z) if occupied[:, :, k].mean() >= 0.8]
-        if slabs:
-            top = max(slabs)
-            belief = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
-            seen = belief[:, :, top] != UNKNOWN
-            opening = ~occupied[:, :, top]
-            line += (f"; above the slab at z = {top}: opening {int(opening.sum())} of "
-                     f"{opening.size} voxels, {100 * seen.mean():.0f} % of the layer seen, "
-                     f"{int((opening & seen).sum())} voxels of the opening")
+        belief = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
+        line += _sheet_between(occupied, belief, robots.state.pos[0], pool.arrays.goal[0])
         print(line, flush=True)
 
 

@@ -15,7 +15,22 @@ The families (the bench draws each world's start and goal, seeded):
 - ``rooms`` (12 × 10 × 3 m): a 3 × 3 grid of rooms, every inner wall across y with
   one 1 m door, each across x with one with probability 0.6;
 - ``racks`` (12 × 10 × 4 m): warehouse shelves 3.2 m tall along y, 1.6–2.4 m apart,
-  each with one 1.2 m gap.
+  each with one 1.2 m gap;
+- ``caves`` (10 × 8 × 4 m): rock where a smoothed random field is high (about a
+  quarter of the space), organic shapes with no straight face;
+- ``terrain`` (12 × 10 × 4 m): a smooth height field of 0.5 m columns, its crests
+  reaching the ceiling as ridges to go around, its valleys flown over;
+- ``pipes`` (12 × 10 × 6 m): a 3D maze, solid rock with 1.25 m rooms on a 2 m
+  lattice joined by 1.25 m tunnels along x, y and z (a random spanning tree of
+  the rooms and a tenth of the remaining tunnels);
+- ``windows`` (12 × 10 × 6 m): 3 or 4 full walls across x, each with one window
+  0.9–1.5 m square at a random height;
+- ``bugtrap`` (10 × 8 × 4 m): the start inside a box open only on the side away
+  from the goal (the classic trap of a planner that heads for the goal), and a
+  few blocks on the way; start and goal are in the file.
+
+Each family draws from its own seeded stream, so adding a family leaves the others'
+worlds as they are.
 """
 
 from __future__ import annotations
@@ -29,6 +44,21 @@ from pathlib import Path
 import numpy as np
 
 Box = list[float]
+Made = tuple[Box, list[Box]] | tuple[Box, list[Box], list[float], list[float]]
+_CELL = 0.25
+"""Side of the lattice cells of the families drawn as solid/free cells (m)."""
+
+
+def boxes_of_cells(solid: np.ndarray, cell: float = _CELL) -> list[Box]:
+    """Boxes covering the solid cells of a 3D lattice: each run of solid cells along x."""
+    blocks = []
+    for j, k in zip(*np.nonzero(solid.any(axis=0)), strict=True):
+        row = np.concatenate(([False], solid[:, j, k], [False]))
+        edges = np.flatnonzero(row[1:] != row[:-1])
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            blocks.append([a * cell, b * cell, j * cell, (j + 1) * cell, k * cell,
+                           (k + 1) * cell])
+    return blocks
 
 
 def city(rng: np.random.Generator) -> tuple[Box, list[Box]]:
@@ -87,18 +117,117 @@ def racks(rng: np.random.Generator) -> tuple[Box, list[Box]]:
     return [0.0, w, 0.0, d, 0.0, h], blocks
 
 
-FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks}
+def caves(rng: np.random.Generator) -> Made:
+    from scipy.ndimage import gaussian_filter
+
+    w, d, h = 10.0, 8.0, 4.0
+    field = gaussian_filter(rng.standard_normal((40, 32, 16)), sigma=2.5, mode="reflect")
+    return [0.0, w, 0.0, d, 0.0, h], boxes_of_cells(field > np.quantile(field, 0.75))
+
+
+def terrain(rng: np.random.Generator) -> Made:
+    from scipy.ndimage import gaussian_filter
+
+    w, d, h = 12.0, 10.0, 4.0
+    field = gaussian_filter(rng.standard_normal((24, 20)), sigma=2.0, mode="reflect")
+    field = (field - field.mean()) / field.std()
+    heights = np.clip(1.2 + 1.6 * field, 0.0, h)  # about a tenth of the columns are ridges
+    blocks = [[i * 0.5, (i + 1) * 0.5, j * 0.5, (j + 1) * 0.5, 0.0, round(float(z), 2)]
+              for (i, j), z in np.ndenumerate(heights) if z >= 0.25]
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def pipes(rng: np.random.Generator) -> Made:
+    pitch, room = 8, 5  # lattice cells: rooms of 5 cells (1.25 m) every 8 (2 m)
+    shape = (6, 5, 3)
+    solid = np.ones((48, 40, 24), dtype=bool)
+    lo = (pitch - room) // 2
+
+    def carve(a: tuple[int, ...], b: tuple[int, ...]) -> None:
+        corner = [min(p, q) * pitch + lo for p, q in zip(a, b, strict=True)]
+        far = [max(p, q) * pitch + lo + room for p, q in zip(a, b, strict=True)]
+        solid[corner[0]:far[0], corner[1]:far[1], corner[2]:far[2]] = False
+
+    def neighbours(c: tuple[int, ...]) -> list[tuple[int, ...]]:
+        out = []
+        for axis in range(3):
+            for step in (-1, 1):
+                n = list(c)
+                n[axis] += step
+                if 0 <= n[axis] < shape[axis]:
+                    out.append(tuple(n))
+        return out
+
+    seen, stack, tunnels = {(0, 0, 0)}, [(0, 0, 0)], set()
+    while stack:  # a random depth-first spanning tree of the rooms
+        options = [n for n in neighbours(stack[-1]) if n not in seen]
+        if not options:
+            stack.pop()
+            continue
+        n = options[int(rng.integers(len(options)))]
+        tunnels.add(frozenset((stack[-1], n)))
+        seen.add(n)
+        stack.append(n)
+    for c in np.ndindex(*shape):
+        for n in neighbours(c):
+            if frozenset((c, n)) not in tunnels and c < n and rng.random() < 0.1:
+                tunnels.add(frozenset((c, n)))
+    for pair in tunnels:
+        a, b = sorted(pair)
+        carve(a, b)
+    return [0.0, 12.0, 0.0, 10.0, 0.0, 6.0], boxes_of_cells(solid)
+
+
+def windows(rng: np.random.Generator) -> Made:
+    w, d, h, t = 12.0, 10.0, 6.0, 0.2
+    blocks = []
+    count = int(rng.integers(3, 5))
+    for x in np.linspace(0, w, count + 2)[1:-1] + rng.uniform(-0.5, 0.5, count):
+        side = rng.uniform(0.9, 1.5)
+        y0, z0 = rng.uniform(0.2, d - side - 0.2), rng.uniform(0.2, h - side - 0.2)
+        y1, z1 = y0 + side, z0 + side
+        blocks += [[x, x + t, 0.0, y0, 0.0, h], [x, x + t, y1, d, 0.0, h],
+                   [x, x + t, y0, y1, 0.0, z0], [x, x + t, y0, y1, z1, h]]
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def bugtrap(rng: np.random.Generator) -> Made:
+    w, d, h, t = 10.0, 8.0, 4.0, 0.2
+    cx, cy, cz = rng.uniform(2.0, 3.0), rng.uniform(2.5, d - 2.5), rng.uniform(1.5, h - 1.5)
+    depth, half, up = rng.uniform(1.2, 2.0), rng.uniform(0.8, 1.4), rng.uniform(0.8, 1.2)
+    x0, x1 = cx - depth, cx + 0.5  # open at x0, the face towards the goal at x1
+    y0, y1, z0, z1 = cy - half, cy + half, max(0.0, cz - up), min(h, cz + up)
+    blocks = [[x1, x1 + t, y0 - t, y1 + t, z0, z1],          # the face towards the goal
+              [x0, x1, y0 - t, y0, z0, z1], [x0, x1, y1, y1 + t, z0, z1],  # sides
+              [x0, x1 + t, y0 - t, y1 + t, max(0.0, z0 - t), z0] if z0 > 0 else None,
+              [x0, x1 + t, y0 - t, y1 + t, z1, min(h, z1 + t)] if z1 < h else None]
+    blocks = [b for b in blocks if b is not None and b[5] > b[4]]
+    for _ in range(int(rng.integers(3, 7))):
+        x, y, z = rng.uniform(x1 + 1.0, w - 1.5), rng.uniform(0, d - 1), rng.uniform(0, h - 1)
+        blocks.append([x, x + rng.uniform(0.3, 1.0), y, y + rng.uniform(0.3, 1.0), z,
+                       z + rng.uniform(0.3, 1.0)])
+    goal = [round(float(rng.uniform(w - 1.2, w - 0.5)), 3), round(float(cy), 3),
+            round(float(cz), 3)]
+    start = [round(float(cx - 0.3), 3), round(float(cy), 3), round(float(cz), 3)]
+    return [0.0, w, 0.0, d, 0.0, h], blocks, start, goal
+
+
+FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks, "caves": caves,
+            "terrain": terrain, "pipes": pipes, "windows": windows, "bugtrap": bugtrap}
 
 
 def write(folder: Path, count: int, seed: int) -> int:
     folder.mkdir(parents=True, exist_ok=True)
-    rng = np.random.default_rng(seed)
+    streams = {f: np.random.default_rng([seed, k]) for k, f in enumerate(FAMILIES)}
     written = 0
     for n in range(count):
         for family, make in FAMILIES.items():
-            bounds, blocks = make(rng)
-            document = {"bounds": {"extents": bounds}, "family": family,
-                        "blocks": [{"extents": [round(float(v), 3) for v in b]} for b in blocks]}
+            bounds, blocks, *endpoints = make(streams[family])
+            document: dict[str, object] = {
+                "bounds": {"extents": bounds}, "family": family,
+                "blocks": [{"extents": [round(float(v), 3) for v in b]} for b in blocks]}
+            if endpoints:
+                document["start"], document["goal"] = endpoints
             path = folder / f"{family}-{n}.json"
             fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")  # all or nothing
             with os.fdopen(fd, "w") as handle:

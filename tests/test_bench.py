@@ -491,3 +491,44 @@ def test_a_long_list_of_suites_is_not_taken_for_a_file_name() -> None:
 
     spec = ",".join(f"maze:paper:1:{seed}" for seed in range(40))  # > 255 characters
     assert len(spec) > 255 and len(parse_worlds(spec)) == 40
+
+
+def test_gallery_of_a_rock_world_draws_the_surface_near_the_path_not_the_blocks():
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    from quadnav.bench.figures import _surface_near, gallery_figure
+
+    # Solid rock 3 x 2 x 2 m with a straight 1 m tunnel along x through its middle (two
+    # free voxels across: the voxels touching a block count as occupied).
+    rock = World(bounds=(0.0, 3.0, 0.0, 2.0, 0.0, 2.0),
+                 blocks=(Block((0.0, 3.0, 0.0, 0.5, 0.0, 2.0)),
+                         Block((0.0, 3.0, 1.5, 2.0, 0.0, 2.0)),
+                         Block((0.0, 3.0, 0.5, 1.5, 0.0, 0.5)),
+                         Block((0.0, 3.0, 0.5, 1.5, 1.5, 2.0))), name="rock")
+    path = np.array([[0.625, 0.875, 0.875], [1.125, 1.125, 1.125]])
+    surface = _surface_near(rock, [path], 0.5)
+    assert len(surface)
+    assert surface[:, 0].max() == 1.125 + 0.5  # two voxels past the last path point
+    assert surface[:, 0].min() == 0.125  # the world's edge, two voxels before the first
+    # The tunnel's walls only: one voxel outside it, never in it.
+    assert set(np.round(surface[:, 1:], 3).ravel()) <= {0.625, 0.875, 1.125, 1.375}
+    off_centre = np.abs(surface[:, 1:] - 1.0).max(axis=1)
+    assert np.all(off_centre == 0.375)
+    figure = gallery_figure([("rock", rock), ("open", corridor("open"))],
+                            {"rock": {"astar": path}, "open": {"astar": path}}, ["astar"])
+    rock_ax, open_ax = figure.axes
+    assert not any(isinstance(c, Poly3DCollection) for c in rock_ax.collections)
+    assert "rock surface" in rock_ax.get_title()
+    assert any(isinstance(c, Poly3DCollection) for c in open_ax.collections)
+    assert open_ax.get_title() == "open"
+
+
+def test_gallery_shows_the_first_world_of_every_family_beyond_eight():
+    from quadnav.bench.report import _gallery_worlds
+
+    rows = [type("Row", (), {"world": f"{f}-{n}", "family": f})()
+            for f in "abcdefghij" for n in range(3)]
+    shown = _gallery_worlds(rows)  # type: ignore[arg-type]
+    assert shown == [f"{f}-0" for f in "abcdefghij"]
+    few = _gallery_worlds(rows[:6])  # type: ignore[arg-type]
+    assert few == ["a-0", "b-0", "a-1", "a-2", "b-1", "b-2"]

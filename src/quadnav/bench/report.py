@@ -22,7 +22,10 @@ from quadnav.worlds import World
 __all__ = ["GALLERY_WORLDS", "REPORT_FILES", "write_report"]
 
 GALLERY_WORLDS = 8
-"""Worlds in the gallery: the first of each family, then the next ones, up to this many."""
+"""Worlds in the gallery: the first of each family, then the next ones, up to this many
+(more when there are more families, up to :data:`GALLERY_FAMILIES`)."""
+GALLERY_FAMILIES = 12
+"""Families whose first world the gallery shows at most."""
 REPORT_FILES = ("summary.md", "summary.csv", "cost_ratio.png", "success.png", "gallery.png")
 
 
@@ -31,7 +34,8 @@ def _gallery_worlds(rows: Sequence[BenchRow]) -> list[str]:
     first = list(dict.fromkeys({r.family: r.world for r in reversed(rows)}.values()))
     first = sorted(first, key=worlds.index)
     rest = [w for w in worlds if w not in first]
-    return (first + rest)[:GALLERY_WORLDS]
+    first = first[:GALLERY_FAMILIES]
+    return (first + rest)[:max(GALLERY_WORLDS, len(first))]
 
 
 def write_report(output_dir: str | Path, rows: Sequence[BenchRow],

@@ -84,7 +84,7 @@ def _bench_decisions(agent_path: str) -> None:
     for n in (1024, 4096):
         envs = MultiWorldVectorEnv(n, pool, collision="stay")
         obs, info = envs.reset(seed=0)
-        agent.act(obs, info["action_mask"])
+        obs, _, _, _, info = envs.step(agent.act(obs, info["action_mask"]))  # loads kernels
         t = time.perf_counter()
         for _ in range(20):
             a = agent.act(obs, info["action_mask"])

@@ -6,8 +6,8 @@ which is checked against the row's step count) and this prints the share of its
 path's voxels that are distinct, and, when the robot ended before a sheet it had to
 pass (a layer across x, y or z at least 80 % occupied between it and the goal: a
 floor's slab, a wall), how many free voxels the sheet's layer nearest the robot
-has (its opening), the share of the layer its rays had seen and how many voxels
-of the opening.
+has (its opening), the share of the layer its rays had seen, how fast (voxels a
+step since the first of them) and how many voxels of the opening.
 
     python benchmarks/generalist_failures.py runs/bench-generalist-v2/floors [DIR …]
 """
@@ -31,10 +31,12 @@ from quadnav.worlds import World
 _AXES = "xyz"
 
 
-def _sheet_between(occupied: np.ndarray, belief: np.ndarray, robot: np.ndarray,
-                   goal: np.ndarray) -> str:
+def _sheet_between(occupied: np.ndarray, first_seen: np.ndarray, robot: np.ndarray,
+                   goal: np.ndarray, steps: int) -> str:
     """The nearest sheet (a layer across an axis at least 80 % occupied: a slab, a wall)
-    between the robot and its goal: its opening, and how much of it the rays had seen."""
+    between the robot and its goal: its opening, how much of it the rays had seen, and
+    how fast (voxels a step since its first was seen; ``first_seen``: the step each voxel
+    became known, −1 never)."""
     best: tuple[int, int, int] | None = None
     for axis in range(3):
         r, g = int(robot[axis]), int(goal[axis])
@@ -48,10 +50,13 @@ def _sheet_between(occupied: np.ndarray, belief: np.ndarray, robot: np.ndarray,
     if best is None:
         return ""
     _, axis, k = best
-    seen = np.take(belief, k, axis=axis) != UNKNOWN
+    when = np.take(first_seen, k, axis=axis)
+    seen = when >= 0
     opening = ~np.take(occupied, k, axis=axis)
+    rate = (f" at {seen.sum() / max(1, steps - when[seen].min()):.1f} voxels a step"
+            if seen.any() else "")
     return (f"; before the sheet at {_AXES[axis]} = {k}: opening {int(opening.sum())} of "
-            f"{opening.size} voxels, {100 * seen.mean():.0f} % of the sheet seen, "
+            f"{opening.size} voxels, {100 * seen.mean():.0f} % of the sheet seen{rate}, "
             f"{int((opening & seen).sum())} voxels of the opening")
 
 
@@ -68,7 +73,10 @@ def explain(run: Path, agent: GeneralistAgent) -> None:
         plan = BeliefPlan(1, 20)
         robots.reset(0, np.random.default_rng(0), {"world": 0})
         path = [tuple(robots.state.pos[0])]
-        for _ in range(budget):
+        first_seen = np.full(occupied.shape, -1)
+        for step in range(budget):
+            known = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
+            first_seen[(known != UNKNOWN) & (first_seen < 0)] = step
             robots.step(agent.decide(robots, plan))
             path.append(tuple(robots.state.pos[0]))
         if len(path) - 1 != int(row["steps"]):
@@ -76,8 +84,10 @@ def explain(run: Path, agent: GeneralistAgent) -> None:
                              f"says {row['steps']} (another agent or resolution?)")
         line = (f"{row['world']:26s} {budget:5d} steps, "
                 f"{100 * len(set(path)) / len(path):3.0f} % of the voxels distinct")
-        belief = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
-        line += _sheet_between(occupied, belief, robots.state.pos[0], pool.arrays.goal[0])
+        known = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
+        first_seen[(known != UNKNOWN) & (first_seen < 0)] = budget
+        line += _sheet_between(occupied, first_seen, robots.state.pos[0], pool.arrays.goal[0],
+                               budget)
         print(line, flush=True)
 
 

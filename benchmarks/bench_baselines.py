@@ -8,12 +8,18 @@ collision ends the episode, 500 steps) for ``--minutes`` of wall time, then flie
 one greedy masked episode on each unseen evaluation world (seeds from 10**6 on),
 collisions leaving the robot in place, as the generalist is evaluated. The settings
 below are the ones that learn here (SB3's defaults reach 0 % on PaperMap-v0).
+
+With ``--out DIR`` each trained model is saved as ``DIR/METHOD.zip`` (``-scaled`` and
+``-fixes`` added for ``--reward-scale`` and ``--paper-map-fixes``), for the bench:
+``quadnav bench --methods sb3:DIR/dqn.zip,sb3:DIR/ppo.zip ...`` rolls them out with the
+belief observation they were trained on.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -79,7 +85,8 @@ class _WallClock:
 
 def train_and_evaluate(method: str, pool: WorldPool, eval_pool: WorldPool, minutes: float,
                        seed: int, reward_scale: float = 1.0,
-                       paper_map_fixes: bool = False) -> dict[str, Any]:
+                       paper_map_fixes: bool = False, save: Path | None = None
+                       ) -> dict[str, Any]:
     from sb3_contrib import MaskablePPO
     from stable_baselines3 import DQN, PPO
 
@@ -94,6 +101,10 @@ def train_and_evaluate(method: str, pool: WorldPool, eval_pool: WorldPool, minut
     begin = time.perf_counter()
     model.learn(total_timesteps=10**9, callback=_WallClock(60 * minutes))
     wall = time.perf_counter() - begin
+    if save is not None:  # all or nothing: a killed run leaves no half-written zip
+        partial = save.with_name(save.name + ".partial.zip")
+        model.save(partial)
+        os.replace(partial, save)
 
     def act(obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
         if method == "maskable-ppo":
@@ -134,14 +145,21 @@ def main() -> None:
     pool = WorldPool.from_worlds(generate_worlds(1000, seed=0))
     eval_pool = WorldPool.from_worlds(generate_worlds(args.eval_count, seed=10**6))
     rows = []
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    suffix = ("-scaled" if args.reward_scale != 1.0 else "") + (
+        "-fixes" if args.paper_map_fixes else "")
     for method in args.methods:
+        save = None if out is None else out / f"{method}{suffix}.zip"
         row = train_and_evaluate(method, pool, eval_pool, args.minutes, args.seed,
-                                 args.reward_scale, args.paper_map_fixes)
+                                 args.reward_scale, args.paper_map_fixes, save)
         print(json.dumps(row), flush=True)
         rows.append(row)
-    if args.out:
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "baselines.json").write_text(json.dumps(rows, indent=2) + "\n")
+    if out is not None:
+        partial = out / "baselines.json.partial"
+        partial.write_text(json.dumps(rows, indent=2) + "\n")
+        os.replace(partial, out / "baselines.json")
 
 
 if __name__ == "__main__":

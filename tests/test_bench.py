@@ -355,6 +355,40 @@ def test_sb3_policy_rolls_out_in_the_env(tmp_path):
         make_method("sb3", agent=str(tmp_path / "junk.zip"))
 
 
+@pytest.mark.parametrize("algorithm", ["dqn", "maskable-ppo"])
+def test_sb3_policy_of_the_belief_env_rolls_out_in_it(tmp_path, algorithm):
+    # A policy trained on quadnav/MultiWorld-v0 (benchmarks/bench_baselines.py) sees the
+    # belief observation in the bench too: its row is the greedy episode flown by hand.
+    from quadnav.envs.multiworld import MultiWorldEnv
+    from quadnav.envs.pool import WorldPool
+
+    if algorithm == "dqn":
+        cls = pytest.importorskip("stable_baselines3").DQN
+    else:
+        cls = pytest.importorskip("sb3_contrib").MaskablePPO
+    train_env = MultiWorldEnv(WorldPool.from_worlds([pillars()]))
+    model = cls("MlpPolicy", train_env, seed=0, device="cpu")
+    model.save(tmp_path / "belief.zip")
+    rows = run_bench(bench_worlds(pillars(), corridor("sealed", gap=False)),
+                     [make_method("sb3", agent=str(tmp_path / "belief.zip"))], tmp_path / "out",
+                     max_steps=40).rows
+    assert rows[1].success == 0 and rows[1].steps == 40  # the sealed goal: the whole budget
+    problem = Problem.from_world(pillars(), 0.25, 0.2, max_steps=40)
+    env = MultiWorldEnv(WorldPool.from_grids([problem.grid.occupied], [problem.start],
+                                             [problem.goal]), collision="stay", max_steps=40)
+    obs, _ = env.reset(seed=0, options={"world": 0})
+    steps = collisions = 0
+    while True:
+        masks = {"action_masks": env.action_masks()} if algorithm != "dqn" else {}
+        action, _ = model.predict(obs, deterministic=True, **masks)
+        obs, _, terminated, truncated, info = env.step(int(action))
+        steps, collisions = steps + 1, collisions + int(info["collided"])
+        if terminated or truncated:
+            break
+    assert (rows[0].steps, rows[0].collisions, rows[0].success) == (
+        steps, collisions, int(info["is_success"]))
+
+
 def test_fly_adds_flight_verdicts(tmp_path):
     rows = run_bench(bench_worlds(pillars(), corridor("sealed", gap=False)),
                      [make_method("astar")], tmp_path, fly=True).rows

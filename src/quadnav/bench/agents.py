@@ -19,7 +19,7 @@ from quadnav.bench.suites import BenchError
 from quadnav.grid import ACTIONS
 
 __all__ = ["AgentMethod", "SB3Method", "SB3PerWorldMethod", "generalist_method",
-           "greedy_sb3_episode"]
+           "greedy_sb3_belief_episode", "greedy_sb3_episode"]
 
 
 def _sb3_class(path: Path) -> Any:
@@ -49,7 +49,10 @@ def _sb3_class(path: Path) -> Any:
 
 @dataclass
 class SB3Method:
-    """A Stable-Baselines3 policy rolled out in :class:`~quadnav.envs.QuadnavEnv`."""
+    """A Stable-Baselines3 policy rolled out in :class:`~quadnav.envs.QuadnavEnv` with the
+    observation it was trained on, or in :class:`~quadnav.envs.multiworld.MultiWorldEnv` on the
+    row's world for a policy trained on the belief observation (``quadnav/MultiWorld-v0``,
+    ``benchmarks/bench_baselines.py``)."""
 
     path: str
     name: str = "sb3"
@@ -73,9 +76,12 @@ class SB3Method:
 
     def run(self, problem: Problem, seed: int) -> Episode:
         from quadnav.envs import QuadnavEnv
+        from quadnav.envs.belief import OBS_SIZE
 
         model = self._load()
         space = model.observation_space
+        if tuple(space.shape) == (OBS_SIZE,):  # trained on MultiWorld: the belief observation
+            return greedy_sb3_belief_episode(model, problem, seed)
         observation = "egocentric" if float(np.min(space.low)) < 0 else "paper"
         env = QuadnavEnv(problem.world, observation=observation, collision="stay",
                          include_null_action=int(model.action_space.n) == len(ACTIONS),
@@ -110,6 +116,40 @@ def greedy_sb3_episode(model: Any, env: Any, seed: int, train_seconds: float = 0
     return Episode(path[keep], steps, collisions, reached, deciding,
                    "" if reached else "budget", train_seconds)
 
+
+
+def greedy_sb3_belief_episode(model: Any, problem: Problem, seed: int) -> Episode:
+    """One deterministic episode of an SB3 ``model`` trained on the belief observation, in
+    a :class:`~quadnav.envs.multiworld.MultiWorldEnv` over the problem's grid, start and goal alone
+    (collisions keep the robot in place; MaskablePPO acting on the env's masks)."""
+    from quadnav.envs.multiworld import MultiWorldEnv
+    from quadnav.envs.pool import WorldPool
+
+    grid = problem.grid
+    pool = WorldPool.from_grids([grid.occupied], [problem.start], [problem.goal],
+                                resolution=grid.resolution, margin=grid.margin)
+    env = MultiWorldEnv(pool, collision="stay", max_steps=problem.max_steps)
+    masked = "Maskable" in type(model).__name__
+    obs, _ = env.reset(seed=seed, options={"world": 0})
+    path = [env.voxel]
+    steps = collisions = 0
+    deciding = 0.0
+    reached = False
+    while True:
+        tic = time.perf_counter()
+        kwargs = {"action_masks": env.action_masks()} if masked else {}
+        action, _ = model.predict(obs, deterministic=True, **kwargs)
+        deciding += time.perf_counter() - tic
+        obs, _, terminated, truncated, info = env.step(int(action))
+        steps += 1
+        collisions += int(info["collided"])
+        reached = bool(info["is_success"])
+        if not info["collided"]:
+            path.append(env.voxel)
+        if terminated or truncated:
+            break
+    return Episode(np.array(path, dtype=np.int64), steps, collisions, reached, deciding,
+                   "" if reached else "budget")
 
 
 @dataclass(frozen=True)

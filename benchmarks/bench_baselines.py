@@ -13,6 +13,10 @@ With ``--out DIR`` each trained model is saved as ``DIR/METHOD.zip`` (``-scaled`
 ``-fixes`` added for ``--reward-scale`` and ``--paper-map-fixes``), for the bench:
 ``quadnav bench --methods sb3:DIR/dqn.zip,sb3:DIR/ppo.zip ...`` rolls them out with the
 belief observation they were trained on.
+
+``--generalist DIR …`` evaluates generalist weights (a run folder, a weights file or
+``default``) on the same worlds, with the full decision rule and the same budget,
+e.g. a ``quadnav generalist train --minutes 4`` run for the same wall time.
 """
 
 from __future__ import annotations
@@ -133,7 +137,8 @@ def train_and_evaluate(method: str, pool: WorldPool, eval_pool: WorldPool, minut
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--minutes", type=float, default=5.0)
-    parser.add_argument("--methods", nargs="+", default=["dqn", "ppo", "maskable-ppo"])
+    parser.add_argument("--methods", nargs="*", default=["dqn", "ppo", "maskable-ppo"],
+                        choices=["dqn", "ppo", "maskable-ppo"])
     parser.add_argument("--eval-count", type=int, default=140)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=None)
@@ -141,7 +146,19 @@ def main() -> None:
                         help="multiply the env's rewards (0.01: the PaperMap baselines' scale)")
     parser.add_argument("--paper-map-fixes", action="store_true",
                         help="DQN with 10-step returns, as the PaperMap baseline")
+    parser.add_argument("--generalist", nargs="+", default=[], metavar="WEIGHTS",
+                        help="also evaluate these generalist weights (run folder, file or "
+                             "default) on the same worlds")
     args = parser.parse_args()
+    agents = []
+    for weights in args.generalist:
+        from quadnav.agents.generalist import load_generalist
+        from quadnav.errors import QuadnavError
+
+        try:
+            agents.append((weights, load_generalist(weights)))
+        except QuadnavError as error:
+            parser.error(str(error))
     pool = WorldPool.from_worlds(generate_worlds(1000, seed=0))
     eval_pool = WorldPool.from_worlds(generate_worlds(args.eval_count, seed=10**6))
     rows = []
@@ -154,6 +171,14 @@ def main() -> None:
         save = None if out is None else out / f"{method}{suffix}.zip"
         row = train_and_evaluate(method, pool, eval_pool, args.minutes, args.seed,
                                  args.reward_scale, args.paper_map_fixes, save)
+        print(json.dumps(row), flush=True)
+        rows.append(row)
+    for weights, agent in agents:
+        result = agent.evaluate(eval_pool, max_steps=500)
+        row = {"method": "generalist", "weights": weights,
+               "strict_success": result.strict_success,
+               "success": float(result.reached.mean()),
+               "collisions_per_episode": float(result.collisions.mean())}
         print(json.dumps(row), flush=True)
         rows.append(row)
     if out is not None:

@@ -356,7 +356,7 @@ def test_sb3_policy_rolls_out_in_the_env(tmp_path):
 
 
 @pytest.mark.parametrize("algorithm", ["dqn", "maskable-ppo"])
-def test_sb3_policy_of_the_belief_env_rolls_out_in_it(tmp_path, algorithm):
+def test_sb3_policy_of_the_belief_env_rolls_out_in_it(tmp_path, monkeypatch, algorithm):
     # A policy trained on quadnav/MultiWorld-v0 (benchmarks/bench_baselines.py) sees the
     # belief observation in the bench too: its row is the greedy episode flown by hand.
     from quadnav.envs.multiworld import MultiWorldEnv
@@ -369,9 +369,22 @@ def test_sb3_policy_of_the_belief_env_rolls_out_in_it(tmp_path, algorithm):
     train_env = MultiWorldEnv(WorldPool.from_worlds([pillars()]))
     model = cls("MlpPolicy", train_env, seed=0, device="cpu")
     model.save(tmp_path / "belief.zip")
+    import torch
+
+    from quadnav.bench import agents
+
+    threads, seen = torch.get_num_threads(), []
+    rollout = agents.greedy_sb3_belief_episode
+
+    def counted(*args):
+        seen.append(torch.get_num_threads())
+        return rollout(*args)
+
+    monkeypatch.setattr(agents, "greedy_sb3_belief_episode", counted)
     rows = run_bench(bench_worlds(pillars(), corridor("sealed", gap=False)),
                      [make_method("sb3", agent=str(tmp_path / "belief.zip"))], tmp_path / "out",
                      max_steps=40).rows
+    assert seen == [1, 1] and torch.get_num_threads() == threads  # one row, one thread
     assert rows[1].success == 0 and rows[1].steps == 40  # the sealed goal: the whole budget
     problem = Problem.from_world(pillars(), 0.25, 0.2, max_steps=40)
     env = MultiWorldEnv(WorldPool.from_grids([problem.grid.occupied], [problem.start],

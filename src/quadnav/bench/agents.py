@@ -75,19 +75,28 @@ class SB3Method:
         return self._model
 
     def run(self, problem: Problem, seed: int) -> Episode:
+        import torch
+
         from quadnav.envs import QuadnavEnv
         from quadnav.envs.belief import OBS_SIZE
 
         model = self._load()
         space = model.observation_space
-        if tuple(space.shape) == (OBS_SIZE,):  # trained on MultiWorld: the belief observation
-            return greedy_sb3_belief_episode(model, problem, seed)
-        observation = "egocentric" if float(np.min(space.low)) < 0 else "paper"
-        env = QuadnavEnv(problem.world, observation=observation, collision="stay",
-                         include_null_action=int(model.action_space.n) == len(ACTIONS),
-                         max_steps=problem.max_steps, resolution=problem.grid.resolution,
-                         margin=problem.grid.margin)
-        return greedy_sb3_episode(model, env, seed)
+        threads = torch.get_num_threads()
+        # One row, one core: two rows side by side (--jobs 2) with two torch threads each
+        # took 6-13 ms a decision on 2 cores, waiting on each other's threads.
+        torch.set_num_threads(1)
+        try:
+            if tuple(space.shape) == (OBS_SIZE,):  # trained on MultiWorld: belief observation
+                return greedy_sb3_belief_episode(model, problem, seed)
+            observation = "egocentric" if float(np.min(space.low)) < 0 else "paper"
+            env = QuadnavEnv(problem.world, observation=observation, collision="stay",
+                             include_null_action=int(model.action_space.n) == len(ACTIONS),
+                             max_steps=problem.max_steps, resolution=problem.grid.resolution,
+                             margin=problem.grid.margin)
+            return greedy_sb3_episode(model, env, seed)
+        finally:
+            torch.set_num_threads(threads)
 
 
 def greedy_sb3_episode(model: Any, env: Any, seed: int, train_seconds: float = 0.0) -> Episode:

@@ -52,7 +52,9 @@ __all__ = [
 ]
 
 DEFAULT_WEIGHTS = Path(__file__).with_name("default_weights.pt")
-"""The shipped agent's weights (trained by ``quadnav generalist train``, see the README)."""
+"""The shipped agent's weights: ``quadnav generalist train --output-dir runs/generalist-seed0
+--seed 0`` (10 min 36 s on 2 cores, the same tensors bit for bit), with the decision
+settings chosen afterwards; ``DEFAULT_WEIGHTS.md`` beside it says so in full."""
 
 
 def load_generalist(path: str | os.PathLike[str] = "default") -> GeneralistAgent:

@@ -99,26 +99,37 @@ class SB3Method:
             torch.set_num_threads(threads)
 
 
-def greedy_sb3_episode(model: Any, env: Any, seed: int, train_seconds: float = 0.0) -> Episode:
-    """One deterministic episode of the SB3 ``model`` in ``env`` (a
-    :class:`~quadnav.envs.QuadnavEnv`, possibly wrapped), MaskablePPO acting on the env's
-    masks, until the episode terminates or truncates."""
+def _greedy_steps(model: Any, env: Any, obs: Any, masks: Callable[[], np.ndarray],
+                  after_step: Callable[[dict[str, Any]], None] | None = None
+                  ) -> tuple[int, int, bool, float]:
+    """Deterministic moves of the SB3 ``model`` in ``env`` from ``obs`` (MaskablePPO acting
+    on ``masks()``) until the episode ends: steps, collisions, goal reached, decision s."""
     masked = hasattr(model, "action_masks") or "Maskable" in type(model).__name__
-    obs, _ = env.reset(seed=seed)
     steps = collisions = 0
     deciding = 0.0
     reached = False
     while True:
         tic = time.perf_counter()
-        kwargs = {"action_masks": env.unwrapped.action_masks()} if masked else {}
+        kwargs = {"action_masks": masks()} if masked else {}
         action, _ = model.predict(obs, deterministic=True, **kwargs)
         deciding += time.perf_counter() - tic
         obs, _, terminated, truncated, info = env.step(int(action))
         steps += 1
         collisions += int(info["collided"])
         reached = bool(info["is_success"])
+        if after_step is not None:
+            after_step(info)
         if terminated or truncated:
-            break
+            return steps, collisions, reached, deciding
+
+
+def greedy_sb3_episode(model: Any, env: Any, seed: int, train_seconds: float = 0.0) -> Episode:
+    """One deterministic episode of the SB3 ``model`` in ``env`` (a
+    :class:`~quadnav.envs.QuadnavEnv`, possibly wrapped), MaskablePPO acting on the env's
+    masks, until the episode terminates or truncates."""
+    obs, _ = env.reset(seed=seed)
+    steps, collisions, reached, deciding = _greedy_steps(model, env, obs,
+                                                         env.unwrapped.action_masks)
     path = env.unwrapped.path
     keep = np.ones(len(path), dtype=bool)
     keep[1:] = np.any(path[1:] != path[:-1], axis=1)  # collisions and null moves stay put
@@ -126,11 +137,10 @@ def greedy_sb3_episode(model: Any, env: Any, seed: int, train_seconds: float = 0
                    "" if reached else "budget", train_seconds)
 
 
-
 def greedy_sb3_belief_episode(model: Any, problem: Problem, seed: int) -> Episode:
     """One deterministic episode of an SB3 ``model`` trained on the belief observation, in
-    a :class:`~quadnav.envs.multiworld.MultiWorldEnv` over the problem's grid, start and goal alone
-    (collisions keep the robot in place; MaskablePPO acting on the env's masks)."""
+    a :class:`~quadnav.envs.multiworld.MultiWorldEnv` over the problem's grid, start and
+    goal alone (collisions keep the robot in place; MaskablePPO acting on its masks)."""
     from quadnav.envs.multiworld import MultiWorldEnv
     from quadnav.envs.pool import WorldPool
 
@@ -138,25 +148,15 @@ def greedy_sb3_belief_episode(model: Any, problem: Problem, seed: int) -> Episod
     pool = WorldPool.from_grids([grid.occupied], [problem.start], [problem.goal],
                                 resolution=grid.resolution, margin=grid.margin)
     env = MultiWorldEnv(pool, collision="stay", max_steps=problem.max_steps)
-    masked = "Maskable" in type(model).__name__
     obs, _ = env.reset(seed=seed, options={"world": 0})
     path = [env.voxel]
-    steps = collisions = 0
-    deciding = 0.0
-    reached = False
-    while True:
-        tic = time.perf_counter()
-        kwargs = {"action_masks": env.action_masks()} if masked else {}
-        action, _ = model.predict(obs, deterministic=True, **kwargs)
-        deciding += time.perf_counter() - tic
-        obs, _, terminated, truncated, info = env.step(int(action))
-        steps += 1
-        collisions += int(info["collided"])
-        reached = bool(info["is_success"])
+
+    def moved(info: dict[str, Any]) -> None:
         if not info["collided"]:
             path.append(env.voxel)
-        if terminated or truncated:
-            break
+
+    steps, collisions, reached, deciding = _greedy_steps(model, env, obs, env.action_masks,
+                                                         moved)
     return Episode(np.array(path, dtype=np.int64), steps, collisions, reached, deciding,
                    "" if reached else "budget")
 

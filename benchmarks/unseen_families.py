@@ -193,8 +193,10 @@ def windows(rng: np.random.Generator) -> Made:
 
 def bugtrap(rng: np.random.Generator) -> Made:
     w, d, h, t = 10.0, 8.0, 4.0, 0.2
-    cx, cy, cz = rng.uniform(2.0, 3.0), rng.uniform(2.5, d - 2.5), rng.uniform(1.5, h - 1.5)
     depth, half, up = rng.uniform(1.2, 2.0), rng.uniform(0.8, 1.4), rng.uniform(0.8, 1.2)
+    # The open side at least 1 m from the world's edge, so that the way out is flyable.
+    cx = rng.uniform(depth + 1.0, depth + 1.8)
+    cy, cz = rng.uniform(2.5, d - 2.5), rng.uniform(1.5, h - 1.5)
     x0, x1 = cx - depth, cx + 0.5  # open at x0, the face towards the goal at x1
     y0, y1, z0, z1 = cy - half, cy + half, max(0.0, cz - up), min(h, cz + up)
     blocks = [[x1, x1 + t, y0 - t, y1 + t, z0, z1],          # the face towards the goal
@@ -203,7 +205,8 @@ def bugtrap(rng: np.random.Generator) -> Made:
               [x0, x1 + t, y0 - t, y1 + t, z1, min(h, z1 + t)] if z1 < h else None]
     blocks = [b for b in blocks if b is not None and b[5] > b[4]]
     for _ in range(int(rng.integers(3, 7))):
-        x, y, z = rng.uniform(x1 + 1.0, w - 1.5), rng.uniform(0, d - 1), rng.uniform(0, h - 1)
+        # Clear of the goal, which lies 0.5-1.2 m from the far end.
+        x, y, z = rng.uniform(x1 + 1.0, w - 2.5), rng.uniform(0, d - 1), rng.uniform(0, h - 1)
         blocks.append([x, x + rng.uniform(0.3, 1.0), y, y + rng.uniform(0.3, 1.0), z,
                        z + rng.uniform(0.3, 1.0)])
     goal = [round(float(rng.uniform(w - 1.2, w - 0.5)), 3), round(float(cy), 3),

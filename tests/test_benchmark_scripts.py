@@ -1,0 +1,91 @@
+"""The benchmark scripts' own logic: the unseen families' worlds and the failure analysis."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from quadnav.bench.suites import draw_endpoints
+from quadnav.grid import VoxelGrid
+from quadnav.planners import astar
+from quadnav.worlds import World
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(f"_bench_{name}", BENCHMARKS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_unseen_families_write_loadable_worlds_with_connected_endpoints(tmp_path):
+    families = _script("unseen_families")
+    assert families.write(tmp_path, 1, 4242) == len(families.FAMILIES)
+    for family in families.FAMILIES:
+        world = World.from_file(tmp_path / f"{family}-0.json")
+        assert world.family == family and world.blocks
+        if family == "bugtrap":  # its endpoints are in the file: free and joined
+            start, goal = world.start, world.goal
+        else:
+            start, goal = draw_endpoints(world, 0)
+        grid = VoxelGrid.from_world(world)
+        astar(grid, grid.check_free_point(start, "start"), grid.check_free_point(goal, "goal"))
+    again = tmp_path / "again"
+    families.write(again, 1, 4242)
+    assert all((again / p.name).read_bytes() == p.read_bytes() for p in tmp_path.glob("*.json"))
+
+
+def test_bugtrap_is_open_only_away_from_the_goal(tmp_path):
+    families = _script("unseen_families")
+    for seed in range(4):  # seeds 7 and 20 once sealed the box or put a block on the goal
+        families.write(tmp_path / str(seed), 3, [7, 20, 21, 32][seed])
+    for world_file in sorted(tmp_path.glob("*/bugtrap-*.json")):
+        world = World.from_file(world_file)
+        grid = VoxelGrid.from_world(world)
+        start = grid.check_free_point(world.start, "start")
+        goal = grid.check_free_point(world.goal, "goal")
+        path = astar(grid, start, goal).voxel_path
+        # The way out leaves the box through its open side, away from the goal: the
+        # optimal path first moves away from the goal along x.
+        assert path[:, 0].min() < start[0] < goal[0]
+
+
+def test_boxes_of_cells_cover_exactly_the_solid_cells():
+    families = _script("unseen_families")
+    rng = np.random.default_rng(0)
+    solid = rng.random((6, 5, 4)) < 0.4
+    covered = np.zeros_like(solid)
+    for x0, x1, y0, _, z0, _ in families.boxes_of_cells(solid, cell=1.0):
+        covered[int(x0):int(x1), int(y0), int(z0)] = True
+    np.testing.assert_array_equal(covered, solid)
+
+
+def test_the_failure_script_finds_the_wall_in_the_way_and_its_opening():
+    failures = _script("generalist_failures")
+    occupied = np.zeros((10, 6, 4), dtype=bool)
+    occupied[5] = True
+    occupied[5, 2, 1] = False  # one free voxel: the opening
+    first_seen = np.full(occupied.shape, -1)
+    first_seen[5, :3] = 40  # the robot saw half of the wall from step 40
+    line = failures._sheet_between(occupied, first_seen, np.array([1, 1, 1]),
+                                   np.array([8, 1, 1]), 100)
+    assert line == ("; before the sheet at x = 5: opening 1 of 24 voxels, 50 % of the sheet "
+                    "seen at 0.2 voxels a step, 1 voxels of the opening")
+    assert failures._sheet_between(occupied, first_seen, np.array([6, 1, 1]),
+                                   np.array([8, 1, 1]), 100) == ""
+
+
+@pytest.mark.parametrize("argv", [["--count", "0"]])
+def test_unseen_families_refuses_bad_input(tmp_path, argv, capsys, monkeypatch):
+    families = _script("unseen_families")
+    monkeypatch.setattr(sys, "argv", ["unseen_families.py", str(tmp_path), *argv])
+    with pytest.raises(SystemExit) as stop:
+        families.main()
+    assert stop.value.code == 2 and "--count must be at least 1" in capsys.readouterr().err

@@ -109,12 +109,13 @@ def _solid_share(world: World) -> float:
     return volume / float(np.prod(world.upper - world.lower))
 
 
-def _surface_near(world: World, paths: Sequence[np.ndarray], distance: float,
-                  resolution: float = 0.25) -> np.ndarray:
+def _surface_near(world: World, paths: Sequence[np.ndarray], distance: float) -> np.ndarray:
     """``(n, 3)`` centres (m) of the obstacles' surface voxels (occupied, with a free face
-    neighbour) within ``distance`` m (Chebyshev) of a point of ``paths``."""
+    neighbour) within ``distance`` m (Chebyshev) of a point of ``paths``; voxels of
+    0.25 m, coarser for a world longer than 50 m (200 voxels a side at most)."""
     from scipy.ndimage import binary_dilation
 
+    resolution = max(0.25, float(np.max(world.upper - world.lower)) / 200)
     grid = VoxelGrid.from_world(world, resolution, 0.0)
     on_path = np.zeros(grid.shape, dtype=bool)
     for path in paths:

@@ -73,10 +73,12 @@ def explain(run: Path, agent: GeneralistAgent) -> None:
         plan = BeliefPlan(1, 20)
         robots.reset(0, np.random.default_rng(0), {"world": 0})
         path = [tuple(robots.state.pos[0])]
-        first_seen = np.full(occupied.shape, -1)
-        for step in range(budget):
+        first_seen = np.full(occupied.shape, -1)  # the step each voxel became known
+        for step in range(budget + 1):
             known = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
             first_seen[(known != UNKNOWN) & (first_seen < 0)] = step
+            if step == budget:
+                break
             robots.step(agent.decide(robots, plan))
             path.append(tuple(robots.state.pos[0]))
         if len(path) - 1 != int(row["steps"]):
@@ -84,8 +86,6 @@ def explain(run: Path, agent: GeneralistAgent) -> None:
                              f"says {row['steps']} (another agent or resolution?)")
         line = (f"{row['world']:26s} {budget:5d} steps, "
                 f"{100 * len(set(path)) / len(path):3.0f} % of the voxels distinct")
-        known = robots.state.belief[0, :occupied.size].reshape(occupied.shape) & 3
-        first_seen[(known != UNKNOWN) & (first_seen < 0)] = budget
         line += _sheet_between(occupied, first_seen, robots.state.pos[0], pool.arrays.goal[0],
                                budget)
         print(line, flush=True)

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -34,6 +33,7 @@ from quadnav.agents.generalist.agent import evaluate_policy
 from quadnav.envs.multiworld import MultiWorldVectorEnv
 from quadnav.envs.pool import WorldPool, generate_worlds
 from quadnav.envs.sb3 import SB3VecEnv
+from quadnav.io import atomic_path, write_json
 
 SETTINGS: dict[str, dict[str, Any]] = {
     # 64 robots x 128 steps per update; entropy bonus keeps it exploring.
@@ -105,10 +105,9 @@ def train_and_evaluate(method: str, pool: WorldPool, eval_pool: WorldPool, minut
     begin = time.perf_counter()
     model.learn(total_timesteps=10**9, callback=_WallClock(60 * minutes))
     wall = time.perf_counter() - begin
-    if save is not None:  # all or nothing: a killed run leaves no half-written zip
-        partial = save.with_name(save.name + ".partial.zip")
-        model.save(partial)
-        os.replace(partial, save)
+    if save is not None:
+        with atomic_path(save) as partial:  # a killed run leaves no half-written zip
+            model.save(partial)
 
     def act(obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
         if method == "maskable-ppo":
@@ -150,6 +149,12 @@ def main() -> None:
                         help="also evaluate these generalist weights (run folder, file or "
                              "default) on the same worlds")
     args = parser.parse_args()
+    if not args.minutes > 0:
+        parser.error(f"--minutes must be > 0, got {args.minutes}")
+    if args.eval_count < 1:
+        parser.error(f"--eval-count must be at least 1, got {args.eval_count}")
+    if not args.methods and not args.generalist:
+        parser.error("nothing to run: give --methods, --generalist or both")
     agents = []
     for weights in args.generalist:
         from quadnav.agents.generalist import load_generalist
@@ -182,9 +187,7 @@ def main() -> None:
         print(json.dumps(row), flush=True)
         rows.append(row)
     if out is not None:
-        partial = out / "baselines.json.partial"
-        partial.write_text(json.dumps(rows, indent=2) + "\n")
-        os.replace(partial, out / "baselines.json")
+        write_json(out / "baselines.json", rows)
 
 
 if __name__ == "__main__":

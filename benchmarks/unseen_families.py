@@ -37,11 +37,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from quadnav.io import atomic_write_text
 
 Box = list[float]
 Made = tuple[Box, list[Box]] | tuple[Box, list[Box], list[float], list[float]]
@@ -231,11 +231,7 @@ def write(folder: Path, count: int, seed: int) -> int:
                 "blocks": [{"extents": [round(float(v), 3) for v in b]} for b in blocks]}
             if endpoints:
                 document["start"], document["goal"] = endpoints
-            path = folder / f"{family}-{n}.json"
-            fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")  # all or nothing
-            with os.fdopen(fd, "w") as handle:
-                json.dump(document, handle)
-            os.replace(tmp, path)
+            atomic_write_text(folder / f"{family}-{n}.json", json.dumps(document))
             written += 1
     return written
 

@@ -10,7 +10,8 @@ cost ÷ optimum of the successes and collisions per episode.
     python benchmarks/tune_generalist_decision.py --mu 0 0.5 1 2 4 --known-free 0 1
 
 ``--agent DIR`` evaluates other weights (a fine-tuned run, say) on the same worlds;
-``--mu 0 --known-free 0`` is the reactive rule (no plan).
+``--mu 0 --known-free 0`` is the reactive rule (no plan); ``--edge-inference 0 1``
+compares the known-free rule without and with edge inference.
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mu", type=float, nargs="+", default=[0.0, 1.0])
     parser.add_argument("--known-free", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--edge-inference", type=int, nargs="+", default=[1],
+                        help="1: unknown edge diagonals with four known-free faces count as "
+                             "known free")
     parser.add_argument("--lam", type=float, nargs="+", default=[2.0])
     parser.add_argument("--nu", type=float, nargs="+", default=[0.0],
                         help="weights of the view gain (exploration.view_gains)")
@@ -67,9 +71,10 @@ def main() -> None:
         optimal = np.array([p.cost for p in plans])
         budget = np.array([step_budget(p.num_steps) for p in plans])
         pools[family, size] = (pool, optimal, budget)
-    for mu, free, lam, nu in itertools.product(args.mu, args.known_free, args.lam, args.nu):
+    for mu, free, lam, nu, infer in itertools.product(args.mu, args.known_free, args.lam,
+                                                      args.nu, args.edge_inference):
         agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam,
-                              gain_weight=nu)
+                              gain_weight=nu, edge_inference=bool(infer))
         tic = time.perf_counter()
         strict_all, ratio_all = [], []
         for (family, size), (pool, optimal, budget) in pools.items():
@@ -80,10 +85,10 @@ def main() -> None:
             ratio = r.cost[r.reached] / optimal[r.reached]
             strict_all.append(strict.mean())
             ratio_all.append(ratio.mean() if ratio.size else np.nan)
-            print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} {family:8s} {size:8s} "
+            print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} {family:8s} {size:8s} "
                   f"strict {100 * strict.mean():5.1f} %  ratio {ratio_all[-1]:.3f}  "
                   f"coll/ep {r.collisions.mean():.2f}", flush=True)
-        print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g}: mean strict "
+        print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer}: mean strict "
               f"{100 * np.mean(strict_all):.1f} %, min {100 * np.min(strict_all):.1f} %, "
               f"mean ratio {np.nanmean(ratio_all):.3f} ({time.perf_counter() - tic:.0f} s)",
               flush=True)

@@ -26,7 +26,9 @@ from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.grid import VoxelGrid
 from quadnav.planners import cost_to_go
+from quadnav.worldgen import FAMILIES
 from quadnav.worldgen.families import world_suite
+from quadnav.worlds import World
 
 
 def _random_map(rng: np.random.Generator, shape: tuple[int, int, int], density: float
@@ -181,6 +183,92 @@ def test_the_fused_rule_equals_the_whole_array_rule(revisit_penalty: float) -> N
     np.testing.assert_array_equal(known_free_moves(obs, pos, goal), expected)
 
 
+def _faces_of_edge_move(m: np.ndarray) -> list[tuple[int, int, int]]:
+    # Written from the geometry, not from the module's table: the voxels that share a
+    # face with the target p + m and lie in the robot's 3 × 3 × 3 cube.
+    faces = []
+    for axis in range(3):
+        for step in ((0,) if m[axis] else (-1, 1)):
+            f = m.copy()
+            f[axis] = step
+            faces.append(tuple(int(c) for c in f))
+    return faces
+
+
+def test_edge_inference_frees_only_unknown_edge_diagonals_with_four_known_free_faces() -> None:
+    rng = np.random.default_rng(3)
+    n = 400
+    obs = rng.choice([-1.0, 0.0, 1.0], size=(n, OBS_SIZE), p=[0.1, 0.3, 0.6]).astype(np.float32)
+    pos = rng.integers(0, 5, (n, 3))
+    goal = pos + 5  # never a neighbour
+    belief_of_move = VISIT_OF_MOVE - int(np.prod(WINDOW))
+    index = {tuple(int(c) for c in m): a for a, m in enumerate(MOVES)}
+    plain = known_free_moves(obs, pos, goal)
+    inferred = known_free_moves(obs, pos, goal, edge_inference=True)
+    for e in range(n):
+        for a, m in enumerate(MOVES):
+            belief = obs[e, belief_of_move[a]]
+            edge = int(np.abs(m).sum()) == 2
+            faces_free = edge and all(obs[e, belief_of_move[index[f]]] > 0.5
+                                      for f in _faces_of_edge_move(m))
+            assert inferred[e, a] == (belief > 0.5 or (belief == 0 and faces_free))
+            assert plain[e, a] == (belief > 0.5)
+    assert (inferred & ~plain).sum() > 50  # the case is exercised
+
+
+def _fooled_voxels(occupied: np.ndarray) -> int:
+    """Voxels an edge inference from a free neighbour would wrongly call free: occupied
+    edge-diagonal targets whose four faces around that neighbour are free (the rays
+    having seen them as they are)."""
+    n = np.array(occupied.shape)
+
+    def shifted(o: np.ndarray) -> np.ndarray:
+        return occupied[tuple(slice(1 + o[i], n[i] - 1 + o[i]) for i in range(3))]
+
+    index = {tuple(int(c) for c in m): a for a, m in enumerate(MOVES)}
+    fooled = np.zeros(tuple(n - 2), dtype=bool)
+    for m in MOVES:
+        if int(np.abs(m).sum()) != 2:
+            continue
+        case = ~shifted(np.zeros(3, dtype=int)) & shifted(m)
+        for f in _faces_of_edge_move(m):
+            case &= ~shifted(MOVES[index[f]])
+        fooled |= case
+    return int(fooled.sum())
+
+
+@pytest.mark.parametrize(("resolution", "margin"), [(0.25, 0.2), (0.5, 0.0), (0.1, 0.3)])
+def test_edge_inference_is_never_fooled_by_blocks_a_voxel_thick(resolution: float,
+                                                                margin: float) -> None:
+    # docs/design.md, the decision rule: under the grid's occupancy rule only a block
+    # thinner than a voxel along the axis the move keeps can fool the inference.
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        size = rng.uniform(resolution, 1.2, 3)
+        lo = rng.uniform(0.75, 1.25, 3)
+        world = World.from_dict({"bounds": {"extents": [0, 3, 0, 3, 0, 3]}, "blocks": [
+            {"extents": [lo[0], lo[0] + size[0], lo[1], lo[1] + size[1], lo[2],
+                         lo[2] + size[2]]}]})
+        assert _fooled_voxels(VoxelGrid.from_world(world, resolution, margin).occupied) == 0
+
+
+def test_edge_inference_can_be_fooled_by_a_plate_thinner_than_a_voxel() -> None:
+    # The rule's blind spot, kept visible: a 3 cm plate inside one voxel layer.
+    world = World.from_dict({"bounds": {"extents": [0, 3, 0, 3, 0, 3]}, "blocks": [
+        {"extents": [1.076, 1.108, 0.887, 1.338, 1.101, 1.214]}]})
+    assert _fooled_voxels(VoxelGrid.from_world(world, 0.25, 0.2).occupied) > 0
+
+
+def test_the_shipped_rule_with_edge_inference_never_collides_on_any_family() -> None:
+    agent = load_generalist("default")
+    assert agent.setting("edge_inference") is True
+    worlds = [w for family in sorted(FAMILIES)
+              for w in world_suite(3, family=family, size="paper", seed=4321)]
+    result = agent.evaluate(WorldPool.from_worlds(worlds), max_steps=500)
+    assert result.collisions.sum() == 0
+    assert result.reached.mean() >= 0.9
+
+
 def test_known_free_moves_mask_unknown_targets_only_when_a_known_free_one_exists() -> None:
     q = np.zeros((2, NUM_ACTIONS))
     q[:, 5] = 1.0  # the network's favourite, into an unknown voxel
@@ -223,6 +311,7 @@ def test_the_shipped_agent_stores_its_decision_settings() -> None:
     agent = load_generalist("default")
     assert {"plan_weight", "known_free_moves", "revisit_penalty", "gain_weight"} <= set(
         agent.settings)
+    assert agent.setting("edge_inference") is True  # from DECISION_DEFAULTS
     assert agent.setting("gain_weight") == 0.5
 
 

@@ -69,29 +69,68 @@ class EvaluationResult:
 _DEAD_END = 1000.0
 """``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
-                                     "known_free_moves": True, "gain_weight": 0.5}
+                                     "known_free_moves": True, "gain_weight": 0.5,
+                                     "edge_inference": True}
 """The decision rule's settings where a weights file does not store them (the belief plan's
-``μ = 2``, known-free moves and the view gain's ``ν = 0.5``: the best measured on the
-validation suites of ``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
+``μ = 2``, known-free moves with edge inference and the view gain's ``ν = 0.5``: the best
+measured on the validation suites of ``benchmarks/tune_generalist_decision.py``,
+docs/design.md)."""
 
 
-def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
-    """``(n, 26)`` bool: each move's target is known free in the belief window, or the goal."""
+def _edge_faces() -> np.ndarray:
+    """``(26, 4)``: for an edge-diagonal move, the four moves whose targets share a face
+    with its target (its two face moves and the two corner diagonals beside it: all on
+    the 14 rays); −1 rows for the other moves."""
+    index = {tuple(m): a for a, m in enumerate(MOVES.tolist())}
+    faces = np.full((NUM_ACTIONS, 4), -1, dtype=np.int64)
+    for a, m in enumerate(MOVES.tolist()):
+        if sum(map(abs, m)) != 2:
+            continue
+        found = []
+        for axis in range(3):
+            for step in ((0,) if m[axis] else (-1, 1)):
+                face = list(m)
+                face[axis] = step
+                found.append(index[tuple(face)])
+        faces[a] = found
+    return faces
+
+
+_EDGE_FACES = _edge_faces()
+
+
+def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray,
+                     edge_inference: bool = False) -> np.ndarray:
+    """``(n, 26)`` bool: each move's target is known free in the belief window, or the goal.
+
+    With ``edge_inference``, an unknown edge-diagonal target whose four face neighbours
+    around the robot (:func:`_edge_faces`, always sensed) are known free counts as free
+    too: under the grid's occupancy rule only a plate thinner than a voxel, lying
+    within one voxel layer, can have its corner there (docs/design.md, the decision
+    rule)."""
     free = np.empty((len(obs), NUM_ACTIONS), dtype=bool)
     _known_free_rows(np.asarray(obs, dtype=np.float32), np.asarray(pos, dtype=np.int64),
-                     np.asarray(goal, dtype=np.int64), free)
+                     np.asarray(goal, dtype=np.int64), bool(edge_inference), free)
     return free
 
 
 @numba.njit(cache=True)
-def _known_free_rows(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray, free: np.ndarray
-                     ) -> None:
+def _known_free_rows(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray, infer: bool,
+                     free: np.ndarray) -> None:
     for e in range(obs.shape[0]):
         for a in range(NUM_ACTIONS):
             free[e, a] = (obs[e, BELIEF_OF_MOVE[a]] > 0.5
                           or (goal[e, 0] - pos[e, 0] == MOVES[a, 0]
                               and goal[e, 1] - pos[e, 1] == MOVES[a, 1]
                               and goal[e, 2] - pos[e, 2] == MOVES[a, 2]))
+        if infer:
+            for a in range(NUM_ACTIONS):
+                if free[e, a] or _EDGE_FACES[a, 0] < 0 or obs[e, BELIEF_OF_MOVE[a]] != 0:
+                    continue
+                free[e, a] = (obs[e, BELIEF_OF_MOVE[_EDGE_FACES[a, 0]]] > 0.5
+                              and obs[e, BELIEF_OF_MOVE[_EDGE_FACES[a, 1]]] > 0.5
+                              and obs[e, BELIEF_OF_MOVE[_EDGE_FACES[a, 2]]] > 0.5
+                              and obs[e, BELIEF_OF_MOVE[_EDGE_FACES[a, 3]]] > 0.5)
 
 
 _NO_ROWS = np.zeros((0, NUM_ACTIONS))
@@ -115,8 +154,9 @@ def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: fl
     (``view_gain``, :func:`~quadnav.agents.generalist.exploration.view_gains`) counts
     the rays from the move's target that would reveal an unknown voxel, weighted by
     ``ν = gain_weight``. With ``known_free`` (``(n, 26)`` bool: the target is known
-    free, or the goal) a robot with an allowed known-free move takes no move into an
-    unknown voxel, so it cannot collide. Ties go to the first move (a NaN value, from
+    free, or the goal; :func:`known_free_moves`) a robot with an allowed known-free move
+    takes no move into an unknown voxel, so it cannot collide (with edge inference:
+    except at a block thinner than a voxel). Ties go to the first move (a NaN value, from
     a robot the belief map cuts off from its goal, counts as the largest, as in
     ``np.argmax``). One numba pass over the rows; the arrays are not modified.
     """
@@ -262,7 +302,7 @@ class GeneralistAgent:
             run = np.ones(len(st.pos), dtype=bool) if active is None else active
             gain = view_gains(st.belief, st.world, st.pos, shapes, plan.ray_range, run,
                               np.zeros((len(st.pos), NUM_ACTIONS)))
-        free = (known_free_moves(robots.obs, st.pos, st.goal)
+        free = (known_free_moves(robots.obs, st.pos, st.goal, self.setting("edge_inference"))
                 if self.setting("known_free_moves") else None)
         return choose(self.q_values(robots.obs), robots.obs, robots.mask,
                       float(self.setting("revisit_penalty")), plan_delta=delta,

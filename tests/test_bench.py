@@ -98,7 +98,8 @@ def test_full_map_planners_have_cost_ratio_one(tmp_path):
 
 def test_walled_off_goal_fails_every_method_without_a_crash(tmp_path):
     methods = [*(make_method(m) for m in PLANNERS), tiny_learner("standard"),
-               tiny_learner("persistent"), AgentMethod("straight", StraightAgent())]
+               tiny_learner("persistent"), AgentMethod("straight", StraightAgent()),
+               make_method("generalist")]
     result = run_bench(bench_worlds(corridor("sealed", gap=False)), methods, tmp_path,
                        max_steps=80)
     assert [r.method for r in result.rows] == [m.name for m in methods]
@@ -110,6 +111,9 @@ def test_walled_off_goal_fails_every_method_without_a_crash(tmp_path):
     failures = {r.method: r.failure for r in result.rows}
     assert failures["astar"] == failures["dstar-lite"] == "no path"
     assert failures["straight"] == "budget"
+    # The generalist stops once its belief plan proves the wall closed.
+    assert failures["generalist"] == "no path"
+    assert 0 < next(r.steps for r in result.rows if r.method == "generalist") < 80
     written = {(r["method"], r["success"], r["cost_ratio"])
                for r in csv.DictReader((tmp_path / "results.csv").open())}
     assert written == {(m.name, "0", "") for m in methods}

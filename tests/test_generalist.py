@@ -31,6 +31,7 @@ from quadnav.envs.belief import OBS_SIZE
 from quadnav.envs.pool import WorldPool, generate_worlds
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
+from quadnav.worldgen.families import world_suite
 from quadnav.worlds import paper_world
 
 TINY = GeneralistSettings(seed=1, pool_size=12, num_envs=16, rollout_steps=8, rounds=6,
@@ -201,6 +202,45 @@ def test_the_shipped_agent_loads_and_navigates_the_paper_map() -> None:
     episode = agent.run_episode(_Task(grid.occupied, start, goal), max_steps=500)
     assert episode.reached_goal and episode.collisions == 0
     assert episode.cost <= 1.5 * astar(grid, start, goal).cost
+
+
+def _boxed_in_goal() -> tuple[np.ndarray, tuple[int, int, int], tuple[int, int, int]]:
+    # A 6 × 4 × 2 m world whose goal corner is walled off by two full-height walls.
+    from quadnav.worlds import World
+
+    world = World.from_dict({"bounds": {"extents": [0, 6, 0, 4, 0, 2]}, "blocks": [
+        {"extents": [4, 6, 2, 2.2, 0, 2]}, {"extents": [4, 4.2, 2, 4, 0, 2]}]})
+    grid = VoxelGrid.from_world(world)
+    return (grid.occupied, grid.check_free_point((0.5, 0.5, 1.0), "start"),
+            grid.check_free_point((5.2, 3.2, 1.0), "goal"))
+
+
+def test_the_generalist_stops_once_its_belief_proves_the_goal_unreachable() -> None:
+    occupied, start, goal = _boxed_in_goal()
+    agent = load_generalist("default")
+    episode = agent.run_episode(_Task(occupied, start, goal), max_steps=500)
+    assert not episode.reached_goal and episode.proved_unreachable
+    assert episode.failure == "no path" and 0 < episode.steps < 500
+    assert episode.collisions == 0
+    # The batched evaluation stops the robot there too (its steps are the same).
+    pool = WorldPool.from_grids([occupied], [start], [goal])
+    result = agent.evaluate(pool, max_steps=500)
+    assert not result.reached[0] and result.steps[0] == episode.steps
+    # Without the plan nothing proves it: the reactive rule walks until the budget.
+    agent.settings.update(plan_weight=0.0)
+    blind = agent.run_episode(_Task(occupied, start, goal), max_steps=60)
+    assert blind.steps == 60 and blind.failure == "budget"
+
+
+def test_a_reachable_goal_is_never_called_unreachable() -> None:
+    agent = load_generalist("default")
+    worlds = [w for family in ("maze", "floors", "traps")
+              for w in world_suite(4, family=family, size="paper", seed=99)]
+    for world in worlds:
+        grid = VoxelGrid.from_world(world)
+        task = _Task(grid.occupied, grid.check_free_point(world.start, "start"),
+                     grid.check_free_point(world.goal, "goal"))
+        assert not agent.run_episode(task, max_steps=40).proved_unreachable
 
 
 @pytest.mark.slow

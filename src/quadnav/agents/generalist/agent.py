@@ -44,6 +44,15 @@ class GeneralistEpisode:
     """Whether the goal voxel was reached within the budget."""
     decision_seconds: float
     """Total wall time of the decisions: sensing, belief update, network, argmax (s)."""
+    proved_unreachable: bool = False
+    """Whether the episode stopped because the belief plan proved the goal unreachable:
+    cut off by voxels the robot knows are occupied, whatever the unknown ones hold."""
+
+    @property
+    def failure(self) -> str:
+        """Why the goal was not reached: ``no path`` (proved unreachable), ``budget``; empty
+        on success (the bench's ``failure`` column)."""
+        return "" if self.reached_goal else "no path" if self.proved_unreachable else "budget"
 
     @property
     def cost(self) -> float:
@@ -340,11 +349,15 @@ class GeneralistAgent:
         plan = BeliefPlan(1, ray_range)
         path = [tuple(int(c) for c in task.start)]
         collisions = 0
-        reached = False
+        reached = unreachable = False
         begin = time.perf_counter()
         robots.reset(0, np.random.default_rng(0), {"world": 0})
         for _ in range(int(max_steps)):
-            robots.step(self.decide(robots, plan))
+            moves = self.decide(robots, plan)
+            if self.setting("plan_weight") and plan.cut_off()[0]:
+                unreachable = True
+                break
+            robots.step(moves)
             collisions += int(robots.collided[0])
             p = robots.state.pos[0]
             path.append((int(p[0]), int(p[1]), int(p[2])))
@@ -353,7 +366,7 @@ class GeneralistAgent:
                 break
         elapsed = time.perf_counter() - begin
         return GeneralistEpisode(np.array(path, dtype=np.int64).reshape(-1, 3), len(path) - 1,
-                                 collisions, reached, elapsed)
+                                 collisions, reached, elapsed, unreachable)
 
     def evaluate(self, pool: WorldPool, max_steps: int = 500,
                  ray_range: int = PAPER_RAY_RANGE) -> EvaluationResult:
@@ -361,7 +374,8 @@ class GeneralistAgent:
         the full rule (:meth:`decide`)."""
         plan = BeliefPlan(len(pool), ray_range)
         return _rollout(lambda robots, active: self.decide(robots, plan, active), pool,
-                        max_steps, ray_range)
+                        max_steps, ray_range,
+                        plan if self.setting("plan_weight") else None)
 
 
 def evaluate_policy(act: Callable[[np.ndarray, np.ndarray], np.ndarray], pool: WorldPool,
@@ -373,7 +387,7 @@ def evaluate_policy(act: Callable[[np.ndarray, np.ndarray], np.ndarray], pool: W
 
 
 def _rollout(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: WorldPool, max_steps: int,
-             ray_range: int) -> EvaluationResult:
+             ray_range: int, plan: BeliefPlan | None = None) -> EvaluationResult:
     # numpy's BLAS threads spin for a while after each product (the network's); numba's
     # parallel kernels of the env and the plan then share the cores with them and ran
     # 3-10x slower (benchmarks/bench_generalist.py decisions). One BLAS thread gives the
@@ -381,11 +395,12 @@ def _rollout(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: WorldPoo
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
-        return _rollout_batch(decide, pool, max_steps, ray_range)
+        return _rollout_batch(decide, pool, max_steps, ray_range, plan)
 
 
 def _rollout_batch(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: WorldPool,
-                   max_steps: int, ray_range: int) -> EvaluationResult:
+                   max_steps: int, ray_range: int, plan: BeliefPlan | None) -> EvaluationResult:
+    # ``plan``: the decisions' belief plan; a robot it proves cut off from its goal stops.
     n = len(pool)
     robots = _Robots(pool, n, "stay", max_steps, ray_range, 100.0)
     rng = np.random.default_rng(0)
@@ -398,7 +413,12 @@ def _rollout_batch(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: Wo
     cost = np.zeros(n, dtype=np.float64)
     for _ in range(max_steps):
         before = robots.state.pos.copy()
-        robots.step(np.asarray(decide(robots, active), dtype=np.int64))
+        moves = np.asarray(decide(robots, active), dtype=np.int64)
+        if plan is not None:
+            active &= ~plan.cut_off()
+            if not active.any():
+                break
+        robots.step(moves)
         moved = np.linalg.norm(robots.state.pos - before, axis=1)
         collisions += active & robots.collided
         steps += active

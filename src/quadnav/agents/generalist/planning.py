@@ -343,6 +343,13 @@ class BeliefPlan:
             _update_batch(*args)
         return self.delta
 
+    def cut_off(self) -> np.ndarray:
+        """``(n,)`` bool: robots whose last :meth:`update` found ``Cb(s) = ∞``, no finite
+        route to the goal even with every unknown voxel free. Known-occupied voxels are
+        truly occupied, so the goal is then unreachable from where the robot is."""
+        cut: np.ndarray = ~np.any(np.isfinite(self.delta), axis=1)
+        return cut
+
     def values(self, e: int, shape: tuple[int, int, int]) -> np.ndarray:
         """Robot ``e``'s ``rhs`` as an array of its world's ``shape``: ``Cb`` exactly at its
         voxel and 26 neighbours after an :meth:`update`; elsewhere what the search has

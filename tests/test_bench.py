@@ -583,3 +583,27 @@ def test_gallery_shows_the_first_world_of_every_family_beyond_eight():
     assert shown == [f"{f}-0" for f in "abcdefghij"]
     few = _gallery_worlds(rows[:6])  # type: ignore[arg-type]
     assert few == ["a-0", "b-0", "a-1", "a-2", "b-1", "b-2"]
+
+
+def test_success_figure_gives_up_to_sixteen_methods_distinct_colours():
+    from matplotlib.colors import to_rgb
+
+    from quadnav.bench.figures import success_figure
+
+    methods = [f"m{i}" for i in range(16)]
+    rows = [type("Row", (), {"method": m, "family": "f", "success": 1, "success_strict": 1})()
+            for m in methods]
+    fig = success_figure(rows)  # type: ignore[arg-type]
+    handles, labels = fig.axes[0].get_legend_handles_labels()
+    assert labels == methods
+    colours = {to_rgb(h.patches[0].get_facecolor()) for h in handles}
+    assert len(colours) == 16
+
+
+def test_figures_name_a_method_with_a_path_option_by_its_file():
+    from quadnav.bench.figures import _label
+
+    assert _label("sb3:runs/baselines-4min/dqn.zip") == "sb3:dqn.zip"
+    assert _label("generalist:C:\\runs\\g.pt") == "generalist:g.pt"
+    assert _label("paper-standard:paper") == "paper-standard:paper"
+    assert _label("astar") == "astar"

@@ -20,7 +20,10 @@ if TYPE_CHECKING:
 __all__ = ["cost_ratio_figure", "gallery_figure", "success_figure"]
 
 _COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
-           "tab:pink", "tab:olive", "tab:cyan", "tab:gray"]
+           "tab:pink", "tab:olive", "tab:cyan", "tab:gray", "black", "gold", "navy", "lime",
+           "maroon", "magenta"]
+"""One colour per method, distinct for up to 16 methods (matplotlib's ten, then six more);
+beyond that they repeat."""
 
 
 def _order(rows: Sequence[BenchRow]) -> tuple[list[str], list[str]]:
@@ -33,13 +36,21 @@ def _color(methods: Sequence[str], method: str) -> str:
     return _COLORS[methods.index(method) % len(_COLORS)]
 
 
+def _label(method: str) -> str:
+    """A method's name in a figure: ``NAME:OPTION``, a path option cut to its file name
+    (``sb3:runs/baselines-4min/dqn.zip`` → ``sb3:dqn.zip``)."""
+    name, sep, option = method.partition(":")
+    return f"{name}{sep}{option.replace(chr(92), '/').rsplit('/', 1)[-1]}" if sep else method
+
+
 def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
     """Per family, a box per method of the successful rows' cost ÷ A* optimum
     (every row drawn as a point over it)."""
     families, methods = _order(rows)
     cols = min(len(families), 4)
     nrows = math.ceil(len(families) / cols)
-    fig, axes = new_figure(nrows, cols, figsize=(max(4.0, 3.4 * cols), 3.9 * nrows),
+    panel = max(3.4, 0.32 * len(methods))  # inches a family, wider for many methods
+    fig, axes = new_figure(nrows, cols, figsize=(max(4.0, panel * cols), 3.9 * nrows),
                            squeeze=False, sharey=True)
     for ax in axes.flat[len(families):]:
         ax.set_visible(False)
@@ -49,8 +60,8 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
             ratios = [r.cost_ratio for r in rows if r.family == family and r.method == method
                       and r.success and math.isfinite(r.cost_ratio)]
             if not ratios:
-                ax.text(x, 1.0, "no\nsuccess", ha="center", va="bottom", fontsize=7,
-                        color="0.4")
+                ax.text(x, 1.0, "no success", ha="center", va="bottom", fontsize=7,
+                        color="0.4", rotation=90)
                 continue
             color = _color(methods, method)
             ax.boxplot([ratios], positions=[x], widths=0.55, showfliers=False,
@@ -59,7 +70,8 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
             ax.scatter(x + rng.uniform(-0.18, 0.18, len(ratios)), ratios, s=6, color=color,
                        alpha=0.45, zorder=3)
         ax.axhline(1.0, color="0.6", lw=0.8, ls="--")
-        ax.set_xticks(range(len(methods)), methods, rotation=35, ha="right", fontsize=8)
+        ax.set_xticks(range(len(methods)), [_label(m) for m in methods], rotation=35,
+                      ha="right", fontsize=8)
         ax.set_title(family)
         ax.grid(axis="y", alpha=0.3)
     for row in axes:
@@ -85,7 +97,7 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
             success.append(100 * np.mean([r.success for r in group]))
             strict.append(100 * np.mean([r.success_strict for r in group]))
         ax.bar(xs, success, width * 0.92, color=color, alpha=0.4)
-        ax.bar(xs, strict, width * 0.92, color=color, label=method)
+        ax.bar(xs, strict, width * 0.92, color=color, label=_label(method))
     ax.set_xticks(range(len(families)), families)
     ax.set_ylim(0, 105)
     ax.set_ylabel("episodes reaching the goal (%)")
@@ -173,6 +185,7 @@ def gallery_figure(worlds: Sequence[tuple[str, World]],
     handles = [Line2D([], [], **style(m)) for m in methods]  # type: ignore[arg-type]
     fig.suptitle("Travelled paths, seed 0 (green dot: start, star: goal)", y=0.995)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
-    fig.legend(handles, list(methods), loc="upper center", bbox_to_anchor=(0.5, 0.965),
-               ncols=min(len(methods), 6), fontsize=9, frameon=False)
+    fig.legend(handles, [_label(m) for m in methods], loc="upper center",
+               bbox_to_anchor=(0.5, 0.965), ncols=min(len(methods), 6), fontsize=9,
+               frameon=False)
     return fig

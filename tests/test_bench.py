@@ -607,3 +607,10 @@ def test_figures_name_a_method_with_a_path_option_by_its_file():
     assert _label("generalist:C:\\runs\\g.pt") == "generalist:g.pt"
     assert _label("paper-standard:paper") == "paper-standard:paper"
     assert _label("astar") == "astar"
+
+
+def test_figures_keep_full_names_where_two_files_share_a_name():
+    from quadnav.bench.figures import _labels
+
+    assert _labels(["sb3:a/dqn.zip", "sb3:b/ppo.zip"]) == ["sb3:dqn.zip", "sb3:ppo.zip"]
+    assert _labels(["sb3:a/dqn.zip", "sb3:b/dqn.zip"]) == ["sb3:a/dqn.zip", "sb3:b/dqn.zip"]

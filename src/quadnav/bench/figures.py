@@ -40,7 +40,16 @@ def _label(method: str) -> str:
     """A method's name in a figure: ``NAME:OPTION``, a path option cut to its file name
     (``sb3:runs/baselines-4min/dqn.zip`` → ``sb3:dqn.zip``)."""
     name, sep, option = method.partition(":")
-    return f"{name}{sep}{option.replace(chr(92), '/').rsplit('/', 1)[-1]}" if sep else method
+    if not sep:
+        return method
+    return name + sep + option.replace("\\", "/").rsplit("/", 1)[-1]
+
+
+def _labels(methods: Sequence[str]) -> list[str]:
+    """The methods' figure names: :func:`_label`, or the full names where two would be
+    the same (two runs' ``dqn.zip``)."""
+    short = [_label(m) for m in methods]
+    return short if len(set(short)) == len(short) else list(methods)
 
 
 def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
@@ -70,8 +79,8 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
             ax.scatter(x + rng.uniform(-0.18, 0.18, len(ratios)), ratios, s=6, color=color,
                        alpha=0.45, zorder=3)
         ax.axhline(1.0, color="0.6", lw=0.8, ls="--")
-        ax.set_xticks(range(len(methods)), [_label(m) for m in methods], rotation=35,
-                      ha="right", fontsize=8)
+        ax.set_xticks(range(len(methods)), _labels(methods), rotation=35, ha="right",
+                      fontsize=8)
         ax.set_title(family)
         ax.grid(axis="y", alpha=0.3)
     for row in axes:
@@ -84,6 +93,7 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
 def success_figure(rows: Sequence[BenchRow]) -> Figure:
     """Per family, a bar per method: success (light) and strict success (dark)."""
     families, methods = _order(rows)
+    labels = _labels(methods)
     fig, ax = new_figure(figsize=(max(5.0, 1.1 * len(families) * len(methods) ** 0.5 + 3), 4.2))
     width = 0.8 / max(len(methods), 1)
     for i, method in enumerate(methods):
@@ -97,7 +107,7 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
             success.append(100 * np.mean([r.success for r in group]))
             strict.append(100 * np.mean([r.success_strict for r in group]))
         ax.bar(xs, success, width * 0.92, color=color, alpha=0.4)
-        ax.bar(xs, strict, width * 0.92, color=color, label=_label(method))
+        ax.bar(xs, strict, width * 0.92, color=color, label=labels[i])
     ax.set_xticks(range(len(families)), families)
     ax.set_ylim(0, 105)
     ax.set_ylabel("episodes reaching the goal (%)")
@@ -185,7 +195,7 @@ def gallery_figure(worlds: Sequence[tuple[str, World]],
     handles = [Line2D([], [], **style(m)) for m in methods]  # type: ignore[arg-type]
     fig.suptitle("Travelled paths, seed 0 (green dot: start, star: goal)", y=0.995)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
-    fig.legend(handles, [_label(m) for m in methods], loc="upper center",
+    fig.legend(handles, _labels(methods), loc="upper center",
                bbox_to_anchor=(0.5, 0.965), ncols=min(len(methods), 6), fontsize=9,
                frameon=False)
     return fig

@@ -114,9 +114,8 @@ def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray,
 
     With ``edge_inference``, an unknown edge-diagonal target whose four face neighbours
     around the robot (:func:`_edge_faces`, always sensed) are known free counts as free
-    too: under the grid's occupancy rule only a plate thinner than a voxel, lying
-    within one voxel layer, can have its corner there (docs/design.md, the decision
-    rule)."""
+    too: under the grid's occupancy rule only a block thinner than a voxel along the
+    axis the move keeps can occupy it then (docs/design.md, the decision rule)."""
     free = np.empty((len(obs), NUM_ACTIONS), dtype=bool)
     _known_free_rows(np.asarray(obs, dtype=np.float32), np.asarray(pos, dtype=np.int64),
                      np.asarray(goal, dtype=np.int64), bool(edge_inference), free)

@@ -216,20 +216,6 @@ def test_edge_inference_frees_only_unknown_edge_diagonals_with_four_known_free_f
     assert (inferred & ~plain).sum() > 50  # the case is exercised
 
 
-def test_edge_inference_given_the_plan_frees_only_moves_on_the_optimistic_route() -> None:
-    rng = np.random.default_rng(4)
-    n = 300
-    obs = rng.choice([-1.0, 0.0, 1.0], size=(n, OBS_SIZE), p=[0.1, 0.3, 0.6]).astype(np.float32)
-    pos = rng.integers(0, 5, (n, 3))
-    goal = pos + 5
-    delta = rng.choice([0.0, 1e-12, 0.414, 1.0, np.inf, np.nan], size=(n, NUM_ACTIONS))
-    plain = known_free_moves(obs, pos, goal)
-    everywhere = known_free_moves(obs, pos, goal, edge_inference=True)
-    on_route = known_free_moves(obs, pos, goal, edge_inference=True, plan_delta=delta)
-    np.testing.assert_array_equal(on_route, plain | (everywhere & (delta <= 1e-9)))
-    assert (on_route & ~plain).any() and (everywhere & ~on_route).any()
-
-
 def _fooled_voxels(occupied: np.ndarray) -> int:
     """Voxels an edge inference from a free neighbour would wrongly call free: occupied
     edge-diagonal targets whose four faces around that neighbour are free (the rays

@@ -108,33 +108,23 @@ def _edge_faces() -> np.ndarray:
 _EDGE_FACES = _edge_faces()
 
 
-_ON_ROUTE = 1e-9
-"""``Δ(a)`` up to which a move lies on the optimistic route (``Δ`` is 0 there up to
-rounding)."""
-
-
 def known_free_moves(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray,
-                     edge_inference: bool = False, plan_delta: np.ndarray | None = None
-                     ) -> np.ndarray:
+                     edge_inference: bool = False) -> np.ndarray:
     """``(n, 26)`` bool: each move's target is known free in the belief window, or the goal.
 
     With ``edge_inference``, an unknown edge-diagonal target whose four face neighbours
     around the robot (:func:`_edge_faces`, always sensed) are known free counts as free
     too: under the grid's occupancy rule only a block thinner than a voxel along the
-    axis the move keeps can occupy it then (docs/design.md, the decision rule). Given
-    the belief plan's ``plan_delta``, only where the move lies on the optimistic route
-    (``Δ(a) = 0``): the view gain favours unknown targets, and off the route it drew
-    robots into diagonal detours."""
+    axis the move keeps can occupy it then (docs/design.md, the decision rule)."""
     free = np.empty((len(obs), NUM_ACTIONS), dtype=bool)
-    delta = _NO_ROWS if plan_delta is None else np.asarray(plan_delta, dtype=np.float64)
     _known_free_rows(np.asarray(obs, dtype=np.float32), np.asarray(pos, dtype=np.int64),
-                     np.asarray(goal, dtype=np.int64), bool(edge_inference), delta, free)
+                     np.asarray(goal, dtype=np.int64), bool(edge_inference), free)
     return free
 
 
 @numba.njit(cache=True)
 def _known_free_rows(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray, infer: bool,
-                     delta: np.ndarray, free: np.ndarray) -> None:
+                     free: np.ndarray) -> None:
     for e in range(obs.shape[0]):
         for a in range(NUM_ACTIONS):
             free[e, a] = (obs[e, BELIEF_OF_MOVE[a]] > 0.5
@@ -144,8 +134,6 @@ def _known_free_rows(obs: np.ndarray, pos: np.ndarray, goal: np.ndarray, infer: 
         if infer:
             for a in range(NUM_ACTIONS):
                 if free[e, a] or _EDGE_FACES[a, 0] < 0 or obs[e, BELIEF_OF_MOVE[a]] != 0:
-                    continue
-                if delta.shape[0] and not delta[e, a] <= _ON_ROUTE:
                     continue
                 free[e, a] = (obs[e, BELIEF_OF_MOVE[_EDGE_FACES[a, 0]]] > 0.5
                               and obs[e, BELIEF_OF_MOVE[_EDGE_FACES[a, 1]]] > 0.5
@@ -322,8 +310,7 @@ class GeneralistAgent:
             run = np.ones(len(st.pos), dtype=bool) if active is None else active
             gain = view_gains(st.belief, st.world, st.pos, shapes, plan.ray_range, run,
                               np.zeros((len(st.pos), NUM_ACTIONS)))
-        free = (known_free_moves(robots.obs, st.pos, st.goal, self.setting("edge_inference"),
-                                 delta)
+        free = (known_free_moves(robots.obs, st.pos, st.goal, self.setting("edge_inference"))
                 if self.setting("known_free_moves") else None)
         return choose(self.q_values(robots.obs), robots.obs, robots.mask,
                       float(self.setting("revisit_penalty")), plan_delta=delta,

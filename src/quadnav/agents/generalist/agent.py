@@ -353,7 +353,7 @@ class GeneralistAgent:
         robots.reset(0, np.random.default_rng(0), {"world": 0})
         for _ in range(int(max_steps)):
             moves = self.decide(robots, plan)
-            if self.setting("plan_weight") and plan.cut_off()[0]:
+            if plan.cut_off()[0]:  # never while the plan is off: its rows stay 0
                 unreachable = True
                 break
             robots.step(moves)
@@ -373,8 +373,7 @@ class GeneralistAgent:
         the full rule (:meth:`decide`)."""
         plan = BeliefPlan(len(pool), ray_range)
         return _rollout(lambda robots, active: self.decide(robots, plan, active), pool,
-                        max_steps, ray_range,
-                        plan if self.setting("plan_weight") else None)
+                        max_steps, ray_range, plan)
 
 
 def evaluate_policy(act: Callable[[np.ndarray, np.ndarray], np.ndarray], pool: WorldPool,

@@ -65,6 +65,10 @@ def explain(run: Path, agent: GeneralistAgent) -> None:
     for row in csv.DictReader(results.open()):
         if row["method"] != "generalist" or row["success"] == "1":
             continue
+        if row["failure"] == "no path":  # the robot proved the goal unreachable: no sweep
+            print(f"{row['world']:26s} {int(row['steps']):5d} steps, goal proved unreachable",
+                  flush=True)
+            continue
         world = World.from_file(run / "worlds" / f"{row['world']}.json")
         pool = WorldPool.from_worlds([world])
         occupied = pool.occupancy(0)

@@ -89,3 +89,18 @@ def test_unseen_families_refuses_bad_input(tmp_path, argv, capsys, monkeypatch):
     with pytest.raises(SystemExit) as stop:
         families.main()
     assert stop.value.code == 2 and "--count must be at least 1" in capsys.readouterr().err
+
+
+def test_the_failure_script_reports_a_goal_proved_unreachable(tmp_path, capsys):
+    from quadnav.agents.generalist import load_generalist
+    from quadnav.bench import make_method, run_bench
+    from quadnav.bench.suites import BenchWorld
+
+    world = World.from_dict({"bounds": {"extents": [0, 6, 0, 4, 0, 2]}, "blocks": [
+        {"extents": [4, 6, 2, 2.2, 0, 2]}, {"extents": [4, 4.2, 2, 4, 0, 2]}],
+        "start": [0.5, 0.5, 1.0], "goal": [5.2, 3.2, 1.0]})
+    run_bench([BenchWorld("sealed", "sealed", world, "test")], [make_method("generalist")],
+              tmp_path)
+    _script("generalist_failures").explain(tmp_path, load_generalist("default"))
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("sealed") and line.endswith("goal proved unreachable")

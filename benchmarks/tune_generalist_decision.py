@@ -38,7 +38,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mu", type=float, nargs="+", default=[0.0, 1.0])
     parser.add_argument("--known-free", type=int, nargs="+", default=[0, 1])
-    parser.add_argument("--edge-inference", type=int, nargs="+", default=[1],
+    parser.add_argument("--edge-inference", type=int, nargs="+", default=[1], choices=[0, 1],
                         help="1: unknown edge diagonals with four known-free faces count as "
                              "known free")
     parser.add_argument("--lam", type=float, nargs="+", default=[2.0])

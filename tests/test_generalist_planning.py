@@ -339,3 +339,50 @@ def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches() -
                         delta[e, m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
         robots.step(rng.integers(0, NUM_ACTIONS, n))
     assert plan.runs.tolist() == [1] * n  # each robot's search was repaired, never restarted
+
+
+@pytest.mark.parametrize("goal", [(0, 0, 0), (6, 2, 3), (3, 4, 1)])
+def test_the_open_start_is_the_empty_maps_dijkstra(goal: tuple[int, int, int]) -> None:
+    from quadnav.planners._dstar_core import initialize_open, make_state
+    from quadnav.planners.astar import NEIGHBOR_OFFSETS
+
+    shape = (7, 5, 4)
+    st = make_state(shape, NEIGHBOR_OFFSETS, 1)
+    py, pz = shape[1] + 2, shape[2] + 2
+    s_goal = ((goal[0] + 1) * py + goal[1] + 1) * pz + goal[2] + 1
+    initialize_open(st, s_goal, s_goal)
+    g = st.g.reshape(shape[0] + 2, py, pz)
+    assert np.isinf(g[0]).all() and np.isinf(g[:, :, -1]).all()  # the padding
+    expected = cost_to_go(np.zeros(shape, dtype=bool), goal)
+    np.testing.assert_allclose(g[1:-1, 1:-1, 1:-1], expected, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(st.rhs, st.g)
+    assert st.heap_size[0] == 0
+
+
+@pytest.mark.parametrize("share", [0.005, 0.05])
+def test_a_search_started_on_a_known_map_is_exact_either_way(share: float) -> None:
+    # Below 1/64 of the voxels known occupied the search starts from the empty map's
+    # octile values and repairs them; above, from a full Dijkstra. Both are exact.
+    rng = np.random.default_rng(int(share * 1000))
+    occ, goal = _random_map(rng, (16, 14, 6), 0.3)
+    start = (0, 0, 0)
+    occ[start] = False
+    known = rng.random(occ.shape) < share / 0.3
+    row = np.where(known, np.where(occ, OCCUPIED, FREE), UNKNOWN).astype(np.uint8)
+    assert (occ & known).mean() < 1 / 64 if share < 1 / 64 else (occ & known).mean() > 1 / 64
+    pool = WorldPool.from_grids([occ], [start], [goal])
+    robots = _Robots(pool, 1, "stay", 50, 20, 100.0)
+    robots.reset(0, np.random.default_rng(0), {"world": 0})
+    plan = BeliefPlan(1, 20)
+    for a in rng.integers(0, NUM_ACTIONS, 8):
+        robots.state.belief[0, : occ.size] = row.ravel()  # what the rays saw is replaced
+        plan.reset()
+        delta = plan.update(robots.state, pool.arrays.shape)[0]
+        cb = belief_cost_to_go(row.ravel(), occ.shape, goal)
+        p = robots.state.pos[0]
+        for m, d in enumerate(MOVES):
+            t = p + d
+            if np.all(t >= 0) and np.all(t < occ.shape):
+                np.testing.assert_allclose(
+                    delta[m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+        robots.step(np.array([a]))

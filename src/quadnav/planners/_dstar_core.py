@@ -25,14 +25,20 @@ dropped when it reaches the top. ``U.Update`` pushes a fresh entry and
 one entry per vertex of ``U`` (at most ``n``, and the capacity is ``2n + 64``
 for the ``n`` voxels of the unpadded grid).
 
-Two departures from the letter of the pseudocode. The heuristic is scaled by
+Three departures from the letter of the pseudocode. The heuristic is scaled by
 ``1 - 1e-9`` (see ``_H_SCALE``) so that rounding cannot break its exact ties. And
 ``UpdateVertex(s)`` of a neighbour runs only when ``rhs(s)`` changed: otherwise
 ``s`` stays consistent, or stays in ``U`` with a key computed under an older
 ``km`` and ``s_start``, which is a lower bound of its current key (triangle
 inequality of ``h``) and is refreshed by the ``k_old < k_new`` test when it
 reaches the top, as in the paper. Skipping saves a key computation and a heap
-push per neighbour.
+push per neighbour. And the ``rhs`` repair after ``g(u)`` changed compares
+``rhs(s)`` with ``c(s, u) + g(u)`` within the state's ``tol`` (0, exact, for the
+planner): a search started from closed-form values (:func:`initialize_open`) is
+consistent only up to rounding, and an exact test would miss an ``s`` whose ``rhs``
+came through ``u`` by a last-bit difference and keep it. Any ``tol`` far below the
+smallest difference of two path costs (sums of 1, √2 and √3) keeps the search
+exact up to rounding; recomputing a few more ``rhs`` than needed changes nothing.
 """
 
 from __future__ import annotations
@@ -50,6 +56,7 @@ __all__ = [
     "compute_shortest_path_to",
     "heap_capacity",
     "initialize",
+    "initialize_open",
     "initialize_settled",
     "make_state",
     "move_start",
@@ -72,7 +79,8 @@ class DStarState(NamedTuple):
     ``heap_size[0]`` entries. ``vertices`` holds ``s_start, s_goal, s_last`` and
     ``km[0]`` is ``km``. The grid: the 26 ``offsets`` as voxel steps and as flat
     ``steps``, their ``costs``, the ``strides`` ``(py·pz, pz)`` of the padded grid
-    and the heuristic ``kind``.
+    and the heuristic ``kind``; ``tol``, the ``rhs`` repair's tolerance (module
+    docstring).
     """
 
     known: np.ndarray
@@ -92,6 +100,7 @@ class DStarState(NamedTuple):
     costs: np.ndarray
     strides: np.ndarray
     kind: int
+    tol: float = 0.0
 
 
 @numba.njit(cache=True)
@@ -266,8 +275,8 @@ def _update_predecessors(st: DStarState, u: int, g_u: float, lowered: bool,
     # The rhs repair of every s in Pred(u) other than s_goal with c(s, u) finite, after
     # g(u) changed. ``lowered``: g(u) fell to g_u, so rhs(s) = min(rhs(s), c(s, u) + g_u).
     # Otherwise u no longer offers g_u (it rose, or u became occupied): an s whose rhs
-    # came through u recomputes it from its successors. UpdateVertex(s) runs when
-    # rhs(s) changed or may have.
+    # came through u recomputes it from its successors. Both tests allow the state's
+    # ``tol`` (module docstring). UpdateVertex(s) runs when rhs(s) changed or may have.
     x, y, z = _xyz(st, u)
     s_goal = st.vertices[GOAL]
     for k in range(st.steps.shape[0]):
@@ -276,11 +285,11 @@ def _update_predecessors(st: DStarState, u: int, g_u: float, lowered: bool,
             continue  # c(s, u) = ∞ (rhs(s) stays), or rhs(s_goal) = 0 for good
         via = st.costs[k] + g_u
         if lowered:
-            if not via < st.rhs[s]:
+            if not via < st.rhs[s] - st.tol:
                 continue
             st.rhs[s] = via
         else:
-            if st.rhs[s] != via:
+            if st.rhs[s] < via - st.tol or st.rhs[s] > via + st.tol:
                 continue
             st.rhs[s] = _best_successor(st, s)[1]
         _update_vertex(st, s, _h(st, x + st.offsets[k, 0], y + st.offsets[k, 1],
@@ -317,6 +326,28 @@ def initialize_settled(st: DStarState, s_start: int, s_goal: int, distances: np.
     s_start``."""
     st.g[:] = distances
     st.rhs[:] = distances
+    _empty_queue(st, s_start, s_goal)
+
+
+@numba.njit(cache=True)
+def initialize_open(st: DStarState, s_start: int, s_goal: int) -> None:
+    """The state Initialize() and a ComputeShortestPath() run to exhaustion leave when
+    nothing but the padding is known occupied, in closed form: ``g = rhs =`` the
+    octile distance to ``s_goal`` (the exact path cost in an empty box of the
+    26-connected grid), ∞ on the padding, ``U = ∅``, ``km = 0``, ``s_last = s_start``.
+    Voxels known occupied are then given to :func:`update_changed_vertices`; the
+    values are consistent only up to rounding, so the state's ``tol`` must be above
+    it (module docstring)."""
+    row, col = st.strides[0], st.strides[1]
+    px, py, pz = st.g.shape[0] // row, row // col, col
+    gx, gy, gz = _xyz(st, s_goal)
+    st.g[:] = _INF
+    for i in range(1, px - 1):
+        for j in range(1, py - 1):
+            base = i * row + j * col
+            for k in range(1, pz - 1):
+                st.g[base + k] = _heuristic(i - gx, j - gy, k - gz, 1)
+    st.rhs[:] = st.g
     _empty_queue(st, s_start, s_goal)
 
 

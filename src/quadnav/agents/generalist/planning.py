@@ -41,6 +41,7 @@ from quadnav.planners._dstar_core import (
     DStarState,
     compute_shortest_path_to,
     heap_capacity,
+    initialize_open,
     initialize_settled,
     move_start,
     update_changed_vertices,
@@ -55,6 +56,13 @@ _SEARCH_COSTS = np.linalg.norm(NEIGHBOR_OFFSETS, axis=1)
 _OFFSETS = np.ascontiguousarray(NEIGHBOR_OFFSETS, dtype=np.int64)
 _RAYS = np.ascontiguousarray(RAY_DIRECTIONS)
 _OCTILE = 1
+_TOLERANCE = 1e-10
+"""The searches' tolerance (:class:`~quadnav.planners._dstar_core.DStarState`): the
+octile start values are consistent with their neighbours' only up to rounding."""
+_OPEN_START_SHARE = 1 / 64
+"""Above this share of voxels known occupied a search starts by a full Dijkstra
+(:func:`_start_search`; measured at 100 × 100 × 20 voxels: repairing 1 % of them
+scattered took 1.3-2.3 ms, 3 % 12-16 ms, a Dijkstra 10-13 ms)."""
 
 
 @numba.njit(cache=True)
@@ -135,7 +143,52 @@ def _search_of(sl: _Slabs, e: int, s: np.ndarray) -> DStarState:
                       sl.kk1[v:v + n], sl.kk2[v:v + n], sl.heap_k1[h:h + cap],
                       sl.heap_k2[h:h + cap], sl.heap_s[h:h + cap], sl.heap_size[e],
                       sl.vertices[e], sl.km[e], _OFFSETS, sl.steps[e], _SEARCH_COSTS,
-                      sl.strides[e], _OCTILE)
+                      sl.strides[e], _OCTILE, _TOLERANCE)
+
+
+@numba.njit(cache=True)
+def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarray,
+                  s_start: int, s_goal: int) -> None:
+    """A search from scratch over the belief ``row``, left settled where the first
+    :func:`compute_shortest_path_to` needs it.
+
+    A robot starts knowing almost nothing, so the usual start is the empty map's
+    settled state (:func:`initialize_open`: the octile distance everywhere) with the
+    few voxels known occupied then repaired as map changes: the work is the repair
+    around them, not a pass over every voxel (on 100 × 100 × 20-voxel worlds the
+    first decision took 2-3 ms this way instead of 13 ms, docs/design.md). Where more
+    than one voxel in :data:`_OPEN_START_SHARE` is known occupied, repairing costs
+    more than a full Dijkstra from the goal (FIFO queues, the kernel of
+    ``cost_to_go``), which then settles the search on the same padded layout."""
+    nx, ny, nz = s[0], s[1], s[2]
+    py, pz = ny + 2, nz + 2
+    occupied = _believed_occupied(row, s)
+    n_occupied = 0
+    st.known[:] = True  # the padding: known occupied
+    for i in range(nx):
+        for j in range(ny):
+            base = ((i + 1) * py + j + 1) * pz + 1
+            for k in range(nz):
+                st.known[base + k] = False
+                n_occupied += occupied[i, j, k]
+    if n_occupied > _OPEN_START_SHARE * (nx * ny * nz):
+        for i in range(nx):
+            for j in range(ny):
+                base = ((i + 1) * py + j + 1) * pz + 1
+                for k in range(nz):
+                    st.known[base + k] = occupied[i, j, k]
+        initialize_settled(st, s_start, s_goal, _padded_distances(occupied, goal))
+        return
+    initialize_open(st, s_start, s_goal)
+    cells = np.empty((n_occupied, 3), dtype=np.int64)
+    c = 0
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if occupied[i, j, k]:
+                    cells[c, 0], cells[c, 1], cells[c, 2] = i, j, k
+                    c += 1
+    update_changed_vertices(st, cells)
 
 
 @numba.njit(cache=True)
@@ -157,17 +210,7 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
         st.strides[0], st.strides[1] = py * pz, pz
         for a in range(_OFFSETS.shape[0]):
             st.steps[a] = (_OFFSETS[a, 0] * py + _OFFSETS[a, 1]) * pz + _OFFSETS[a, 2]
-        occupied = _believed_occupied(row, s)
-        st.known[:] = True  # the padding: known occupied
-        for i in range(nx):
-            for j in range(ny):
-                base = ((i + 1) * py + j + 1) * pz + 1
-                for k in range(nz):
-                    st.known[base + k] = occupied[i, j, k]
-        # A full Dijkstra from the goal (FIFO queues, faster than D* Lite's heap when
-        # every voxel is new) settles the search; it is on the same padded layout.
-        distances = _padded_distances(occupied, goal)
-        initialize_settled(st, s_start, s_goal, distances)
+        _start_search(st, row, s, goal, s_start, s_goal)
     else:
         move_start(st, s_start)
         # Voxels become known occupied only where a ray from here ends or by a bump

@@ -11,7 +11,8 @@ cost ÷ optimum of the successes and collisions per episode.
 
 ``--agent DIR`` evaluates other weights (a fine-tuned run, say) on the same worlds;
 ``--mu 0 --known-free 0`` is the reactive rule (no plan); ``--edge-inference 0 1``
-compares the known-free rule without and with edge inference.
+compares the known-free rule without and with edge inference; ``--onset 0 0.2``
+the view gain in full from the start and with its onset.
 """
 
 from __future__ import annotations
@@ -44,6 +45,8 @@ def main() -> None:
     parser.add_argument("--lam", type=float, nargs="+", default=[2.0])
     parser.add_argument("--nu", type=float, nargs="+", default=[0.0],
                         help="weights of the view gain (exploration.view_gains)")
+    parser.add_argument("--onset", type=float, nargs="+", default=[0.2],
+                        help="the view gain's onsets (0: the gain in full from the start)")
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--sizes", nargs="+", default=list(_COUNTS))
     parser.add_argument("--families", nargs="+", default=sorted(FAMILIES))
@@ -71,10 +74,10 @@ def main() -> None:
         optimal = np.array([p.cost for p in plans])
         budget = np.array([step_budget(p.num_steps) for p in plans])
         pools[family, size] = (pool, optimal, budget)
-    for mu, free, lam, nu, infer in itertools.product(args.mu, args.known_free, args.lam,
-                                                      args.nu, args.edge_inference):
+    for mu, free, lam, nu, infer, onset in itertools.product(
+            args.mu, args.known_free, args.lam, args.nu, args.edge_inference, args.onset):
         agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam,
-                              gain_weight=nu, edge_inference=bool(infer))
+                              gain_weight=nu, edge_inference=bool(infer), gain_onset=onset)
         tic = time.perf_counter()
         strict_all, ratio_all = [], []
         for (family, size), (pool, optimal, budget) in pools.items():
@@ -85,10 +88,12 @@ def main() -> None:
             ratio = r.cost[r.reached] / optimal[r.reached]
             strict_all.append(strict.mean())
             ratio_all.append(ratio.mean() if ratio.size else np.nan)
-            print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} {family:8s} {size:8s} "
+            print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g} "
+                  f"{family:8s} {size:8s} "
                   f"strict {100 * strict.mean():5.1f} %  ratio {ratio_all[-1]:.3f}  "
                   f"coll/ep {r.collisions.mean():.2f}", flush=True)
-        print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer}: mean strict "
+        print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g}: "
+              f"mean strict "
               f"{100 * np.mean(strict_all):.1f} %, min {100 * np.min(strict_all):.1f} %, "
               f"mean ratio {np.nanmean(ratio_all):.3f} ({time.perf_counter() - tic:.0f} s)",
               flush=True)

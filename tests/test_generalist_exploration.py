@@ -90,3 +90,59 @@ def test_the_agent_with_the_gain_stays_collision_free_and_deterministic() -> Non
     robots.reset(0, np.random.default_rng(0), {"world": 0})
     moves = agent.decide(robots, BeliefPlan(1, 20))
     assert moves.shape == (1,) and 0 <= moves[0] < NUM_ACTIONS
+
+
+def _walk(occ: np.ndarray, start: tuple[int, int, int], goal: tuple[int, int, int],
+          actions: np.ndarray) -> tuple[BeliefPlan, float]:
+    """Fly ``actions`` (collisions stay) with the plan updated each step; returns the
+    plan and ``cost flown + Cb(end) − Cb(start) − Σ_t Δ_t(a_t)`` (its detours from the
+    optimistic route at the time), the rise of the route its own moves do not explain."""
+    pool = WorldPool.from_grids([occ], [start], [goal])
+    robots = _Robots(pool, 1, "stay", len(actions) + 1, 20, 100.0)
+    robots.reset(0, np.random.default_rng(0), {"world": 0})
+    plan = BeliefPlan(1, 20)
+    first = own = flown = 0.0
+    for t, a in enumerate(actions):
+        delta = plan.update(robots.state, pool.arrays.shape)[0].copy()
+        cb = plan.values(0, occ.shape)
+        p = robots.state.pos[0].copy()
+        if t == 0:
+            first = float(cb[tuple(p)])
+        robots.step(np.array([a]))
+        if not np.array_equal(robots.state.pos[0], p):
+            flown += float(np.linalg.norm(MOVES[a]))
+            own += float(delta[a])  # c(a) + Cb_t(s_{t+1}) − Cb_t(s_t)
+    plan.update(robots.state, pool.arrays.shape)
+    last = float(plan.values(0, occ.shape)[tuple(robots.state.pos[0])])
+    return plan, flown + last - first - own
+
+
+def test_the_surprise_is_the_rise_of_the_route_the_robots_moves_do_not_explain() -> None:
+    occ = np.zeros((30, 20, 6), dtype=bool)
+    occ[15, 2:20, :] = True  # a wall across, open only at y < 2
+    start, goal = (3, 10, 2), (27, 10, 2)
+    rng = np.random.default_rng(3)
+    toward = int(np.flatnonzero((MOVES == (1, 0, 0)).all(axis=1))[0])
+    actions = np.concatenate([np.full(10, toward), rng.integers(0, NUM_ACTIONS, 30)])
+    plan, unexplained = _walk(occ, start, goal, actions)
+    assert plan.route[0, 1] > 2.0  # the wall made the route longer
+    np.testing.assert_allclose(plan.route[0, 1], unexplained, atol=1e-9)
+    np.testing.assert_allclose(plan.surprise()[0], plan.route[0, 1] / plan.route[0, 0])
+    plan, unexplained = _walk(np.zeros_like(occ), start, goal, actions)
+    assert plan.route[0, 1] == 0.0 and plan.surprise()[0] == 0.0  # as open as assumed
+    assert abs(unexplained) < 1e-9
+
+
+def test_the_gain_waits_for_the_surprise_with_its_onset() -> None:
+    world = world_suite(1, family="random", size="paper", seed=2)[0]
+    pool = WorldPool.from_worlds([world])
+    agent = load_generalist("default")
+    assert agent.setting("gain_onset") == 0.2
+    decided = {}
+    for onset, nu in [(0.2, 0.5), (0.0, 0.0), (0.0, 0.5)]:
+        agent.settings.update(gain_onset=onset, gain_weight=nu)
+        robots = _Robots(pool, 1, "stay", 10, 20, 100.0)
+        robots.reset(0, np.random.default_rng(0), {"world": 0})
+        decided[onset, nu] = agent.decide(robots, BeliefPlan(1, 20))[0]
+    # Nothing learned yet: with its onset the gain counts for nothing, as with ν = 0.
+    assert decided[0.2, 0.5] == decided[0.0, 0.0] != decided[0.0, 0.5]

@@ -79,11 +79,11 @@ _DEAD_END = 1000.0
 """``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
                                      "known_free_moves": True, "gain_weight": 0.5,
-                                     "edge_inference": True}
+                                     "edge_inference": True, "gain_onset": 0.2}
 """The decision rule's settings where a weights file does not store them (the belief plan's
-``μ = 2``, known-free moves with edge inference and the view gain's ``ν = 0.5``: the best
-measured on the validation suites of ``benchmarks/tune_generalist_decision.py``,
-docs/design.md)."""
+``μ = 2``, known-free moves with edge inference, the view gain's ``ν = 0.5`` and its onset
+``0.2``: the best measured on the validation suites of
+``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
 
 
 def _edge_faces() -> np.ndarray:
@@ -299,7 +299,12 @@ class GeneralistAgent:
                ) -> np.ndarray:
         """Greedy moves of ``robots`` by the full rule of :func:`choose`: revisit penalty,
         the belief plan ``plan`` (brought up to date here, for the ``active`` robots),
-        the view gain and known-free moves."""
+        the view gain and known-free moves.
+
+        With ``gain_onset`` ``κ > 0`` a robot's view gain is weighted by ``min(1,
+        surprise / κ)`` (:meth:`BeliefPlan.surprise`): nothing where the world has
+        proved as open as the plan assumed, in full once the optimistic route has
+        proved ``κ`` longer than it first seemed (docs/design.md, the decision rule)."""
         st = robots.state
         shapes = robots.pool.arrays.shape
         mu = float(self.setting("plan_weight"))
@@ -310,6 +315,9 @@ class GeneralistAgent:
             run = np.ones(len(st.pos), dtype=bool) if active is None else active
             gain = view_gains(st.belief, st.world, st.pos, shapes, plan.ray_range, run,
                               np.zeros((len(st.pos), NUM_ACTIONS)))
+            onset = float(self.setting("gain_onset"))
+            if onset and mu:  # the surprise needs the plan
+                gain *= np.minimum(1.0, plan.surprise() / onset)[:, None]
         free = (known_free_moves(robots.obs, st.pos, st.goal, self.setting("edge_inference"))
                 if self.setting("known_free_moves") else None)
         return choose(self.q_values(robots.obs), robots.obs, robots.mask,

@@ -193,12 +193,12 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
 
 @numba.njit(cache=True)
 def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
-                ray_range: int, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray
-                ) -> tuple[int, bool]:
+                ray_range: int, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
+                route: np.ndarray) -> tuple[int, bool]:
     """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
     reads it; write the 26 moves' ``c(a) + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for
-    a blocked or dead-end move). Returns the vertices expanded and whether the search
-    started afresh."""
+    a blocked or dead-end move) and keep its ``route`` row (:attr:`BeliefPlan.route`).
+    Returns the vertices expanded and whether the search started afresh."""
     nx, ny, nz = s[0], s[1], s[2]
     py, pz = ny + 2, nz + 2
     st = _search_of(sl, e, s)
@@ -206,6 +206,7 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
     s_goal = ((goal[0] + 1) * py + goal[1] + 1) * pz + goal[2] + 1
     if fresh and st.vertices[1] != s_goal:
         fresh = False  # a new goal (or world): the old search says nothing
+    before = 0.0
     if not fresh:
         st.strides[0], st.strides[1] = py * pz, pz
         for a in range(_OFFSETS.shape[0]):
@@ -213,6 +214,7 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
         _start_search(st, row, s, goal, s_start, s_goal)
     else:
         move_start(st, s_start)
+        before = st.rhs[s_start]  # Cb(s) before what is learned here (a last target)
         # Voxels become known occupied only where a ray from here ends or by a bump
         # into a neighbour: the first known-occupied voxel along each ray is its end.
         cells = np.empty((14 + NUM_ACTIONS, 3), dtype=np.int64)
@@ -253,6 +255,10 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
             n_targets += 1
     expanded = compute_shortest_path_to(st, targets[:n_targets])
     base = st.rhs[s_start]
+    if not fresh:
+        route[0], route[1] = base, 0.0
+    elif base - before > 0.0 and base < np.inf:
+        route[1] += base - before  # the route from here has proved longer
     for a in range(NUM_ACTIONS):
         i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
         if _inside(s, i, j, k):
@@ -266,7 +272,7 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
 def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
                   shapes: np.ndarray, ray_range: int, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, e: int) -> int:
+                  delta: np.ndarray, route: np.ndarray, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
     then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
     lose what a prange body writes into a named tuple's array field."""
@@ -280,7 +286,7 @@ def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], s, pos[e], goal[e], ray_range, fresh[e], sl, e,
-                            delta[e])
+                            delta[e], route[e])
     fresh[e] = True
     expanded[e] += n
     runs[e] += afresh
@@ -291,14 +297,14 @@ def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
 def _update_batch(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
                   shapes: np.ndarray, ray_range: int, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, short: np.ndarray) -> None:
+                  delta: np.ndarray, route: np.ndarray, short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
     # gufunc) faster than the same body in a plain loop (one robot's decisions on
     # large worlds took 0.20 ms a step that way, 0.17 ms this way).
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
-                                 expanded, runs, active, delta, e)
+                                 expanded, runs, active, delta, route, e)
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -355,6 +361,10 @@ class BeliefPlan:
         self.delta = np.zeros((n, NUM_ACTIONS))
         """``(n, 26)`` ``c(a) + Cb(s′_a) − Cb(s)`` after the last :meth:`update` (≥ 0 up to
         rounding; 0 on an optimistic-optimal move; ``inf`` blocked or cut off)."""
+        self.route = np.zeros((n, 2))
+        """``(n, 2)`` per robot: ``Cb`` at its voxel when its search started, and the sum
+        since of the rises of ``Cb`` at its voxel from one update to the next (what it
+        learned, not where it went: :meth:`surprise`)."""
         self.ray_range = int(ray_range)
         self._slabs = _slabs(np.zeros((n, 3), dtype=np.int64))
         self._all = np.ones(n, dtype=bool)
@@ -375,7 +385,8 @@ class BeliefPlan:
         run = self._all if active is None else np.asarray(active)
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         args = (state.belief, state.world, state.pos, state.goal, shapes, self.ray_range,
-                self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self._short)
+                self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
+                self._short)
         _update_batch(*args)
         if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the
@@ -392,6 +403,15 @@ class BeliefPlan:
         truly occupied, so the goal is then unreachable from where the robot is."""
         cut: np.ndarray = ~np.any(np.isfinite(self.delta), axis=1)
         return cut
+
+    def surprise(self) -> np.ndarray:
+        """``(n,)`` how much longer the optimistic route has proved than it first seemed:
+        the rises of ``Cb`` at the robot's voxel, summed over its updates, over ``Cb`` at
+        its start (at least one voxel). 0 in a world as open as the plan assumed. The sum
+        is ``cost flown + Cb(s) − Cb(start)`` less the ``Δ`` of the moves taken, the
+        robot's own detours from the optimistic route."""
+        out: np.ndarray = self.route[:, 1] / np.maximum(self.route[:, 0], 1.0)
+        return out
 
     def values(self, e: int, shape: tuple[int, int, int]) -> np.ndarray:
         """Robot ``e``'s ``rhs`` as an array of its world's ``shape``: ``Cb`` exactly at its

@@ -172,3 +172,30 @@ def test_the_jerk_limit_slows_the_same_curve(paper_path, max_jerk: float) -> Non
     assert limited.peak_jerk_m_s3 <= max_jerk and limited.peak_acceleration_m_s2 <= 1.5
     assert limited.speed_m_s < loose.speed_m_s
     np.testing.assert_array_equal(limited.keep, loose.keep)  # the same waypoints, slower
+
+
+def test_a_piece_that_cannot_be_split_has_its_neighbours_split() -> None:
+    # A generalist's path in a paper-size maze (maze:paper:50 world 34): a short
+    # diagonal first step, then 0.5 m pieces. The piece from the first midpoint to
+    # the next path point cannot be split, and the long piece beside it pulled it
+    # to 0.249 m of a block (a collision for the Crazyflie's 0.25 m); the straight
+    # path keeps 0.407 m.
+    from quadnav.flight import FlightSettings, validate_path
+    from quadnav.worldgen.families import world_suite
+
+    world = world_suite(35, family="maze", size="paper", seed=0)[34]
+    flown = [[-0.837, 0.774, 0.6], [-0.625, 1.125, 0.875], [-0.375, 1.125, 0.875],
+             [-0.125, 1.125, 0.875], [0.125, 1.125, 0.875], [0.375, 1.125, 0.875],
+             [0.625, 1.375, 1.125], [0.875, 1.375, 1.125], [1.125, 1.375, 1.125],
+             [1.344, 1.343, 1.403]]
+    grid = VoxelGrid.from_world(world)
+    path = validate_path(grid, world, flown)  # as quadnav.flight.fly_path prepares it
+    keep = prune_waypoints(grid, path)
+    assert float(block_distances(world, path).min()) > 0.4
+    settings = FlightSettings()
+    clearance = settings.collision_radius_m + settings.tracking_margin_m
+    result = safe_trajectory(world, path, keep, settings.speed_m_s, clearance,
+                             settings.max_acceleration_m_s2,
+                             bounds_margin_m=settings.tracking_margin_m,
+                             max_jerk_m_s3=settings.max_jerk_m_s3)
+    assert result.safe and result.min_clearance_m >= clearance

@@ -9,7 +9,9 @@ voxels or comes closer than ``robot_radius + tracking_margin`` to a block,
 restores the dropped path waypoint in the middle of that piece and solves
 again — the fix of Richter, Bry & Roy (2016) for polynomial trajectories. A
 piece between two neighbouring path points gets the midpoint of their straight
-segment as a waypoint instead.
+segment as a waypoint instead, and one that cannot be split further has its
+neighbours split: a short piece beside a long one bows under the long one's
+pull.
 """
 
 from __future__ import annotations
@@ -202,6 +204,19 @@ def _check(world: World, trajectory: object, clearance_m: float, bounds_margin_m
                   jerk)
 
 
+def _splits(dense: np.ndarray, kept: np.ndarray, p: int) -> list[int]:
+    """The waypoints (indices in ``dense``) to restore for the unsafe piece ``p``: its
+    own split point, or, when it cannot be split further, its neighbours'. A min-snap
+    piece bows under its neighbours' pull too (the trajectory is smooth through each
+    waypoint), so a short piece beside a long one can stay unsafe however finely it
+    is split, and splitting the long one cures it."""
+    own = _split_point(dense, int(kept[p]), int(kept[p + 1]))
+    if own >= 0:
+        return [own]
+    return [c for q in (p - 1, p + 1) if 0 <= q < len(kept) - 1
+            for c in [_split_point(dense, int(kept[q]), int(kept[q + 1]))] if c >= 0]
+
+
 def _split_point(dense: np.ndarray, a: int, b: int) -> int:
     """The waypoint (index in ``dense``) that splits the piece from ``dense[a]`` to
     ``dense[b]``, or −1 when it cannot be split.
@@ -245,7 +260,8 @@ def safe_trajectory(
     between the piece's two ends by index (or the nearest one RotorPy keeps); a
     piece between neighbouring path points gets the midpoint of their segment (on
     the path's straight line, so as clear of the blocks as the path itself there),
-    and its halves cannot be split further. ``clearance_m`` is the distance to keep
+    and its halves cannot be split further: for such a piece its neighbours are
+    split instead (:func:`_splits`). ``clearance_m`` is the distance to keep
     from every block (robot radius plus a tracking margin), ``bounds_margin_m`` the
     distance to keep inside the world's bounds (the judge counts a flown point out
     of bounds, so the tracking margin alone). Once the geometry is safe (or no
@@ -276,7 +292,7 @@ def safe_trajectory(
         check = _check(world, trajectory, clearance_m, bounds_margin_m)
         if round_ == max_rounds:
             break
-        added = np.array([_split_point(dense, kept[p], kept[p + 1]) for p in check.unsafe],
+        added = np.array([c for p in check.unsafe for c in _splits(dense, kept, p)],
                          dtype=np.int64)
         refined = _merge_close_indices(dense, np.union1d(kept, added[added >= 0]))
         if not np.array_equal(refined, kept):

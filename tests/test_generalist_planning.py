@@ -312,7 +312,7 @@ def test_the_shipped_agent_stores_its_decision_settings() -> None:
     assert {"plan_weight", "known_free_moves", "revisit_penalty", "gain_weight"} <= set(
         agent.settings)
     assert agent.setting("edge_inference") is True  # from DECISION_DEFAULTS
-    assert agent.setting("gain_weight") == 0.5
+    assert agent.setting("gain_weight") == 1.0
 
 
 def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches() -> None:

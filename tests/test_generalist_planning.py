@@ -59,6 +59,16 @@ def test_unknown_voxels_count_as_free(seed: int) -> None:
     np.testing.assert_array_equal(belief_cost_to_go(row.ravel(), occ.shape, goal), expected)
 
 
+def _assert_deltas_of(cb: np.ndarray, p: np.ndarray, delta: np.ndarray) -> None:
+    """``delta`` is ``c(a) + Cb(s′) − Cb(s)`` of the full plan ``cb`` for every move from
+    ``p`` that stays inside the grid."""
+    for m, d in enumerate(MOVES):
+        t = p + d
+        if np.all(t >= 0) and np.all(t < cb.shape):
+            np.testing.assert_allclose(
+                delta[m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+
+
 def _episode_deltas(occ: np.ndarray, start: tuple[int, int, int], goal: tuple[int, int, int],
                     actions: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], BeliefPlan]:
     """Fly ``actions`` (collisions stay); per step the lazy plan's Δ and a full rerun's."""
@@ -118,12 +128,7 @@ def test_the_plan_starts_afresh_on_another_world_or_goal() -> None:
         for a in rng.integers(0, NUM_ACTIONS, 20):
             delta = plan.update(robots.state, pool.arrays.shape)[0]
             cb = belief_cost_to_go(robots.state.belief[0, : occ.size], occ.shape, goal)
-            p = robots.state.pos[0]
-            for m, d in enumerate(MOVES):
-                t = p + d
-                if np.all(t >= 0) and np.all(t < occ.shape):
-                    np.testing.assert_allclose(
-                        delta[m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+            _assert_deltas_of(cb, robots.state.pos[0], delta)
             robots.step(np.array([a]))
     assert plan.runs[0] == 3
 
@@ -378,11 +383,6 @@ def test_a_search_started_on_a_known_map_is_exact_either_way(share: float) -> No
         robots.state.belief[0, : occ.size] = row.ravel()  # what the rays saw is replaced
         plan.reset()
         delta = plan.update(robots.state, pool.arrays.shape)[0]
-        cb = belief_cost_to_go(row.ravel(), occ.shape, goal)
-        p = robots.state.pos[0]
-        for m, d in enumerate(MOVES):
-            t = p + d
-            if np.all(t >= 0) and np.all(t < occ.shape):
-                np.testing.assert_allclose(
-                    delta[m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+        _assert_deltas_of(belief_cost_to_go(row.ravel(), occ.shape, goal), robots.state.pos[0],
+                          delta)
         robots.step(np.array([a]))

@@ -174,6 +174,10 @@ CASES: list[Case] = [
     C("navigate", "fixed", "-o", "", message=r"'': expected a file name"),
     C("navigate", "fixed", "--resolution", "0.002", message=r"--max-voxels"),
     C("navigate", "fixed", "--agent", "missing.pt", message=r"no generalist weights"),
+    C("navigate", "fixed", "--agent", "{d}/onset.pt",
+      message=r"onset.pt: decision setting gain_onset = -0.2; expected a finite number >= 0"),
+    C("navigate", "fixed", "--agent", "{d}/flag.pt",
+      message=r"flag.pt: decision setting edge_inference = 'yes'; expected true or false"),
     C("generalist", "train", "--output-dir", "", message=r"--output-dir '': expected a folder"),
     C("generalist", "train", "--output-dir", "afile", message=r"'afile' is not a folder"),
     C("generalist", "train", "--output-dir", "g", "--hidden", "1000000",
@@ -210,6 +214,14 @@ def inputs(tmp_path_factory) -> Path:
     blocks = [{"extents": [a, a + 0.1, b, b + 0.1, c, c + 0.1]} for a, b, c in lo.tolist()]
     many = {"bounds": {"extents": [0, 100, 0, 100, 0, 100]}, "blocks": blocks}
     (d / "many.json").write_text(json.dumps(many))
+    import torch
+
+    from quadnav.agents.generalist import DEFAULT_WEIGHTS
+    shipped = torch.load(DEFAULT_WEIGHTS, weights_only=True)
+    for name, key, value in (("onset.pt", "gain_onset", -0.2),
+                             ("flag.pt", "edge_inference", "yes")):
+        settings = {**json.loads(shipped["settings_json"]), key: value}
+        torch.save({**shipped, "settings_json": json.dumps(settings)}, d / name)
     return d
 
 

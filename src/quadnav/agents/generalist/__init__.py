@@ -68,10 +68,11 @@ def load_generalist(path: str | os.PathLike[str] = "default") -> GeneralistAgent
             target = target / WEIGHTS_FILE
     if not target.exists():
         raise TrainingError(f"no generalist weights at {target}")
-    from quadnav.agents.generalist.agent import GeneralistAgent
+    from quadnav.agents.generalist.agent import GeneralistAgent, check_decision_settings
     from quadnav.agents.generalist.training import load_weights
 
     net, settings = load_weights(target)
+    check_decision_settings(settings, str(target))
     agent = GeneralistAgent(net, settings)
     agent.warm_up()
     return agent

@@ -27,7 +27,7 @@ from quadnav.envs.pool import WorldPool
 from quadnav.sensing import PAPER_RAY_RANGE
 
 __all__ = ["DECISION_DEFAULTS", "EvaluationResult", "GeneralistAgent", "GeneralistEpisode",
-           "choose", "evaluate_policy", "known_free_moves"]
+           "check_decision_settings", "choose", "evaluate_policy", "known_free_moves"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,29 @@ DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
 ``μ = 2``, known-free moves with edge inference, the view gain's ``ν = 1`` and its onset
 ``0.2``: the best measured on the validation suites of
 ``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
+
+
+_FLAG_SETTINGS = ("known_free_moves", "edge_inference")
+
+
+def check_decision_settings(settings: dict[str, Any], source: str) -> None:
+    """Refuse a weights file's decision settings (``source`` names it) that the rule cannot
+    use: the weights and the onset must be finite numbers ≥ 0, the switches true or
+    false. Settings it does not name are training settings and are not checked here."""
+    from quadnav.agents.generalist.settings import TrainingError
+
+    for name in DECISION_DEFAULTS:
+        if name not in settings:
+            continue
+        value = settings[name]
+        if name in _FLAG_SETTINGS:
+            if not isinstance(value, bool):
+                raise TrainingError(f"{source}: decision setting {name} = {value!r}; "
+                                    "expected true or false")
+        elif (isinstance(value, bool) or not isinstance(value, (int, float))
+              or not np.isfinite(value) or value < 0):
+            raise TrainingError(f"{source}: decision setting {name} = {value!r}; "
+                                "expected a finite number >= 0")
 
 
 def _edge_faces() -> np.ndarray:

@@ -104,3 +104,30 @@ def test_the_failure_script_reports_a_goal_proved_unreachable(tmp_path, capsys):
     _script("generalist_failures").explain(tmp_path, load_generalist("default"))
     line = capsys.readouterr().out.strip()
     assert line.startswith("sealed") and line.endswith("goal proved unreachable")
+
+
+def test_the_paired_script_averages_over_the_worlds_both_reach(tmp_path, capsys, monkeypatch):
+    from quadnav.bench import make_method, run_bench
+    from quadnav.bench.runner import read_rows
+    from quadnav.bench.suites import _parse_suite
+
+    worlds = _parse_suite("walls:paper:3") + _parse_suite("random:paper:2")
+    run_bench(worlds, [make_method("astar")], tmp_path / "a")
+    run_bench(worlds, [make_method("dstar-lite:3")], tmp_path / "b")
+    rows = {(r.world, r.method): r for d in ("a", "b") for r in read_rows(tmp_path / d /
+                                                                            "results.csv")}
+    script = _script("paired_cost_ratio")
+    table, no_worse, cells = script.paired_table([tmp_path / "a", tmp_path / "b"], "astar",
+                                                 "dstar-lite:3")
+    assert cells == 2 and no_worse == 2  # A* is the optimum: never worse
+    for family in ("walls", "random"):
+        both = [(rows[w, "astar"], rows[w, "dstar-lite:3"]) for w, m in rows
+                if m == "astar" and w.startswith(family) and rows[w, "astar"].success
+                and rows[w, "dstar-lite:3"].success]
+        mean = np.mean([b.cost_ratio for _, b in both])
+        assert f"| {family} | paper | {len(both)} | 1.000 | {mean:.3f} |" in table
+    monkeypatch.setattr(sys, "argv", ["paired_cost_ratio.py", str(tmp_path / "a"),
+                                      str(tmp_path / "none"), "--methods", "astar", "x"])
+    with pytest.raises(SystemExit) as stop:
+        script.main()
+    assert stop.value.code == 2 and "no results.csv" in capsys.readouterr().err

@@ -61,6 +61,8 @@ def main() -> None:
         if size not in counts or not n.isdigit() or int(n) < 1:
             parser.error(f"--count takes SIZE=N with SIZE in {list(counts)}, got {item!r}")
         counts[size] = int(n)
+    if any(not onset >= 0 for onset in args.onset):
+        parser.error(f"--onset takes numbers >= 0, got {args.onset}")
     if args.seed in (0, 1000):
         parser.error("validation seeds must differ from the training and evaluation seeds")
     agent = load_generalist(args.agent)

@@ -131,3 +131,11 @@ def test_the_paired_script_averages_over_the_worlds_both_reach(tmp_path, capsys,
     with pytest.raises(SystemExit) as stop:
         script.main()
     assert stop.value.code == 2 and "no results.csv" in capsys.readouterr().err
+
+
+def test_the_tuning_script_refuses_a_negative_onset(capsys, monkeypatch):
+    tune = _script("tune_generalist_decision")
+    monkeypatch.setattr(sys, "argv", ["tune_generalist_decision.py", "--onset", "0.2", "-1"])
+    with pytest.raises(SystemExit) as stop:
+        tune.main()
+    assert stop.value.code == 2 and "--onset takes numbers >= 0" in capsys.readouterr().err

@@ -21,6 +21,7 @@ import numpy as np
 from quadnav.agents.generalist.exploration import view_gains
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.planning import BeliefPlan
+from quadnav.agents.generalist.settings import TrainingError
 from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, VISIT_OF_MOVE
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
@@ -93,8 +94,6 @@ def check_decision_settings(settings: dict[str, Any], source: str) -> None:
     """Refuse a weights file's decision settings (``source`` names it) that the rule cannot
     use: the weights and the onset must be finite numbers ≥ 0, the switches true or
     false. Settings it does not name are training settings and are not checked here."""
-    from quadnav.agents.generalist.settings import TrainingError
-
     for name in DECISION_DEFAULTS:
         if name not in settings:
             continue

@@ -11,7 +11,9 @@ Each robot owns one row of a ``uint8`` buffer, one byte per voxel of its world:
 bits 0–1 hold the belief (:data:`UNKNOWN`, :data:`FREE`, :data:`OCCUPIED`),
 bits 2–7 the visit count (saturating at 63). A second row counts, per block of
 3 × 3 × 3 voxels, how many are known free, known occupied and visited (kept up to
-date as voxels become known, so the coarse window costs 147 reads).
+date as voxels become known, so the coarse window costs 147 reads). A third keeps
+the 14 rays' last readings, where newly occupied voxels can appear (the belief
+plan reads them rather than marching the rays again).
 
 Observation layout (:data:`OBS_SIZE` = 953 float32):
 
@@ -116,6 +118,7 @@ class BatchState(NamedTuple):
     steps: np.ndarray  # (n,) int64
     belief: np.ndarray  # (n, max voxels) uint8
     blocks: np.ndarray  # (n, 3 * max blocks) uint8: free, occupied, visited voxels per block
+    rays: np.ndarray  # (n, 14) int64: the last readings (sense), 0 = nothing within range
 
 
 # ------------------------------------------------------------------ the rules
@@ -174,10 +177,11 @@ def steps_inside(p: int, d: int, size: int) -> int:
 
 
 @numba.njit(cache=True, inline="always")
-def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
-          rays_out: np.ndarray) -> None:
+def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int) -> None:
     """March the 14 rays from robot ``e``'s voxel: record what they cross in its belief
-    row and their readings (0 = nothing within range) in ``rays_out``; count a visit."""
+    row and their readings in ``state.rays[e]``; count a visit. A reading is the steps
+    to the first occupied voxel, or one past the grid's edge when the ray leaves the
+    grid first, or 0 when neither is within range."""
     # Scalars are read once: numba does not know the belief stores cannot alias them.
     w = state.world[e]
     s = pool.shape[w]
@@ -186,6 +190,7 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
     occupied = pool.occupied
     row = state.belief[e]
     blocks = state.blocks[e]
+    rays_out = state.rays[e]
     p0, p1, p2 = state.pos[e, 0], state.pos[e, 1], state.pos[e, 2]
     here = (p0 * s1 + p1) * s2 + p2
     for d in range(14):
@@ -257,8 +262,8 @@ _VISIT_OBS = np.array([min(c >> 2, 7) / 7.0 for c in range(256)], dtype=np.float
 
 
 @numba.njit(cache=True, inline="always")
-def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_range: int,
-            obs: np.ndarray, mask: np.ndarray) -> None:
+def observe(pool: PoolArrays, state: BatchState, e: int, ray_range: int, obs: np.ndarray,
+            mask: np.ndarray) -> None:
     """Write robot ``e``'s observation (see the module docstring) and its action mask
     (1 unless the belief knows the move's target is occupied or outside the grid)."""
     # Scalars are read once: numba does not know the float32 stores cannot alias them.
@@ -266,6 +271,7 @@ def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_r
     s = pool.shape[w]
     s0, s1, s2 = s[0], s[1], s[2]
     row = state.belief[e]
+    rays = state.rays[e]
     p = state.pos[e]
     p0, p1, p2 = p[0], p[1], p[2]
     hx, hy, hz = WINDOW[0] // 2, WINDOW[1] // 2, WINDOW[2] // 2
@@ -320,9 +326,8 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
     state.belief[e, : pool.offset[w + 1] - pool.offset[w]] = 0
     sw = pool.shape[w]
     state.blocks[e, : 3 * block_of(sw, sw[0] - 1, sw[1] - 1, sw[2] - 1) + 3] = 0
-    rays = np.empty(14, dtype=np.int64)
-    sense(pool, state, e, ray_range, rays)
-    observe(pool, state, e, rays, ray_range, obs, mask)
+    sense(pool, state, e, ray_range)
+    observe(pool, state, e, ray_range, obs, mask)
 
 
 @numba.njit(cache=True)
@@ -339,7 +344,6 @@ def step_robots(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: f
     it.) A terminated robot is not reset here: the env resets it (drawing its next
     world from its own random generator) and overwrites its rows.
     """
-    rays = np.empty(14, dtype=np.int64)
     for e in range(first, stop):
         w = state.world[e]
         p = state.pos[e]
@@ -355,8 +359,8 @@ def step_robots(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: f
                 _mark(state.belief[e], state.blocks[e], s, _flat(s, ti, tj, tk), ti, tj, tk,
                       OCCUPIED)
         p[0], p[1], p[2] = i, j, k
-        sense(pool, state, e, ray_range, rays)
-        observe(pool, state, e, rays, ray_range, obs[e], mask[e])
+        sense(pool, state, e, ray_range)
+        observe(pool, state, e, ray_range, obs[e], mask[e])
         ended = done or (hit and not stay_on_collision)
         truncated[e] = (not ended) and state.steps[e] >= max_steps
 

@@ -83,6 +83,7 @@ class _Robots:
             goal=np.zeros((n, 3), np.int64), steps=np.zeros(n, np.int64),
             belief=np.zeros((n, pool.max_voxels), np.uint8),
             blocks=np.zeros((n, 3 * pool.max_blocks), np.uint8),
+            rays=np.zeros((n, 14), np.int64),
         )
         self.obs = np.zeros((n, OBS_SIZE), np.float32)
         self.mask = np.ones((n, NUM_ACTIONS), np.int8)

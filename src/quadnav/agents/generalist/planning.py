@@ -13,14 +13,16 @@ each robot keeps a D* Lite search from its goal (the kernels of
 occupied repairs ``g`` and ``rhs`` around it, and the search then runs until the
 stop test of ``ComputeShortestPath`` holds for all 27 voxels, where ``rhs`` is
 then exact. New occupied voxels can only appear at the ends of the current rays
-or by a bump into a neighbour, so only those are read from the belief row.
+or by a bump into a neighbour, so only those are read: the rays' readings kept in
+the state, and the neighbours in the belief row.
 
 >>> import numpy as np
 >>> from quadnav.envs.belief import BatchState, FREE, OCCUPIED
 >>> belief = np.zeros((1, 3 * 2 * 1), dtype=np.uint8)   # one robot, a 3 × 2 × 1 world
 >>> belief[0, 2] = OCCUPIED                              # voxel (1, 0, 0) seen occupied
 >>> state = BatchState(np.zeros(1, np.int64), np.array([[2, 0, 0]]), np.zeros((1, 3), np.int64),
-...                    np.zeros(1, np.int64), belief, np.zeros((1, 3), np.uint8))
+...                    np.zeros(1, np.int64), belief, np.zeros((1, 3), np.uint8),
+...                    np.zeros((1, 14), np.int64))
 >>> plan = BeliefPlan(1, ray_range=20)
 >>> float(plan.update(state, np.array([[3, 2, 1]]))[0, 7])     # move (−1, +1, 0): on a route
 0.0
@@ -36,7 +38,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, BatchState, steps_inside
+from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, BatchState
 from quadnav.planners._dstar_core import (
     DStarState,
     compute_shortest_path_to,
@@ -192,14 +194,15 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
 
 
 @numba.njit(cache=True)
-def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
-                ray_range: int, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
+def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
+                goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
                 route: np.ndarray) -> tuple[int, bool]:
     """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
-    reads it; write the 26 moves' ``c(a) + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for
-    a blocked or dead-end move) and keep its ``route`` row (:attr:`BeliefPlan.route`).
-    Returns the vertices expanded and whether the search started afresh."""
-    nx, ny, nz = s[0], s[1], s[2]
+    reads it (``rays``: the readings its rays took at ``p``); write the 26 moves' ``c(a)
+    + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end move) and keep
+    its ``route`` row (:attr:`BeliefPlan.route`). Returns the vertices expanded and
+    whether the search started afresh."""
+    ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
     st = _search_of(sl, e, s)
     s_start = ((p[0] + 1) * py + p[1] + 1) * pz + p[2] + 1
@@ -216,28 +219,18 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
         move_start(st, s_start)
         before = st.rhs[s_start]  # Cb(s) before what is learned here (a last target)
         # Voxels become known occupied only where a ray from here ends or by a bump
-        # into a neighbour: the first known-occupied voxel along each ray is its end.
+        # into a neighbour. A ray's end is the voxel its reading counts to, unless the
+        # ray left the grid there; it is then known occupied in the belief, and it is
+        # the first such voxel on the ray (the ones before it were seen free).
         cells = np.empty((14 + NUM_ACTIONS, 3), dtype=np.int64)
         n_cells = 0
-        p0, p1, p2 = p[0], p[1], p[2]
         for d in range(14):
-            # The ray's steps inside the grid and range, counted up front; flat strides
-            # in the belief row (v) and the padded search grid (u).
-            di, dj, dk = _RAYS[d, 0], _RAYS[d, 1], _RAYS[d, 2]
-            last = min(steps_inside(p0, di, nx), steps_inside(p1, dj, ny),
-                       steps_inside(p2, dk, nz), ray_range)
-            v, dv = (p0 * ny + p1) * nz + p2, (di * ny + dj) * nz + dk
-            u, du = s_start, (di * py + dj) * pz + dk
-            for step in range(1, last + 1):
-                v += dv
-                u += du
-                if row[v] & 3 == OCCUPIED:
-                    if not st.known[u]:
-                        cells[n_cells, 0] = p0 + step * di
-                        cells[n_cells, 1] = p1 + step * dj
-                        cells[n_cells, 2] = p2 + step * dk
-                        n_cells += 1
-                    break
+            r = rays[d]
+            i, j, k = p[0] + r * _RAYS[d, 0], p[1] + r * _RAYS[d, 1], p[2] + r * _RAYS[d, 2]
+            if (r > 0 and _inside(s, i, j, k)
+                    and not st.known[((i + 1) * py + j + 1) * pz + k + 1]):
+                cells[n_cells, 0], cells[n_cells, 1], cells[n_cells, 2] = i, j, k
+                n_cells += 1
         for a in range(NUM_ACTIONS):
             i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
             if (_inside(s, i, j, k) and row[(i * ny + j) * nz + k] & 3 == OCCUPIED
@@ -269,8 +262,8 @@ def _update_one(row: np.ndarray, s: np.ndarray, p: np.ndarray, goal: np.ndarray,
 
 
 @numba.njit(cache=True)
-def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
-                  shapes: np.ndarray, ray_range: int, fresh: np.ndarray, sl: _Slabs,
+def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
+                  goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
@@ -285,7 +278,7 @@ def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
     if sl.layout[e, 4] != world[e]:
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
-    n, afresh = _update_one(belief[e], s, pos[e], goal[e], ray_range, fresh[e], sl, e,
+    n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
                             delta[e], route[e])
     fresh[e] = True
     expanded[e] += n
@@ -294,8 +287,8 @@ def _update_robot(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
 
 
 @numba.njit(cache=True, parallel=True)
-def _update_batch(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
-                  shapes: np.ndarray, ray_range: int, fresh: np.ndarray, sl: _Slabs,
+def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
+                  goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
@@ -303,7 +296,7 @@ def _update_batch(belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: 
     # gufunc) faster than the same body in a plain loop (one robot's decisions on
     # large worlds took 0.20 ms a step that way, 0.17 ms this way).
     for e in numba.prange(belief.shape[0]):
-        short[e] = _update_robot(belief, world, pos, goal, shapes, ray_range, fresh, sl,
+        short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
                                  expanded, runs, active, delta, route, e)
 
 
@@ -349,7 +342,8 @@ class BeliefPlan:
     n
         Number of robots (rows of the :class:`~quadnav.envs.belief.BatchState`).
     ray_range
-        The sensor's range in voxels (where newly occupied voxels can appear).
+        The sensor's range in voxels (the view gain's rays, :attr:`ray_range`). The
+        updates take the rays' readings from the state.
     """
 
     def __init__(self, n: int, ray_range: int) -> None:
@@ -384,7 +378,7 @@ class BeliefPlan:
         """
         run = self._all if active is None else np.asarray(active)
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
-        args = (state.belief, state.world, state.pos, state.goal, shapes, self.ray_range,
+        args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
                 self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
                 self._short)
         _update_batch(*args)

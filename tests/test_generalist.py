@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from threadpoolctl import threadpool_limits
 
 from quadnav.agents.generalist import (
     DEFAULT_WEIGHTS,
@@ -151,6 +152,34 @@ def test_one_row_s_move_values_equal_numpy_s(monkeypatch: pytest.MonkeyPatch) ->
     monkeypatch.setattr(agent_module, "_q_row", agent_module._q_rows)
     for row, values in zip(obs, compiled, strict=True):
         np.testing.assert_array_equal(values, agent.q_values(row[None]))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_batch_s_move_values_equal_numpy_s_row_for_row(threads: int) -> None:
+    import numba
+
+    import quadnav.agents.generalist.agent as agent_module
+
+    agent = load_generalist("default")
+    obs = np.random.default_rng(4).uniform(-1, 1, (257, OBS_SIZE)).astype(np.float32)
+    obs[::2] = np.round(obs[::2])
+    weights = (agent._w_window, agent._w_goal, agent._w_coarse, agent._bias, agent._w_hidden,
+               agent._b_hidden, agent._w_out, agent._b_out, agent._split, agent._fine)
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    try:
+        # The batches' products run on one BLAS thread each, whatever BLAS's own count
+        # (OpenBLAS rounds some products differently on two threads).
+        for n in (2, 3, 9, 16, 17, 257):  # one run; two of 8 rows; uneven runs
+            values = agent.q_values(obs[:n])
+            with threadpool_limits(limits=1, user_api="blas"):
+                np.testing.assert_array_equal(values, agent_module._q_rows(obs[:n], *weights))
+        with threadpool_limits(limits=1, user_api="blas"):
+            for chunks in (1, 2, 5, 257 // agent_module._MIN_RUN):
+                np.testing.assert_array_equal(agent_module._q_chunks(obs, *weights, chunks),
+                                              agent_module._q_rows(obs, *weights))
+    finally:
+        numba.set_num_threads(before)
 
 
 def test_cli_train_then_navigate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -105,20 +105,24 @@ def _bench_decisions(agent_path: str) -> None:
     for size in ("paper", "medium", "12x10x6", "large"):
         pool = WorldPool.from_worlds(generate_worlds(16, seed=10**6, sizes=(size,)))
         n = 256
-        robots = _Robots(pool, n, "stay", 500, 20, 100.0)
-        rng = np.random.default_rng(0)
-        for e in range(n):
-            robots.reset(e, rng, {"world": e % len(pool)})
-        plan = BeliefPlan(n, 20)
-        t = time.perf_counter()
-        robots.step(agent.decide(robots, plan))  # the first plans: a Dijkstra each
-        first = time.perf_counter() - t
-        decide = 0.0
-        for _ in range(30):  # the first repairs touch the searches' memory: counted
+        passes = []
+        for _ in range(3):  # the same episodes thrice: this VM's speed drifts
+            robots = _Robots(pool, n, "stay", 500, 20, 100.0)
+            rng = np.random.default_rng(0)
+            for e in range(n):
+                robots.reset(e, rng, {"world": e % len(pool)})
+            plan = BeliefPlan(n, 20)
             t = time.perf_counter()
-            moves = agent.decide(robots, plan)
-            decide += time.perf_counter() - t
-            robots.step(moves)
+            robots.step(agent.decide(robots, plan))  # the first plans
+            first = time.perf_counter() - t
+            decide = 0.0
+            for _ in range(30):  # the first repairs touch the searches' memory: counted
+                t = time.perf_counter()
+                moves = agent.decide(robots, plan)
+                decide += time.perf_counter() - t
+                robots.step(moves)
+            passes.append((decide, first))
+        decide, first = min(passes)
         # The peer: the plan's earlier way, a full Dijkstra over each robot's belief map
         # (it reran on most steps), timed on the same rows.
         shapes = pool.arrays.shape
@@ -129,9 +133,11 @@ def _bench_decisions(agent_path: str) -> None:
                               tuple(int(c) for c in robots.state.goal[e]))
         dijkstra = (time.perf_counter() - t) / n
         per = decide / (30 * n)
+        rates = ", ".join(f"{30 * n / d / 1e3:.1f}" for d, _ in passes)
         print(f"batched full-rule decisions (belief plan), {n} robots on {size} worlds: "
-              f"{1e-3 / per:.1f}k decisions/s over the 30 steps after the first "
-              f"(the first: {first / n * 1e3:.2f} ms a robot); one full Dijkstra over a "
+              f"{1e-3 / per:.1f}k decisions/s over the 30 steps after the first, best of "
+              f"3 passes ({rates}) (the first: {first / n * 1e3:.2f} ms a robot); one full "
+              f"Dijkstra over a "
               f"robot's belief map on one core: {dijkstra * 1e3:.3f} ms = {dijkstra / per:.1f}x "
               f"a whole batched decision's share of the 2 cores")
 

@@ -386,11 +386,15 @@ class GeneralistAgent:
         gain = None
         if nu:
             run = np.ones(len(st.pos), dtype=bool) if active is None else active
+            onset = float(self.setting("gain_onset"))
+            weight = None
+            if onset and mu:  # the surprise needs the plan
+                weight = np.minimum(1.0, plan.surprise() / onset)
+                run = run & (weight > 0.0)  # a gain weighted 0 is not cast (its row: 0)
             gain = view_gains(st.belief, st.world, st.pos, shapes, plan.ray_range, run,
                               np.zeros((len(st.pos), NUM_ACTIONS)))
-            onset = float(self.setting("gain_onset"))
-            if onset and mu:  # the surprise needs the plan
-                gain *= np.minimum(1.0, plan.surprise() / onset)[:, None]
+            if weight is not None:
+                gain *= weight[:, None]
         free = (known_free_moves(robots.obs, st.pos, st.goal, self.setting("edge_inference"))
                 if self.setting("known_free_moves") else None)
         return choose(self.q_values(robots.obs), robots.obs, robots.mask,

@@ -177,11 +177,12 @@ def steps_inside(p: int, d: int, size: int) -> int:
 
 
 @numba.njit(cache=True, inline="always")
-def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int) -> None:
+def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int,
+          rays_out: np.ndarray) -> None:
     """March the 14 rays from robot ``e``'s voxel: record what they cross in its belief
-    row and their readings in ``state.rays[e]``; count a visit. A reading is the steps
-    to the first occupied voxel, or one past the grid's edge when the ray leaves the
-    grid first, or 0 when neither is within range."""
+    row and their readings in ``rays_out`` and ``state.rays[e]``; count a visit. A
+    reading is the steps to the first occupied voxel, or one past the grid's edge when
+    the ray leaves the grid first, or 0 when neither is within range."""
     # Scalars are read once: numba does not know the belief stores cannot alias them.
     w = state.world[e]
     s = pool.shape[w]
@@ -190,7 +191,6 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int) -> None:
     occupied = pool.occupied
     row = state.belief[e]
     blocks = state.blocks[e]
-    rays_out = state.rays[e]
     p0, p1, p2 = state.pos[e, 0], state.pos[e, 1], state.pos[e, 2]
     here = (p0 * s1 + p1) * s2 + p2
     for d in range(14):
@@ -213,6 +213,11 @@ def sense(pool: PoolArrays, state: BatchState, e: int, ray_range: int) -> None:
                 break
             _mark(row, blocks, s, v, i, j, k, FREE)
         rays_out[d] = reading
+    # Copied once the rays are marched, element by element: stores into the state's
+    # row during the march made the env's steps 30 % slower, a slice copy 10 % (1,024
+    # robots, bench_generalist.py env).
+    for d in range(14):
+        state.rays[e, d] = rays_out[d]
     _mark(row, blocks, s, here, p0, p1, p2, FREE)
     if row[here] < 4:
         blocks[3 * block_of(s, p0, p1, p2) + 2] += 1
@@ -262,8 +267,8 @@ _VISIT_OBS = np.array([min(c >> 2, 7) / 7.0 for c in range(256)], dtype=np.float
 
 
 @numba.njit(cache=True, inline="always")
-def observe(pool: PoolArrays, state: BatchState, e: int, ray_range: int, obs: np.ndarray,
-            mask: np.ndarray) -> None:
+def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_range: int,
+            obs: np.ndarray, mask: np.ndarray) -> None:
     """Write robot ``e``'s observation (see the module docstring) and its action mask
     (1 unless the belief knows the move's target is occupied or outside the grid)."""
     # Scalars are read once: numba does not know the float32 stores cannot alias them.
@@ -271,7 +276,6 @@ def observe(pool: PoolArrays, state: BatchState, e: int, ray_range: int, obs: np
     s = pool.shape[w]
     s0, s1, s2 = s[0], s[1], s[2]
     row = state.belief[e]
-    rays = state.rays[e]
     p = state.pos[e]
     p0, p1, p2 = p[0], p[1], p[2]
     hx, hy, hz = WINDOW[0] // 2, WINDOW[1] // 2, WINDOW[2] // 2
@@ -326,8 +330,9 @@ def reset_one(pool: PoolArrays, state: BatchState, e: int, w: int, start: np.nda
     state.belief[e, : pool.offset[w + 1] - pool.offset[w]] = 0
     sw = pool.shape[w]
     state.blocks[e, : 3 * block_of(sw, sw[0] - 1, sw[1] - 1, sw[2] - 1) + 3] = 0
-    sense(pool, state, e, ray_range)
-    observe(pool, state, e, ray_range, obs, mask)
+    rays = np.empty(14, dtype=np.int64)
+    sense(pool, state, e, ray_range, rays)
+    observe(pool, state, e, rays, ray_range, obs, mask)
 
 
 @numba.njit(cache=True)
@@ -344,6 +349,7 @@ def step_robots(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: f
     it.) A terminated robot is not reset here: the env resets it (drawing its next
     world from its own random generator) and overwrites its rows.
     """
+    rays = np.empty(14, dtype=np.int64)
     for e in range(first, stop):
         w = state.world[e]
         p = state.pos[e]
@@ -359,8 +365,8 @@ def step_robots(pool: PoolArrays, state: BatchState, actions: np.ndarray, rho: f
                 _mark(state.belief[e], state.blocks[e], s, _flat(s, ti, tj, tk), ti, tj, tk,
                       OCCUPIED)
         p[0], p[1], p[2] = i, j, k
-        sense(pool, state, e, ray_range)
-        observe(pool, state, e, ray_range, obs[e], mask[e])
+        sense(pool, state, e, ray_range, rays)
+        observe(pool, state, e, rays, ray_range, obs[e], mask[e])
         ended = done or (hit and not stay_on_collision)
         truncated[e] = (not ended) and state.steps[e] >= max_steps
 

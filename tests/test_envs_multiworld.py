@@ -309,3 +309,21 @@ def test_an_action_out_of_range_is_refused_before_any_robot_moves(pool: WorldPoo
         envs.step(actions)
     envs.step(np.zeros(num_envs, dtype=np.int64))  # still usable
     assert (envs.state.steps == 1).all()
+
+
+def test_the_state_keeps_the_readings_the_observation_shows() -> None:
+    # BatchState.rays (what the belief plan repairs from) holds the same 14 readings
+    # as the observation's ray clearances, after resets and after steps.
+    from quadnav.envs.multiworld import _Robots
+
+    pool = WorldPool.from_worlds(generate_worlds(8, seed=3, sizes=("paper",)))
+    robots = _Robots(pool, 8, "stay", 50, 20, 100.0)
+    rng = np.random.default_rng(0)
+    for e in range(8):
+        robots.reset(e, rng, {"world": e})
+    for _ in range(20):
+        rays = robots.state.rays
+        shown = np.where(rays == 0, 1.0, rays / 21.0).astype(np.float32)
+        np.testing.assert_array_equal(shown, robots.obs[:, 490:504])
+        assert (rays > 0).any()
+        robots.step(rng.integers(26, size=8))

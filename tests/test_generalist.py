@@ -154,32 +154,38 @@ def test_one_row_s_move_values_equal_numpy_s(monkeypatch: pytest.MonkeyPatch) ->
         np.testing.assert_array_equal(values, agent.q_values(row[None]))
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_a_batch_s_move_values_equal_numpy_s_row_for_row(threads: int) -> None:
+def test_a_batch_s_move_values_are_numpy_s_run_by_run_on_any_thread_count() -> None:
     import numba
 
     import quadnav.agents.generalist.agent as agent_module
 
     agent = load_generalist("default")
-    obs = np.random.default_rng(4).uniform(-1, 1, (257, OBS_SIZE)).astype(np.float32)
+    obs = np.random.default_rng(4).uniform(-1, 1, (300, OBS_SIZE)).astype(np.float32)
     obs[::2] = np.round(obs[::2])
     weights = (agent._w_window, agent._w_goal, agent._w_coarse, agent._bias, agent._w_hidden,
                agent._b_hidden, agent._w_out, agent._b_out, agent._split, agent._fine)
+    run = agent_module._RUN
     before = numba.get_num_threads()
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    values = {}
     try:
-        # The batches' products run on one BLAS thread each, whatever BLAS's own count
-        # (OpenBLAS rounds some products differently on two threads).
-        for n in (2, 3, 9, 16, 17, 257):  # one run; two of 8 rows; uneven runs
-            values = agent.q_values(obs[:n])
-            with threadpool_limits(limits=1, user_api="blas"):
-                np.testing.assert_array_equal(values, agent_module._q_rows(obs[:n], *weights))
-        with threadpool_limits(limits=1, user_api="blas"):
-            for chunks in (1, 2, 5, 257 // agent_module._MIN_RUN):
-                np.testing.assert_array_equal(agent_module._q_chunks(obs, *weights, chunks),
-                                              agent_module._q_rows(obs, *weights))
+        for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+            numba.set_num_threads(threads)
+            values[threads] = [agent.q_values(obs[:n]) for n in (2, run, run + 1, 300)]
     finally:
         numba.set_num_threads(before)
+    first, *others = values.values()
+    for other in others:  # a fixed cut: the thread count changes nothing
+        for a, b in zip(first, other, strict=True):
+            np.testing.assert_array_equal(a, b)
+    # Each run is one product of its rows, on one BLAS thread, as numpy's would be.
+    with threadpool_limits(limits=1, user_api="blas"):
+        for q, n in zip(first, (2, run, run + 1, 300), strict=True):
+            for start in range(0, n, run):
+                rows = obs[start:min(start + run, n)]
+                np.testing.assert_array_equal(q[start:start + len(rows)],
+                                              agent_module._q_rows(rows, *weights))
+    np.testing.assert_allclose(first[-1], agent.net(torch.from_numpy(obs)).detach().numpy(),
+                               atol=1e-4)
 
 
 def test_cli_train_then_navigate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -248,7 +248,7 @@ def _q_rows(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
             b_out: np.ndarray, split: int, fine: int) -> np.ndarray:
     """The network's forward pass in numpy: the window, goal and coarse parts' products
     summed, the biases, ReLU, the hidden layer, ReLU, the move values. The reference
-    the compiled passes (:func:`_q_row`, :func:`_q_chunks`) are tested against."""
+    the compiled passes (:func:`_q_row`, :func:`_q_runs`) are tested against."""
     h = x[:, :split] @ w_window
     h += x[:, split:fine] @ w_goal
     h += x[:, fine:] @ w_coarse
@@ -290,27 +290,27 @@ def _single_threaded_blas() -> Any:
     return _BLAS[0].limit(limits=1)
 
 
-_MIN_RUN = 8
-"""The fewest rows :meth:`GeneralistAgent.q_values` gives one BLAS call of a batch."""
+_RUN = 128
+"""Rows per BLAS call of a batch (:meth:`GeneralistAgent.q_values`): a fixed cut, so
+that a row's values never depend on the machine's thread count (each call streams
+the 1 MB of weights once: 256 rows took 3.6-3.7 µs a row in runs of 128, 4.4 µs in
+runs of 64)."""
 
 
 @numba.njit(cache=True, parallel=True)
-def _q_chunks(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
-              bias: np.ndarray, w_hidden: np.ndarray, b_hidden: np.ndarray, w_out: np.ndarray,
-              b_out: np.ndarray, split: int, fine: int, chunks: int) -> np.ndarray:
-    # _q_row's products on ``chunks`` runs of rows side by side, one single-threaded
-    # BLAS call per run on each of numba's threads: the batch's products then share
-    # the threads that the env, the plan and the gain run on, and no BLAS thread
-    # spins after its call while numba's wait for the cores. With runs of at least
-    # _MIN_RUN rows, each row's values equal numpy's for the whole batch (the tests
-    # hold them equal).
+def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
+            bias: np.ndarray, w_hidden: np.ndarray, b_hidden: np.ndarray, w_out: np.ndarray,
+            b_out: np.ndarray, split: int, fine: int, run: int) -> np.ndarray:
+    # _q_row's products on runs of ``run`` rows (the last one shorter) side by side,
+    # one single-threaded BLAS call per run on each of numba's threads: the batch's
+    # products then share the threads that the env, the plan and the gain run on,
+    # and no BLAS thread spins after its call while numba's wait for the cores.
     n = x.shape[0]
     out = np.empty((n, w_out.shape[1]), dtype=np.float32)
-    for c in numba.prange(chunks):
-        first, stop = c * n // chunks, (c + 1) * n // chunks
-        if stop > first:
-            out[first:stop] = _q_row(x[first:stop], w_window, w_goal, w_coarse, bias,
-                                     w_hidden, b_hidden, w_out, b_out, split, fine)
+    for c in numba.prange((n + run - 1) // run):
+        first, stop = c * run, min((c + 1) * run, n)
+        out[first:stop] = _q_row(x[first:stop], w_window, w_goal, w_coarse, bias, w_hidden,
+                                 b_hidden, w_out, b_out, split, fine)
     return out
 
 
@@ -338,24 +338,21 @@ class GeneralistAgent:
 
         One row (a single robot's decision) goes through one compiled call of the same
         BLAS products (:func:`_q_row`), a third faster than numpy's ten calls. A batch
-        is cut into one run of rows per numba thread (:func:`_q_chunks`): with BLAS
-        limited to one thread, as the batched loops run it, 256 rows took 3.8 µs a row
-        on 2 cores instead of numpy's 5.5 µs on one."""
+        is cut into runs of :data:`_RUN` rows shared out among numba's threads
+        (:func:`_q_runs`): with BLAS limited to one thread, as the batched loops run
+        it, 256 rows took 3.8 µs a row on 2 cores instead of numpy's 5.5 µs on one."""
         x = np.ascontiguousarray(obs, dtype=np.float32)
         weights = (self._w_window, self._w_goal, self._w_coarse, self._bias, self._w_hidden,
                    self._b_hidden, self._w_out, self._b_out, self._split, self._fine)
         if len(x) == 1:
             row: np.ndarray = _q_row(x, *weights)
             return row
-        # Runs of at least 8 rows: OpenBLAS multiplies fewer rows by other kernels,
-        # which round differently, and a row's values would depend on the batch's cut.
-        chunks = max(1, min(len(x) // _MIN_RUN, numba.get_num_threads()))
         # Inside numba's threads (OpenMP) each BLAS call must stay on its caller's
         # thread: OpenBLAS threads of its own there warn that the program may hang,
         # and took 7.8k decisions/s instead of 55k in a test run. BLAS is held at one
         # thread for the call (12 µs) and given back its own count.
         with _single_threaded_blas():
-            out: np.ndarray = _q_chunks(x, *weights, chunks)
+            out: np.ndarray = _q_runs(x, *weights, _RUN)
         return out
 
     def setting(self, name: str) -> Any:

@@ -39,6 +39,11 @@ consistent only up to rounding, and an exact test would miss an ``s`` whose ``rh
 came through ``u`` by a last-bit difference and keep it. Any ``tol`` far below the
 smallest difference of two path costs (sums of 1, √2 and √3) keeps the search
 exact up to rounding; recomputing a few more ``rhs`` than needed changes nothing.
+
+The kernels take the state's arrays out of it once, before their loops: numba
+pays for every access to an array through the 17-array state, and for every call
+of a helper that takes the whole state (0.15 µs measured), which matters in the
+belief plan's many small searches (docs/design.md).
 """
 
 from __future__ import annotations
@@ -138,15 +143,15 @@ def _key_less(a1: float, a2: float, b1: float, b2: float) -> bool:
 
 
 @numba.njit(cache=True, inline="always")
-def _swap(st: DStarState, a: int, b: int) -> None:
-    st.heap_k1[a], st.heap_k1[b] = st.heap_k1[b], st.heap_k1[a]
-    st.heap_k2[a], st.heap_k2[b] = st.heap_k2[b], st.heap_k2[a]
-    st.heap_s[a], st.heap_s[b] = st.heap_s[b], st.heap_s[a]
+def _swap(k1: np.ndarray, k2: np.ndarray, hs: np.ndarray, a: int, b: int) -> None:
+    k1[a], k1[b] = k1[b], k1[a]
+    k2[a], k2[b] = k2[b], k2[a]
+    hs[a], hs[b] = hs[b], hs[a]
 
 
 @numba.njit(cache=True)
 def _sift_down(st: DStarState, size: int, i: int) -> None:
-    k1, k2 = st.heap_k1, st.heap_k2
+    k1, k2, hs = st.heap_k1, st.heap_k2, st.heap_s
     while True:
         left = 2 * i + 1
         if left >= size:
@@ -156,7 +161,7 @@ def _sift_down(st: DStarState, size: int, i: int) -> None:
             best = left + 1
         if not _key_less(k1[best], k2[best], k1[i], k2[i]):
             return
-        _swap(st, i, best)
+        _swap(k1, k2, hs, i, best)
         i = best
 
 
@@ -165,8 +170,9 @@ def _heap_pop(st: DStarState) -> None:
     size = st.heap_size[0] - 1
     st.heap_size[0] = size
     if size > 0:
-        st.heap_k1[0], st.heap_k2[0] = st.heap_k1[size], st.heap_k2[size]
-        st.heap_s[0] = st.heap_s[size]
+        k1, k2, hs = st.heap_k1, st.heap_k2, st.heap_s
+        k1[0], k2[0] = k1[size], k2[size]
+        hs[0] = hs[size]
         _sift_down(st, size, 0)
 
 
@@ -192,21 +198,23 @@ def _heap_push(st: DStarState, k1: float, k2: float, s: int) -> None:
     if st.heap_size[0] == st.heap_s.shape[0]:
         _heap_compact(st)
     i = st.heap_size[0]
-    st.heap_k1[i], st.heap_k2[i], st.heap_s[i] = k1, k2, s
+    h1, h2, hs = st.heap_k1, st.heap_k2, st.heap_s
+    h1[i], h2[i], hs[i] = k1, k2, s
     st.heap_size[0] = i + 1
     while i > 0:
         up = (i - 1) // 2
-        if not _key_less(st.heap_k1[i], st.heap_k2[i], st.heap_k1[up], st.heap_k2[up]):
+        if not _key_less(h1[i], h2[i], h1[up], h2[up]):
             break
-        _swap(st, i, up)
+        _swap(h1, h2, hs, i, up)
         i = up
 
 
 @numba.njit(cache=True, inline="always")
 def _drop_stale_top(st: DStarState) -> None:
+    hs, h1, h2, in_u, kk1, kk2 = st.heap_s, st.heap_k1, st.heap_k2, st.in_u, st.kk1, st.kk2
     while st.heap_size[0] > 0:
-        s = st.heap_s[0]
-        if st.in_u[s] and st.heap_k1[0] == st.kk1[s] and st.heap_k2[0] == st.kk2[s]:
+        s = hs[0]
+        if in_u[s] and h1[0] == kk1[s] and h2[0] == kk2[s]:
             return
         _heap_pop(st)
 
@@ -243,10 +251,11 @@ def _best_successor(st: DStarState, s: int) -> tuple[int, float]:
     # (argmin, min) over s' in Succ(s) of c(s, s') + g(s'), the first in offset order
     # on ties; (-1, ∞) when every successor is infinitely far.
     best, best_value = -1, _INF
-    for k in range(st.steps.shape[0]):
-        sp = s + st.steps[k]
-        if not st.known[sp]:
-            value = st.costs[k] + st.g[sp]
+    steps, known, costs, g = st.steps, st.known, st.costs, st.g
+    for k in range(steps.shape[0]):
+        sp = s + steps[k]
+        if not known[sp]:
+            value = costs[k] + g[sp]
             if value < best_value:
                 best, best_value = sp, value
     return best, best_value
@@ -255,18 +264,19 @@ def _best_successor(st: DStarState, s: int) -> tuple[int, float]:
 @numba.njit(cache=True, inline="always")
 def _update_vertex(st: DStarState, u: int, h_u: float) -> None:
     # UpdateVertex(u), given h_u = h(s_start, u).
-    g, rhs = st.g, st.rhs
+    g, rhs, in_u = st.g, st.rhs, st.in_u
     if g[u] != rhs[u]:
         # CalculateKey(u) = [min(g, rhs) + h(s_start, u) + km; min(g, rhs)]
         m = min(g[u], rhs[u])
         k1 = m + h_u + st.km[0]
-        if st.in_u[u] and st.kk1[u] == k1 and st.kk2[u] == m:
+        kk1, kk2 = st.kk1, st.kk2
+        if in_u[u] and kk1[u] == k1 and kk2[u] == m:
             return  # already in U with this key
-        st.kk1[u], st.kk2[u] = k1, m
-        st.in_u[u] = True  # U.Insert or U.Update
+        kk1[u], kk2[u] = k1, m
+        in_u[u] = True  # U.Insert or U.Update
         _heap_push(st, k1, m, u)
     else:
-        st.in_u[u] = False  # U.Remove (lazily)
+        in_u[u] = False  # U.Remove (lazily)
 
 
 @numba.njit(cache=True, inline="always")
@@ -279,21 +289,24 @@ def _update_predecessors(st: DStarState, u: int, g_u: float, lowered: bool,
     # ``tol`` (module docstring). UpdateVertex(s) runs when rhs(s) changed or may have.
     x, y, z = _xyz(st, u)
     s_goal = st.vertices[GOAL]
-    for k in range(st.steps.shape[0]):
-        s = u + st.steps[k]
-        if st.known[s] or s == s_goal:
+    # The arrays are taken out of the state once: each access through it costs.
+    steps, known, costs, rhs, offsets = st.steps, st.known, st.costs, st.rhs, st.offsets
+    tol = st.tol
+    for k in range(steps.shape[0]):
+        s = u + steps[k]
+        if known[s] or s == s_goal:
             continue  # c(s, u) = ∞ (rhs(s) stays), or rhs(s_goal) = 0 for good
-        via = st.costs[k] + g_u
+        via = costs[k] + g_u
         if lowered:
-            if not via < st.rhs[s] - st.tol:
+            if not via < rhs[s] - tol:
                 continue
-            st.rhs[s] = via
+            rhs[s] = via
         else:
-            if st.rhs[s] < via - st.tol or st.rhs[s] > via + st.tol:
+            if rhs[s] < via - tol or rhs[s] > via + tol:
                 continue
-            st.rhs[s] = _best_successor(st, s)[1]
-        _update_vertex(st, s, _h(st, x + st.offsets[k, 0], y + st.offsets[k, 1],
-                                 z + st.offsets[k, 2], start))
+            rhs[s] = _best_successor(st, s)[1]
+        _update_vertex(st, s, _h(st, x + offsets[k, 0], y + offsets[k, 1],
+                                 z + offsets[k, 2], start))
 
 
 @numba.njit(cache=True, inline="always")
@@ -360,14 +373,6 @@ def compute_shortest_path(st: DStarState) -> int:
     return compute_shortest_path_to(st, _AT_START)
 
 
-@numba.njit(cache=True, inline="always")
-def _unsettled(st: DStarState, t: int, h_t: float, top1: float, top2: float) -> bool:
-    # The loop test of ComputeShortestPath for vertex t: U.TopKey() < CalculateKey(t)
-    # or rhs(t) > g(t).
-    m = min(st.g[t], st.rhs[t])
-    return _key_less(top1, top2, m + h_t + st.km[0], m) or st.rhs[t] > st.g[t]
-
-
 @numba.njit(cache=True)
 def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
     """ComputeShortestPath() with its stop test required of every target vertex
@@ -399,12 +404,18 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
             top1, top2 = st.heap_k1[0], st.heap_k2[0]
         else:
             top1, top2 = _INF, _INF
+        # The loop test for each target t: U.TopKey() < CalculateKey(t) or rhs(t) >
+        # g(t), written out here: a helper taking the whole state cost 0.15 µs a call
+        # (numba passes its 17 arrays), 4 µs for 27 targets.
         unsettled = False
+        km = st.km[0]
         for c in range(n_targets):
             i = blocking + c
             if i >= n_targets:
                 i -= n_targets
-            if _unsettled(st, targets[i], h_targets[i], top1, top2):
+            t = targets[i]
+            m_t = min(g[t], rhs[t])
+            if _key_less(top1, top2, m_t + h_targets[i] + km, m_t) or rhs[t] > g[t]:
                 blocking, unsettled = i, True
                 break
         if not unsettled:

@@ -396,6 +396,7 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
         dx, dy, dz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
         targets[i] = s_start + dx * row + dy * col + dz
         h_targets[i] = _h(st, start[0] + dx, start[1] + dy, start[2] + dz, start)
+    km = st.km[0]  # no map change or move while the search runs
     blocking = 0  # the target that kept the loop going last; it is tested first
     expanded = 0
     while True:
@@ -408,7 +409,6 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
         # g(t), written out here: a helper taking the whole state cost 0.15 µs a call
         # (numba passes its 17 arrays), 4 µs for 27 targets.
         unsettled = False
-        km = st.km[0]
         for c in range(n_targets):
             i = blocking + c
             if i >= n_targets:
@@ -428,7 +428,7 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
         x, y, z = _xyz(st, u)
         h_u = _h(st, x, y, z, start)
         m = min(g[u], rhs[u])
-        new1 = m + h_u + st.km[0]
+        new1 = m + h_u + km
         if _key_less(top1, top2, new1, m):
             # k_old < k_new: U.Update(u, k_new)
             st.kk1[u], st.kk2[u] = new1, m

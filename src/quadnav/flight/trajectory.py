@@ -294,7 +294,7 @@ def safe_trajectory(
             break
         added = np.array([c for p in check.unsafe for c in _splits(dense, kept, p)],
                          dtype=np.int64)
-        refined = _merge_close_indices(dense, np.union1d(kept, added[added >= 0]))
+        refined = _merge_close_indices(dense, np.union1d(kept, added))
         if not np.array_equal(refined, kept):
             kept = refined
             continue

@@ -188,6 +188,16 @@ def test_a_batch_s_move_values_are_numpy_s_run_by_run_on_any_thread_count() -> N
                                atol=1e-4)
 
 
+def test_move_values_refuse_observations_of_another_shape() -> None:
+    from quadnav.envs.tables import EnvArgumentError
+
+    agent = load_generalist("default")
+    for shape in ((1, 900), (4, 900), (4, OBS_SIZE + 1), (OBS_SIZE,)):
+        with pytest.raises(EnvArgumentError, match=rf"shape \(n, {OBS_SIZE}\), got"):
+            agent.q_values(np.zeros(shape, np.float32))
+    assert agent.q_values(np.zeros((0, OBS_SIZE), np.float32)).shape == (0, 26)
+
+
 def test_cli_train_then_navigate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     run = tmp_path / "run"
     code = main(["generalist", "train", "--output-dir", str(run), "--pool-size", "6",

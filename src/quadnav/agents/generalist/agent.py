@@ -22,9 +22,10 @@ from quadnav.agents.generalist.exploration import view_gains
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.planning import BeliefPlan
 from quadnav.agents.generalist.settings import TrainingError
-from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, VISIT_OF_MOVE
+from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, OBS_SIZE, VISIT_OF_MOVE
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
+from quadnav.envs.tables import EnvArgumentError
 from quadnav.sensing import PAPER_RAY_RANGE
 
 __all__ = ["DECISION_DEFAULTS", "EvaluationResult", "GeneralistAgent", "GeneralistEpisode",
@@ -342,6 +343,10 @@ class GeneralistAgent:
         (:func:`_q_runs`): with BLAS limited to one thread, as the batched loops run
         it, 256 rows took 3.8 µs a row on 2 cores instead of numpy's 5.5 µs on one."""
         x = np.ascontiguousarray(obs, dtype=np.float32)
+        if x.ndim != 2 or x.shape[1] != OBS_SIZE:
+            # The compiled products would fail with an unreadable error.
+            raise EnvArgumentError(f"observations must have shape (n, {OBS_SIZE}), "
+                                   f"got {x.shape}")
         weights = (self._w_window, self._w_goal, self._w_coarse, self._bias, self._w_hidden,
                    self._b_hidden, self._w_out, self._b_out, self._split, self._fine)
         if len(x) == 1:

@@ -48,6 +48,7 @@ belief plan's many small searches (docs/design.md).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numba
@@ -68,6 +69,7 @@ __all__ = [
     "next_vertex",
     "replan",
     "update_changed_vertices",
+    "vertex_arrays",
 ]
 
 _INF = np.inf
@@ -114,18 +116,31 @@ def heap_capacity(voxels: int) -> int:
     return 2 * voxels + 64
 
 
+def vertex_arrays(n: int, zeros: Callable[..., np.ndarray] = np.zeros
+                  ) -> tuple[np.ndarray, ...]:
+    """The per-vertex arrays of :class:`DStarState` for ``n`` vertices, ``(known, g, rhs,
+    in_u, kk1, kk2)``, zeroed by ``zeros(count, dtype)``, as views of two interleaved
+    buffers: a vertex's ``g``, ``rhs`` and key share one half cache line, and its
+    ``known`` and ``in_u`` one pair of bytes. The kernels read a vertex's fields
+    together, and with separate arrays a search whose memory is out of the caches
+    paid a miss per array (docs/design.md, D* Lite)."""
+    flags = zeros(2 * n, np.bool_).reshape(n, 2)
+    values = zeros(4 * n, np.float64).reshape(n, 4)
+    return flags[:, 0], values[:, 0], values[:, 1], flags[:, 1], values[:, 2], values[:, 3]
+
+
 def make_state(shape: tuple[int, int, int], offsets: np.ndarray, kind: int) -> DStarState:
     """A state for a grid of ``shape`` voxels (padding occupied, nothing else known);
     run :func:`initialize` on it before anything else."""
     px, py, pz = shape[0] + 2, shape[1] + 2, shape[2] + 2
-    n = px * py * pz
-    known = np.ones((px, py, pz), dtype=np.bool_)
-    known[1:-1, 1:-1, 1:-1] = False
+    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(px * py * pz, np.zeros)
+    padding = np.ones((px, py, pz), dtype=np.bool_)
+    padding[1:-1, 1:-1, 1:-1] = False
+    known[:] = padding.reshape(-1)
     capacity = heap_capacity(shape[0] * shape[1] * shape[2])
     offsets = np.ascontiguousarray(offsets, dtype=np.int64)
     return DStarState(
-        known=known.reshape(-1), g=np.empty(n), rhs=np.empty(n),
-        in_u=np.zeros(n, dtype=np.bool_), kk1=np.empty(n), kk2=np.empty(n),
+        known=known, g=g, rhs=rhs, in_u=in_u, kk1=kk1, kk2=kk2,
         heap_k1=np.empty(capacity), heap_k2=np.empty(capacity),
         heap_s=np.empty(capacity, dtype=np.int64), heap_size=np.zeros(1, dtype=np.int64),
         vertices=np.zeros(3, dtype=np.int64), km=np.zeros(1),

@@ -47,6 +47,7 @@ from quadnav.planners._dstar_core import (
     initialize_settled,
     move_start,
     update_changed_vertices,
+    vertex_arrays,
 )
 from quadnav.planners.astar import NEIGHBOR_OFFSETS, _search
 from quadnav.sensing import RAY_DIRECTIONS
@@ -323,11 +324,9 @@ def _slabs(sizes: np.ndarray) -> _Slabs:
     layout[:, 0] = np.cumsum(layout[:, 1]) - layout[:, 1]
     layout[:, 2] = np.cumsum(layout[:, 3]) - layout[:, 3]
     nv, nh = int(layout[:, 1].sum()), int(layout[:, 3].sum())
-    known = _fresh_pages(nv, np.bool_)
+    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(nv, _fresh_pages)
     known[:] = True
-    return _Slabs(layout, known, _fresh_pages(nv, np.float64), _fresh_pages(nv, np.float64),
-                  _fresh_pages(nv, np.bool_), _fresh_pages(nv, np.float64),
-                  _fresh_pages(nv, np.float64), _fresh_pages(nh, np.float64),
+    return _Slabs(layout, known, g, rhs, in_u, kk1, kk2, _fresh_pages(nh, np.float64),
                   _fresh_pages(nh, np.float64), _fresh_pages(nh, np.int64),
                   np.zeros((n, 1), dtype=np.int64), np.full((n, 3), -1, dtype=np.int64),
                   np.zeros((n, 1)), np.zeros((n, len(_OFFSETS)), dtype=np.int64),

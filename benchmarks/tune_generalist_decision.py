@@ -47,6 +47,9 @@ def main() -> None:
                         help="weights of the view gain (exploration.view_gains)")
     parser.add_argument("--onset", type=float, nargs="+", default=[0.2],
                         help="the view gain's onsets (0: the gain in full from the start)")
+    parser.add_argument("--certified", type=int, nargs="+", default=[1], choices=[0, 1],
+                        help="1: a robot with a known-free route as short as the optimistic "
+                             "one takes it")
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--sizes", nargs="+", default=list(_COUNTS))
     parser.add_argument("--families", nargs="+", default=sorted(FAMILIES))
@@ -76,10 +79,12 @@ def main() -> None:
         optimal = np.array([p.cost for p in plans])
         budget = np.array([step_budget(p.num_steps) for p in plans])
         pools[family, size] = (pool, optimal, budget)
-    for mu, free, lam, nu, infer, onset in itertools.product(
-            args.mu, args.known_free, args.lam, args.nu, args.edge_inference, args.onset):
+    for mu, free, lam, nu, infer, onset, certified in itertools.product(
+            args.mu, args.known_free, args.lam, args.nu, args.edge_inference, args.onset,
+            args.certified):
         agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam,
-                              gain_weight=nu, edge_inference=bool(infer), gain_onset=onset)
+                              gain_weight=nu, edge_inference=bool(infer), gain_onset=onset,
+                              certified_route=bool(certified))
         tic = time.perf_counter()
         strict_all, ratio_all = [], []
         for (family, size), (pool, optimal, budget) in pools.items():
@@ -91,10 +96,11 @@ def main() -> None:
             strict_all.append(strict.mean())
             ratio_all.append(ratio.mean() if ratio.size else np.nan)
             print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g} "
-                  f"{family:8s} {size:8s} "
+                  f"certified={certified} {family:8s} {size:8s} "
                   f"strict {100 * strict.mean():5.1f} %  ratio {ratio_all[-1]:.3f}  "
                   f"coll/ep {r.collisions.mean():.2f}", flush=True)
-        print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g}: "
+        print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g} "
+              f"certified={certified}: "
               f"mean strict "
               f"{100 * np.mean(strict_all):.1f} %, min {100 * np.min(strict_all):.1f} %, "
               f"mean ratio {np.nanmean(ratio_all):.3f} ({time.perf_counter() - tic:.0f} s)",

@@ -386,3 +386,55 @@ def test_a_search_started_on_a_known_map_is_exact_either_way(share: float) -> No
         _assert_deltas_of(belief_cost_to_go(row.ravel(), occ.shape, goal), robots.state.pos[0],
                           delta)
         robots.step(np.array([a]))
+
+
+def _certified_steps(family: str, size: str, seed: int, certified: bool
+                     ) -> tuple[int, float, bool]:
+    """Fly the shipped rule (``certified_route`` on or off) on one world, checking every
+    certified move against Dijkstra over the known-free voxels; returns the moves that
+    were certified, the cost flown and whether the goal was reached."""
+    agent = load_generalist("default")
+    agent.settings["certified_route"] = certified
+    world = world_suite(1, family=family, size=size, seed=seed)[0]
+    grid = VoxelGrid.from_world(world)
+    occ = grid.occupied
+    start, goal = grid.check_free_point(world.start, "start"), grid.check_free_point(
+        world.goal, "goal")
+    pool = WorldPool.from_grids([occ], [start], [goal])
+    robots = _Robots(pool, 1, "stay", 500, 20, 100.0)
+    robots.reset(0, np.random.default_rng(0), {"world": 0})
+    plan = BeliefPlan(1, 20)
+    certified_moves, cost = 0, 0.0
+    for _ in range(500):
+        moves = agent.decide(robots, plan)
+        a = int(plan.certain[0])
+        if a >= 0:
+            certified_moves += 1
+            p = robots.state.pos[0]
+            belief = (robots.state.belief[0, : occ.size] & 3).reshape(occ.shape)
+            sure = belief != FREE  # unknown counts as blocked
+            sure[goal] = False
+            pessimistic = cost_to_go(sure, goal)
+            optimistic = plan.values(0, occ.shape)[tuple(p)]
+            step = np.linalg.norm(MOVES[a])
+            assert pessimistic[tuple(p)] == pytest.approx(optimistic, abs=1e-9)
+            assert step + pessimistic[tuple(p + MOVES[a])] == pytest.approx(optimistic, abs=1e-9)
+            if certified:
+                assert moves[0] == a
+        cost += float(np.linalg.norm(MOVES[moves[0]]))
+        robots.step(moves)
+        if robots.reached[0]:
+            return certified_moves, cost, True
+    return certified_moves, cost, False
+
+
+@pytest.mark.parametrize(("family", "size", "seed"), [
+    ("forest", "paper", 9), ("random", "paper", 3), ("maze", "paper", 4), ("walls", "paper", 2)])
+def test_a_certified_move_starts_a_known_free_route_as_short_as_the_optimistic_one(
+        family: str, size: str, seed: int) -> None:
+    # Known-free voxels are truly free and Cb is a lower bound of the true cost-to-go,
+    # so the certified route is optimal on the true map: taking it can only shorten.
+    n_on, cost_on, reached_on = _certified_steps(family, size, seed, certified=True)
+    _, cost_off, reached_off = _certified_steps(family, size, seed, certified=False)
+    assert n_on > 0 and reached_on
+    assert cost_on <= cost_off + 1e-9 or not reached_off

@@ -81,14 +81,16 @@ _DEAD_END = 1000.0
 """``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
                                      "known_free_moves": True, "gain_weight": 1.0,
-                                     "edge_inference": True, "gain_onset": 0.2}
+                                     "edge_inference": True, "gain_onset": 0.2,
+                                     "certified_route": True}
 """The decision rule's settings where a weights file does not store them (the belief plan's
 ``μ = 2``, known-free moves with edge inference, the view gain's ``ν = 1`` and its onset
 ``0.2``: the best measured on the validation suites of
-``benchmarks/tune_generalist_decision.py``, docs/design.md)."""
+``benchmarks/tune_generalist_decision.py``; the certified route, which can only shorten a
+path: docs/design.md)."""
 
 
-_FLAG_SETTINGS = ("known_free_moves", "edge_inference")
+_FLAG_SETTINGS = ("known_free_moves", "edge_inference", "certified_route")
 
 
 def check_decision_settings(settings: dict[str, Any], source: str) -> None:
@@ -374,7 +376,9 @@ class GeneralistAgent:
                ) -> np.ndarray:
         """Greedy moves of ``robots`` by the full rule of :func:`choose`: revisit penalty,
         the belief plan ``plan`` (brought up to date here, for the ``active`` robots),
-        the view gain and known-free moves.
+        the view gain and known-free moves; with ``certified_route``, a robot whose plan
+        certifies a known-free route as short as the optimistic one takes its move
+        (:attr:`BeliefPlan.certain`).
 
         With ``gain_onset`` ``κ > 0`` a robot's view gain is weighted by ``min(1,
         surprise / κ)`` (:meth:`BeliefPlan.surprise`): nothing where the world has
@@ -399,9 +403,14 @@ class GeneralistAgent:
                 gain *= weight[:, None]
         free = (known_free_moves(robots.obs, st.pos, st.goal, self.setting("edge_inference"))
                 if self.setting("known_free_moves") else None)
-        return choose(self.q_values(robots.obs), robots.obs, robots.mask,
-                      float(self.setting("revisit_penalty")), plan_delta=delta,
-                      plan_weight=mu, known_free=free, view_gain=gain, gain_weight=nu)
+        moves = choose(self.q_values(robots.obs), robots.obs, robots.mask,
+                       float(self.setting("revisit_penalty")), plan_delta=delta,
+                       plan_weight=mu, known_free=free, view_gain=gain, gain_weight=nu)
+        if mu and self.setting("certified_route"):
+            # A known-free route as short as the optimistic one is optimal on the true
+            # map (BeliefPlan.certain): nothing is left to learn, so it is taken.
+            moves = np.where(plan.certain >= 0, plan.certain, moves)
+        return moves
 
     def warm_up(self) -> None:
         """Load (or compile) the numba kernels once, so that no decision time counts it."""

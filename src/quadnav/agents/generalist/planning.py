@@ -38,7 +38,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from quadnav.envs.belief import MOVES, NUM_ACTIONS, OCCUPIED, BatchState
+from quadnav.envs.belief import FREE, MOVES, NUM_ACTIONS, OCCUPIED, BatchState
 from quadnav.planners._dstar_core import (
     DStarState,
     compute_shortest_path_to,
@@ -62,6 +62,9 @@ _OCTILE = 1
 _TOLERANCE = 1e-10
 """The searches' tolerance (:class:`~quadnav.planners._dstar_core.DStarState`): the
 octile start values are consistent with their neighbours' only up to rounding."""
+_CERTIFIED_TOLERANCE = 1e-9
+"""Relative slack of the certified route's cost against ``Cb`` (:func:`_certified_move`):
+rounding only; two path costs differ by 10⁻⁵ voxels or more."""
 _OPEN_START_SHARE = 1 / 64
 """Above this share of voxels known occupied a search starts by a full Dijkstra
 (:func:`_start_search`; measured at 100 × 100 × 20 voxels: repairing 1 % of them
@@ -195,14 +198,60 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
 
 
 @numba.njit(cache=True)
+def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarray,
+                    goal: np.ndarray, base: float) -> int:
+    """The first move of a route from ``p`` to ``goal`` over voxels the belief ``row``
+    knows free whose cost is ``Cb(p) = base``, else −1 (:attr:`BeliefPlan.certain`).
+
+    ``Cb`` is a lower bound of the true cost-to-go, and known-free voxels are truly
+    free, so such a route is an optimal one of the true map. The walk steps to the
+    known-free neighbour with the least ``c + rhs`` and gives up as soon as the cost
+    so far plus that ``rhs`` exceeds ``base``: ``rhs`` guides it, the cost it sums
+    decides (docs/design.md, the decision rule)."""
+    if not base < np.inf:
+        return -1
+    ny, nz = s[1], s[2]
+    py, pz = ny + 2, nz + 2
+    known, rhs = st.known, st.rhs
+    budget = base + _CERTIFIED_TOLERANCE * max(1.0, base)
+    x, y, z = p[0], p[1], p[2]
+    cost = 0.0
+    first = -1
+    for _ in range(int(budget) + 1):  # every step costs at least 1
+        if x == goal[0] and y == goal[1] and z == goal[2]:
+            return first if cost <= budget else -1
+        v = ((x + 1) * py + y + 1) * pz + z + 1
+        best, best_value = -1, np.inf
+        for a in range(NUM_ACTIONS):
+            i, j, k = x + MOVES[a, 0], y + MOVES[a, 1], z + MOVES[a, 2]
+            u = v + (MOVES[a, 0] * py + MOVES[a, 1]) * pz + MOVES[a, 2]
+            if known[u]:
+                continue  # known occupied, or off the grid (the padding)
+            if (row[(i * ny + j) * nz + k] & 3 != FREE
+                    and not (i == goal[0] and j == goal[1] and k == goal[2])):
+                continue  # unknown: not certain
+            value = _COSTS[a] + rhs[u]
+            if value < best_value:
+                best, best_value = a, value
+        if best < 0 or cost + best_value > budget:
+            return -1
+        if first < 0:
+            first = best
+        cost += _COSTS[best]
+        x, y, z = x + MOVES[best, 0], y + MOVES[best, 1], z + MOVES[best, 2]
+    return -1
+
+
+@numba.njit(cache=True)
 def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
                 goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
-                route: np.ndarray) -> tuple[int, bool]:
+                route: np.ndarray, certain: np.ndarray) -> tuple[int, bool]:
     """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
     reads it (``rays``: the readings its rays took at ``p``); write the 26 moves' ``c(a)
     + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end move) and keep
-    its ``route`` row (:attr:`BeliefPlan.route`). Returns the vertices expanded and
-    whether the search started afresh."""
+    its ``route`` row (:attr:`BeliefPlan.route`) and ``certain[e]``
+    (:attr:`BeliefPlan.certain`). Returns the vertices expanded and whether the search
+    started afresh."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
     st = _search_of(sl, e, s)
@@ -259,6 +308,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
             delta[a] = _COSTS[a] + st.rhs[((i + 1) * py + j + 1) * pz + k + 1] - base
         else:
             delta[a] = np.inf
+    certain[e] = _certified_move(st, row, s, p, goal, base)
     return expanded, not fresh
 
 
@@ -266,7 +316,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
 def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, route: np.ndarray, e: int) -> int:
+                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
     then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
     lose what a prange body writes into a named tuple's array field."""
@@ -280,7 +330,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
-                            delta[e], route[e])
+                            delta[e], route[e], certain)
     fresh[e] = True
     expanded[e] += n
     runs[e] += afresh
@@ -291,14 +341,15 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
 def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, route: np.ndarray, short: np.ndarray) -> None:
+                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray,
+                  short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
     # gufunc) faster than the same body in a plain loop (one robot's decisions on
     # large worlds took 0.20 ms a step that way, 0.17 ms this way).
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
-                                 expanded, runs, active, delta, route, e)
+                                 expanded, runs, active, delta, route, certain, e)
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -358,6 +409,10 @@ class BeliefPlan:
         """``(n, 2)`` per robot: ``Cb`` at its voxel when its search started, and the sum
         since of the rises of ``Cb`` at its voxel from one update to the next (what it
         learned, not where it went: :meth:`surprise`)."""
+        self.certain = np.full(n, -1, dtype=np.int64)
+        """``(n,)`` after the last :meth:`update`: the first move of a route to the goal
+        over known-free voxels as short as the optimistic one, ``Cb(s)`` (so optimal on
+        the true map, and sure to collide nowhere), or −1 where there is none."""
         self.ray_range = int(ray_range)
         self._slabs = _slabs(np.zeros((n, 3), dtype=np.int64))
         self._all = np.ones(n, dtype=bool)
@@ -379,7 +434,7 @@ class BeliefPlan:
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
                 self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
-                self._short)
+                self.certain, self._short)
         _update_batch(*args)
         if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the

@@ -337,8 +337,9 @@ def _empty_queue(st: DStarState, s_start: int, s_goal: int) -> None:
 def initialize(st: DStarState, s_start: int, s_goal: int) -> None:
     """Initialize(): U = ∅, g = rhs = ∞, rhs(s_goal) = 0, U.Insert(s_goal, CalculateKey);
     ``km = 0`` and ``s_last = s_start``."""
-    st.g[:] = _INF
-    st.rhs[:] = _INF
+    g, rhs = st.g, st.rhs
+    for v in range(g.shape[0]):  # one pass over the interleaved records (vertex_arrays)
+        g[v] = rhs[v] = _INF
     _empty_queue(st, s_start, s_goal)
     st.rhs[s_goal] = 0.0
     x, y, z = _xyz(st, s_goal)
@@ -352,8 +353,9 @@ def initialize_settled(st: DStarState, s_start: int, s_goal: int, distances: np.
     (a Dijkstra's; ∞ for the padding, known occupied and cut-off voxels): ``g = rhs =
     distances`` (every vertex locally consistent), ``U = ∅``, ``km = 0``, ``s_last =
     s_start``."""
-    st.g[:] = distances
-    st.rhs[:] = distances
+    g, rhs = st.g, st.rhs
+    for v in range(g.shape[0]):  # one pass over the interleaved records (vertex_arrays)
+        g[v] = rhs[v] = distances[v]
     _empty_queue(st, s_start, s_goal)
 
 
@@ -369,13 +371,16 @@ def initialize_open(st: DStarState, s_start: int, s_goal: int) -> None:
     row, col = st.strides[0], st.strides[1]
     px, py, pz = st.g.shape[0] // row, row // col, col
     gx, gy, gz = _xyz(st, s_goal)
-    st.g[:] = _INF
-    for i in range(1, px - 1):
-        for j in range(1, py - 1):
+    g, rhs = st.g, st.rhs
+    # One pass over the interleaved records (vertex_arrays), g and rhs together.
+    for i in range(px):
+        for j in range(py):
             base = i * row + j * col
-            for k in range(1, pz - 1):
-                st.g[base + k] = _heuristic(i - gx, j - gy, k - gz, 1)
-    st.rhs[:] = st.g
+            inside = 0 < i < px - 1 and 0 < j < py - 1
+            for k in range(pz):
+                value = (_heuristic(i - gx, j - gy, k - gz, 1)
+                         if inside and 0 < k < pz - 1 else _INF)
+                g[base + k] = rhs[base + k] = value
     _empty_queue(st, s_start, s_goal)
 
 

@@ -387,7 +387,8 @@ class GeneralistAgent:
         st = robots.state
         shapes = robots.pool.arrays.shape
         mu = float(self.setting("plan_weight"))
-        delta = plan.update(st, shapes, active) if mu else None
+        certify = bool(self.setting("certified_route"))
+        delta = plan.update(st, shapes, active, certify) if mu else None
         nu = float(self.setting("gain_weight"))
         gain = None
         if nu:
@@ -406,7 +407,7 @@ class GeneralistAgent:
         moves = choose(self.q_values(robots.obs), robots.obs, robots.mask,
                        float(self.setting("revisit_penalty")), plan_delta=delta,
                        plan_weight=mu, known_free=free, view_gain=gain, gain_weight=nu)
-        if mu and self.setting("certified_route"):
+        if mu and certify:
             # A known-free route as short as the optimistic one is optimal on the true
             # map (BeliefPlan.certain): nothing is left to learn, so it is taken.
             moves = np.where(plan.certain >= 0, plan.certain, moves)

@@ -245,12 +245,12 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
 @numba.njit(cache=True)
 def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
                 goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
-                route: np.ndarray, certain: np.ndarray) -> tuple[int, bool]:
+                route: np.ndarray, certain: np.ndarray, certify: bool) -> tuple[int, bool]:
     """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
     reads it (``rays``: the readings its rays took at ``p``); write the 26 moves' ``c(a)
     + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end move) and keep
-    its ``route`` row (:attr:`BeliefPlan.route`) and ``certain[e]``
-    (:attr:`BeliefPlan.certain`). Returns the vertices expanded and whether the search
+    its ``route`` row (:attr:`BeliefPlan.route`) and, with ``certify``, ``certain[e]``
+    (:attr:`BeliefPlan.certain`; else −1). Returns the vertices expanded and whether the search
     started afresh."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
@@ -308,7 +308,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
             delta[a] = _COSTS[a] + st.rhs[((i + 1) * py + j + 1) * pz + k + 1] - base
         else:
             delta[a] = np.inf
-    certain[e] = _certified_move(st, row, s, p, goal, base)
+    certain[e] = _certified_move(st, row, s, p, goal, base) if certify else -1
     return expanded, not fresh
 
 
@@ -316,7 +316,8 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
 def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray, e: int) -> int:
+                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
+                  e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
     then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
     lose what a prange body writes into a named tuple's array field."""
@@ -330,7 +331,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
-                            delta[e], route[e], certain)
+                            delta[e], route[e], certain, certify)
     fresh[e] = True
     expanded[e] += n
     runs[e] += afresh
@@ -341,7 +342,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
 def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray,
+                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
                   short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
@@ -349,7 +350,7 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
     # large worlds took 0.20 ms a step that way, 0.17 ms this way).
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
-                                 expanded, runs, active, delta, route, certain, e)
+                                 expanded, runs, active, delta, route, certain, certify, e)
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -375,7 +376,10 @@ def _slabs(sizes: np.ndarray) -> _Slabs:
     layout[:, 0] = np.cumsum(layout[:, 1]) - layout[:, 1]
     layout[:, 2] = np.cumsum(layout[:, 3]) - layout[:, 3]
     nv, nh = int(layout[:, 1].sum()), int(layout[:, 3].sum())
-    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(nv, _fresh_pages)
+    # One robot's first search writes every record of its slab, so numpy's memory (on
+    # 2 MB pages) saves the faults of 4 KB pages: its first step on a large world
+    # took 1.9-2.0 ms instead of 4.0-4.3. Many robots' slabs stay on fresh pages.
+    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(nv, np.zeros if n == 1 else _fresh_pages)
     known[:] = True
     return _Slabs(layout, known, g, rhs, in_u, kk1, kk2, _fresh_pages(nh, np.float64),
                   _fresh_pages(nh, np.float64), _fresh_pages(nh, np.int64),
@@ -423,18 +427,19 @@ class BeliefPlan:
         self.fresh[slice(None) if e is None else e] = False
 
     def update(self, state: BatchState, shapes: np.ndarray,
-               active: np.ndarray | None = None) -> np.ndarray:
+               active: np.ndarray | None = None, certify: bool = True) -> np.ndarray:
         """Bring every robot's plan up to date with its belief row; returns :attr:`delta`.
 
         ``shapes`` is the ``(worlds, 3)`` voxel shape of each world (the pool's); the
         true occupancy is not an argument. Robots where ``active`` is False keep their
-        old rows (an evaluation's finished robots).
+        old rows (an evaluation's finished robots). ``certify`` looks for certified
+        routes (:attr:`certain`, all −1 without).
         """
         run = self._all if active is None else np.asarray(active)
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
                 self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
-                self.certain, self._short)
+                self.certain, bool(certify), self._short)
         _update_batch(*args)
         if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the

@@ -438,3 +438,20 @@ def test_a_certified_move_starts_a_known_free_route_as_short_as_the_optimistic_o
     _, cost_off, reached_off = _certified_steps(family, size, seed, certified=False)
     assert n_on > 0 and reached_on
     assert cost_on <= cost_off + 1e-9 or not reached_off
+
+
+def test_episodes_that_reuse_an_earlier_episode_s_plan_fly_as_a_fresh_agent_does() -> None:
+    from quadnav.navigation import NavigationTask
+
+    worlds = [world_suite(1, family="walls", size="medium", seed=3)[0],
+              world_suite(1, family="maze", size="paper", seed=77)[0],
+              world_suite(1, family="floors", size="paper", seed=5)[0]]
+    tasks = [NavigationTask.from_world(w) for w in worlds]
+    reused = load_generalist("default")
+    # Larger world first, then smaller ones in its slabs, then the larger one again.
+    for task in (*tasks, tasks[0]):
+        a = reused.run_episode(task, 300)
+        b = load_generalist("default").run_episode(task, 300)
+        np.testing.assert_array_equal(a.voxel_path, b.voxel_path)
+        assert (a.reached_goal, a.collisions) == (b.reached_goal, b.collisions)
+    assert len(reused._spare_plans) == 1

@@ -324,6 +324,9 @@ class GeneralistAgent:
     def __init__(self, net: GeneralistNet, settings: dict[str, Any] | None = None) -> None:
         self.net = net.eval()
         self.settings = dict(settings or {})
+        self._spare_plans: list[BeliefPlan] = []
+        """Single-robot plans of finished episodes, whose slabs the next ones reuse
+        (:meth:`run_episode`)."""
         # Decisions run in numpy: a forward pass of one observation takes ~20 µs instead
         # of torch's ~100 µs call overhead, and batches use the same arithmetic.
         w = {k: v.detach().numpy().astype(np.float32) for k, v in net.state_dict().items()}
@@ -442,7 +445,21 @@ class GeneralistAgent:
         pool = WorldPool.from_grids([task.grid.occupied], [task.start], [task.goal])
         ray_range = int(getattr(getattr(task, "sensor", None), "max_range", PAPER_RAY_RANGE))
         robots = _Robots(pool, 1, "stay", max(int(max_steps), 1), ray_range, 100.0)
-        plan = BeliefPlan(1, ray_range)
+        # A fresh search writes every voxel's record of its slab; on new memory that is
+        # a page fault per 4 KB (2 ms of a large world's first step), so the slabs of an
+        # earlier episode are reused. Popped, so episodes on other threads take others.
+        spares = self._spare_plans
+        plan = spares.pop() if spares else BeliefPlan(1, ray_range)
+        try:
+            return self._fly(robots, plan, ray_range, task, max_steps)
+        finally:
+            if len(spares) < 4:
+                spares.append(plan)
+
+    def _fly(self, robots: _Robots, plan: BeliefPlan, ray_range: int, task: Any,
+             max_steps: int) -> GeneralistEpisode:
+        plan.reset()
+        plan.ray_range = ray_range
         path = [tuple(int(c) for c in task.start)]
         collisions = 0
         reached = unreachable = False

@@ -376,10 +376,7 @@ def _slabs(sizes: np.ndarray) -> _Slabs:
     layout[:, 0] = np.cumsum(layout[:, 1]) - layout[:, 1]
     layout[:, 2] = np.cumsum(layout[:, 3]) - layout[:, 3]
     nv, nh = int(layout[:, 1].sum()), int(layout[:, 3].sum())
-    # One robot's first search writes every record of its slab, so numpy's memory (on
-    # 2 MB pages) saves the faults of 4 KB pages: its first step on a large world
-    # took 1.9-2.0 ms instead of 4.0-4.3. Many robots' slabs stay on fresh pages.
-    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(nv, np.zeros if n == 1 else _fresh_pages)
+    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(nv, _fresh_pages)
     known[:] = True
     return _Slabs(layout, known, g, rhs, in_u, kk1, kk2, _fresh_pages(nh, np.float64),
                   _fresh_pages(nh, np.float64), _fresh_pages(nh, np.int64),

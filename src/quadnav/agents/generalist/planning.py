@@ -420,8 +420,14 @@ class BeliefPlan:
         self._short = np.zeros(n, dtype=np.int8)
 
     def reset(self, e: int | np.ndarray | None = None) -> None:
-        """Forget robot ``e``'s plan (all robots when None): its next update starts afresh."""
-        self.fresh[slice(None) if e is None else e] = False
+        """Forget robot ``e``'s plan (all robots when None): its next update starts afresh,
+        and until then its rows read as a new plan's (:attr:`delta` 0, no
+        :attr:`route` or :attr:`certain` move)."""
+        rows = slice(None) if e is None else e
+        self.fresh[rows] = False
+        self.delta[rows] = 0.0
+        self.route[rows] = 0.0
+        self.certain[rows] = -1
 
     def update(self, state: BatchState, shapes: np.ndarray,
                active: np.ndarray | None = None, certify: bool = True) -> np.ndarray:

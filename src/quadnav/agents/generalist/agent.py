@@ -392,10 +392,15 @@ class GeneralistAgent:
         mu = float(self.setting("plan_weight"))
         certify = bool(self.setting("certified_route"))
         delta = plan.update(st, shapes, active, certify) if mu else None
+        certain = plan.certain if mu and certify else None
+        if certain is not None and len(certain) == 1 and certain[0] >= 0:
+            return certain.copy()  # a lone robot's certified move: nothing else to weigh
         nu = float(self.setting("gain_weight"))
         gain = None
         if nu:
             run = np.ones(len(st.pos), dtype=bool) if active is None else active
+            if certain is not None:
+                run = run & (certain < 0)  # a certified robot's gain is not read
             onset = float(self.setting("gain_onset"))
             weight = None
             if onset and mu:  # the surprise needs the plan
@@ -410,10 +415,10 @@ class GeneralistAgent:
         moves = choose(self.q_values(robots.obs), robots.obs, robots.mask,
                        float(self.setting("revisit_penalty")), plan_delta=delta,
                        plan_weight=mu, known_free=free, view_gain=gain, gain_weight=nu)
-        if mu and certify:
+        if certain is not None:
             # A known-free route as short as the optimistic one is optimal on the true
             # map (BeliefPlan.certain): nothing is left to learn, so it is taken.
-            moves = np.where(plan.certain >= 0, plan.certain, moves)
+            moves = np.where(certain >= 0, certain, moves)
         return moves
 
     def warm_up(self) -> None:
@@ -421,6 +426,14 @@ class GeneralistAgent:
         occupied = np.zeros((3, 3, 3), dtype=bool)
         grid = type("Grid", (), {"occupied": occupied})()
         task = type("Task", (), {"grid": grid, "start": (0, 0, 0), "goal": (2, 2, 2)})()
+        # In this open box every route is certified at once, which skips the network and
+        # the rest of the rule: one episode without the certified route loads them too.
+        settings = self.settings
+        self.settings = {**settings, "certified_route": False}
+        try:
+            self.run_episode(task, 2)
+        finally:
+            self.settings = settings
         self.run_episode(task, 2)
 
     def run_episode(self, task: Any, max_steps: int) -> GeneralistEpisode:

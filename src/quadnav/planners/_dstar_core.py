@@ -133,7 +133,7 @@ def make_state(shape: tuple[int, int, int], offsets: np.ndarray, kind: int) -> D
     """A state for a grid of ``shape`` voxels (padding occupied, nothing else known);
     run :func:`initialize` on it before anything else."""
     px, py, pz = shape[0] + 2, shape[1] + 2, shape[2] + 2
-    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(px * py * pz, np.zeros)
+    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(px * py * pz)
     padding = np.ones((px, py, pz), dtype=np.bool_)
     padding[1:-1, 1:-1, 1:-1] = False
     known[:] = padding.reshape(-1)
@@ -337,9 +337,8 @@ def _empty_queue(st: DStarState, s_start: int, s_goal: int) -> None:
 def initialize(st: DStarState, s_start: int, s_goal: int) -> None:
     """Initialize(): U = ∅, g = rhs = ∞, rhs(s_goal) = 0, U.Insert(s_goal, CalculateKey);
     ``km = 0`` and ``s_last = s_start``."""
-    g, rhs = st.g, st.rhs
-    for v in range(g.shape[0]):  # one pass over the interleaved records (vertex_arrays)
-        g[v] = rhs[v] = _INF
+    st.g[:] = _INF
+    st.rhs[:] = _INF
     _empty_queue(st, s_start, s_goal)
     st.rhs[s_goal] = 0.0
     x, y, z = _xyz(st, s_goal)
@@ -353,9 +352,8 @@ def initialize_settled(st: DStarState, s_start: int, s_goal: int, distances: np.
     (a Dijkstra's; ∞ for the padding, known occupied and cut-off voxels): ``g = rhs =
     distances`` (every vertex locally consistent), ``U = ∅``, ``km = 0``, ``s_last =
     s_start``."""
-    g, rhs = st.g, st.rhs
-    for v in range(g.shape[0]):  # one pass over the interleaved records (vertex_arrays)
-        g[v] = rhs[v] = distances[v]
+    st.g[:] = distances
+    st.rhs[:] = distances
     _empty_queue(st, s_start, s_goal)
 
 
@@ -371,16 +369,13 @@ def initialize_open(st: DStarState, s_start: int, s_goal: int) -> None:
     row, col = st.strides[0], st.strides[1]
     px, py, pz = st.g.shape[0] // row, row // col, col
     gx, gy, gz = _xyz(st, s_goal)
-    g, rhs = st.g, st.rhs
-    # One pass over the interleaved records (vertex_arrays), g and rhs together.
-    for i in range(px):
-        for j in range(py):
+    st.g[:] = _INF
+    for i in range(1, px - 1):
+        for j in range(1, py - 1):
             base = i * row + j * col
-            inside = 0 < i < px - 1 and 0 < j < py - 1
-            for k in range(pz):
-                value = (_heuristic(i - gx, j - gy, k - gz, 1)
-                         if inside and 0 < k < pz - 1 else _INF)
-                g[base + k] = rhs[base + k] = value
+            for k in range(1, pz - 1):
+                st.g[base + k] = _heuristic(i - gx, j - gy, k - gz, 1)
+    st.rhs[:] = st.g
     _empty_queue(st, s_start, s_goal)
 
 

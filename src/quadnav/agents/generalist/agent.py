@@ -394,7 +394,9 @@ class GeneralistAgent:
         delta = plan.update(st, shapes, active, certify) if mu else None
         certain = plan.certain if mu and certify else None
         if certain is not None and len(certain) == 1 and certain[0] >= 0:
-            return certain.copy()  # a lone robot's certified move: nothing else to weigh
+            # A lone robot's certified move: nothing else to weigh. A batch still runs
+            # the network on every row, as its fixed BLAS runs set each row's rounding.
+            return certain.copy()
         nu = float(self.setting("gain_weight"))
         gain = None
         if nu:

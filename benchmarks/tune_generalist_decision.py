@@ -50,6 +50,9 @@ def main() -> None:
     parser.add_argument("--certified", type=int, nargs="+", default=[1], choices=[0, 1],
                         help="1: a robot with a known-free route as short as the optimistic "
                              "one takes it")
+    parser.add_argument("--penalty", type=float, nargs="+", default=[0.0],
+                        help="ρ: an unknown voxel costs ρ more to enter per face it shares "
+                             "with a voxel known occupied")
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--sizes", nargs="+", default=list(_COUNTS))
     parser.add_argument("--families", nargs="+", default=sorted(FAMILIES))
@@ -79,12 +82,12 @@ def main() -> None:
         optimal = np.array([p.cost for p in plans])
         budget = np.array([step_budget(p.num_steps) for p in plans])
         pools[family, size] = (pool, optimal, budget)
-    for mu, free, lam, nu, infer, onset, certified in itertools.product(
+    for mu, free, lam, nu, infer, onset, certified, rho in itertools.product(
             args.mu, args.known_free, args.lam, args.nu, args.edge_inference, args.onset,
-            args.certified):
+            args.certified, args.penalty):
         agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam,
                               gain_weight=nu, edge_inference=bool(infer), gain_onset=onset,
-                              certified_route=bool(certified))
+                              certified_route=bool(certified), unknown_penalty=rho)
         tic = time.perf_counter()
         strict_all, ratio_all = [], []
         for (family, size), (pool, optimal, budget) in pools.items():
@@ -96,11 +99,11 @@ def main() -> None:
             strict_all.append(strict.mean())
             ratio_all.append(ratio.mean() if ratio.size else np.nan)
             print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g} "
-                  f"certified={certified} {family:8s} {size:8s} "
+                  f"certified={certified} rho={rho:g} {family:8s} {size:8s} "
                   f"strict {100 * strict.mean():5.1f} %  ratio {ratio_all[-1]:.3f}  "
                   f"coll/ep {r.collisions.mean():.2f}", flush=True)
         print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g} "
-              f"certified={certified}: "
+              f"certified={certified} rho={rho:g}: "
               f"mean strict "
               f"{100 * np.mean(strict_all):.1f} %, min {100 * np.min(strict_all):.1f} %, "
               f"mean ratio {np.nanmean(ratio_all):.3f} ({time.perf_counter() - tic:.0f} s)",

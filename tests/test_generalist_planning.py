@@ -59,49 +59,72 @@ def test_unknown_voxels_count_as_free(seed: int) -> None:
     np.testing.assert_array_equal(belief_cost_to_go(row.ravel(), occ.shape, goal), expected)
 
 
-def _assert_deltas_of(cb: np.ndarray, p: np.ndarray, delta: np.ndarray) -> None:
+def _entry_penalties(row: np.ndarray, shape: tuple[int, ...], goal: tuple[int, ...],
+                     rho: float) -> np.ndarray:
+    """What entering each voxel costs on top of the step: ``rho`` per face an unknown
+    voxel (not the goal) shares with a known-occupied one (numpy, not the kernels)."""
+    belief = (np.asarray(row).reshape(shape) & 3)
+    blocked = np.pad(belief == OCCUPIED, 1)
+    faces = sum(np.roll(blocked, shift, axis)[1:-1, 1:-1, 1:-1]
+                for axis in range(3) for shift in (1, -1))
+    penalty = np.where(belief == UNKNOWN, rho * faces, 0.0)
+    penalty[goal] = 0.0
+    return penalty
+
+
+def _assert_deltas_of(cb: np.ndarray, p: np.ndarray, delta: np.ndarray,
+                      penalty: np.ndarray | None = None) -> None:
     """``delta`` is ``c(a) + Cb(s′) − Cb(s)`` of the full plan ``cb`` for every move from
-    ``p`` that stays inside the grid."""
+    ``p`` that stays inside the grid (``c(a)`` with the target's ``penalty``)."""
     for m, d in enumerate(MOVES):
         t = p + d
         if np.all(t >= 0) and np.all(t < cb.shape):
+            extra = 0.0 if penalty is None else penalty[tuple(t)]
             np.testing.assert_allclose(
-                delta[m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+                delta[m], np.linalg.norm(d) + extra + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
 
 
 def _episode_deltas(occ: np.ndarray, start: tuple[int, int, int], goal: tuple[int, int, int],
-                    actions: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], BeliefPlan]:
-    """Fly ``actions`` (collisions stay); per step the lazy plan's Δ and a full rerun's."""
+                    actions: np.ndarray, rho: float = 0.0
+                    ) -> tuple[list[np.ndarray], list[np.ndarray], BeliefPlan]:
+    """Fly ``actions`` (collisions stay); per step the lazy plan's Δ and a full rerun's,
+    with the unknown voxels' penalty ``rho``."""
     pool = WorldPool.from_grids([occ], [start], [goal])
     robots = _Robots(pool, 1, "stay", len(actions) + 1, 20, 100.0)
     robots.reset(0, np.random.default_rng(0), {"world": 0})
     plan = BeliefPlan(1, 20)
     lazy, full = [], []
     for a in actions:
-        lazy.append(plan.update(robots.state, pool.arrays.shape)[0].copy())
-        cb = belief_cost_to_go(robots.state.belief[0, : occ.size], occ.shape, goal)
+        lazy.append(plan.update(robots.state, pool.arrays.shape,
+                                unknown_penalty=rho)[0].copy())
+        row = robots.state.belief[0, : occ.size]
+        cb = belief_cost_to_go(row, occ.shape, goal, rho)
+        penalty = _entry_penalties(row, occ.shape, goal, rho)
         p = robots.state.pos[0]
         delta = np.full(NUM_ACTIONS, np.inf)
         for m, d in enumerate(MOVES):
             t = p + d
             if np.all(t >= 0) and np.all(t < occ.shape):
-                delta[m] = np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)]
+                delta[m] = np.linalg.norm(d) + penalty[tuple(t)] + cb[tuple(t)] - cb[tuple(p)]
         full.append(delta)
         robots.step(np.array([a]))
     return lazy, full, plan
 
 
+@pytest.mark.parametrize("rho", [0.0, 3.0])
 @pytest.mark.parametrize(("family", "size", "seed"), [
     ("maze", "paper", 77), ("floors", "paper", 5), ("walls", "medium", 3), ("traps", "medium", 8),
     ("clutter", "paper", 11), ("random", "medium", 2)])
 def test_the_incremental_plan_equals_a_full_rerun_where_the_decision_reads_it(
-        family: str, size: str, seed: int) -> None:
+        family: str, size: str, seed: int, rho: float) -> None:
+    # With rho > 0 the penalties of unknown voxels rise as their faces are seen
+    # occupied and fall to 0 when the rays see them free: the repairs keep them.
     world = world_suite(1, family=family, size=size, seed=seed)[0]
     grid = VoxelGrid.from_world(world)
     start, goal = (grid.check_free_point(world.start, "start"),
                    grid.check_free_point(world.goal, "goal"))
     actions = np.random.default_rng(seed).integers(0, NUM_ACTIONS, 150)
-    lazy, full, plan = _episode_deltas(grid.occupied, start, goal, actions)
+    lazy, full, plan = _episode_deltas(grid.occupied, start, goal, actions, rho)
     assert sum(np.isfinite(d).sum() for d in full) > 150  # the robot saw routes
     for a, b in zip(lazy, full, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-9)
@@ -320,7 +343,9 @@ def test_the_shipped_agent_stores_its_decision_settings() -> None:
     assert agent.setting("gain_weight") == 1.0
 
 
-def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches() -> None:
+@pytest.mark.parametrize("rho", [0.0, 2.0])
+def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches(rho: float
+                                                                             ) -> None:
     worlds = world_suite(20, family="walls", size="paper", seed=21)
     pool = WorldPool.from_worlds(worlds)
     n = len(worlds)  # at least the robots from which the update runs in parallel
@@ -331,17 +356,13 @@ def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches() -
     plan = BeliefPlan(n, 20)
     shapes = pool.arrays.shape
     for _ in range(12):
-        delta = plan.update(robots.state, shapes)
+        delta = plan.update(robots.state, shapes, unknown_penalty=rho)
         for e in range(n):
             shape = tuple(int(c) for c in shapes[e])
-            cb = belief_cost_to_go(robots.state.belief[e, : int(np.prod(shape))], shape,
-                                   tuple(int(c) for c in robots.state.goal[e]))
-            p = robots.state.pos[e]
-            for m, d in enumerate(MOVES):
-                t = p + d
-                if np.all(t >= 0) and np.all(t < shape):
-                    np.testing.assert_allclose(
-                        delta[e, m], np.linalg.norm(d) + cb[tuple(t)] - cb[tuple(p)], atol=1e-9)
+            row = robots.state.belief[e, : int(np.prod(shape))]
+            goal = tuple(int(c) for c in robots.state.goal[e])
+            _assert_deltas_of(belief_cost_to_go(row, shape, goal, rho), robots.state.pos[e],
+                              delta[e], _entry_penalties(row, shape, goal, rho))
         robots.step(rng.integers(0, NUM_ACTIONS, n))
     assert plan.runs.tolist() == [1] * n  # each robot's search was repaired, never restarted
 
@@ -364,8 +385,9 @@ def test_the_open_start_is_the_empty_maps_dijkstra(goal: tuple[int, int, int]) -
     assert st.heap_size[0] == 0
 
 
+@pytest.mark.parametrize("rho", [0.0, 2.5])
 @pytest.mark.parametrize("share", [0.005, 0.05])
-def test_a_search_started_on_a_known_map_is_exact_either_way(share: float) -> None:
+def test_a_search_started_on_a_known_map_is_exact_either_way(share: float, rho: float) -> None:
     # Below 1/64 of the voxels known occupied the search starts from the empty map's
     # octile values and repairs them; above, from a full Dijkstra. Both are exact.
     rng = np.random.default_rng(int(share * 1000))
@@ -382,9 +404,10 @@ def test_a_search_started_on_a_known_map_is_exact_either_way(share: float) -> No
     for a in rng.integers(0, NUM_ACTIONS, 8):
         robots.state.belief[0, : occ.size] = row.ravel()  # what the rays saw is replaced
         plan.reset()
-        delta = plan.update(robots.state, pool.arrays.shape)[0]
-        _assert_deltas_of(belief_cost_to_go(row.ravel(), occ.shape, goal), robots.state.pos[0],
-                          delta)
+        delta = plan.update(robots.state, pool.arrays.shape, unknown_penalty=rho)[0]
+        _assert_deltas_of(belief_cost_to_go(row.ravel(), occ.shape, goal, rho),
+                          robots.state.pos[0], delta,
+                          _entry_penalties(row.ravel(), occ.shape, goal, rho))
         robots.step(np.array([a]))
 
 
@@ -455,3 +478,64 @@ def test_episodes_that_reuse_an_earlier_episode_s_plan_fly_as_a_fresh_agent_does
         np.testing.assert_array_equal(a.voxel_path, b.voxel_path)
         assert (a.reached_goal, a.collisions) == (b.reached_goal, b.collisions)
     assert len(reused._spare_plans) == 1
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_penalised_cost_to_go_is_networkx_s_dijkstra(seed: int) -> None:
+    # The reference the searches are held against, against networkx: a directed graph
+    # whose edge into v costs the step plus v's penalty.
+    import networkx as nx
+
+    rng = np.random.default_rng(300 + seed)
+    occ, goal = _random_map(rng, (7, 6, 4), 0.3)
+    known = rng.random(occ.shape) < 0.5
+    row = np.where(known, np.where(occ, OCCUPIED, FREE), UNKNOWN).astype(np.uint8)
+    rho = 1.5
+    penalty = _entry_penalties(row.ravel(), occ.shape, goal, rho)
+    assert penalty.max() > 0
+    graph = nx.DiGraph()
+    free = [tuple(int(c) for c in v) for v in np.argwhere(row != OCCUPIED)]
+    for u in free:
+        for d in MOVES:
+            v = tuple(int(c) for c in np.add(u, d))
+            if all(0 <= v[i] < occ.shape[i] for i in range(3)) and row[v] != OCCUPIED:
+                graph.add_edge(u, v, weight=float(np.linalg.norm(d)) + penalty[v])
+    lengths = nx.single_source_dijkstra_path_length(graph.reverse(), goal)
+    expected = np.full(occ.shape, np.inf)
+    for v, length in lengths.items():
+        expected[v] = length
+    np.testing.assert_allclose(belief_cost_to_go(row.ravel(), occ.shape, goal, rho), expected,
+                               rtol=0, atol=1e-9)
+
+
+def test_the_unknown_penalty_prefers_the_opening_the_rays_saw() -> None:
+    # A slab seen occupied but for one voxel seen free, far off the straight line, and
+    # one voxel of it not seen yet right under the robot (its four faces in the slab
+    # seen occupied): without the penalty the plan goes straight down into the unseen
+    # voxel, with it through the opening.
+    shape = (12, 3, 5)
+    occ = np.zeros(shape, dtype=bool)
+    occ[:, :, 2] = True
+    occ[0, 1, 2] = False                   # the opening
+    row = np.where(occ, OCCUPIED, FREE).astype(np.uint8)
+    row[10, 1, 2] = UNKNOWN                # under the robot: not seen yet
+    start, goal = (10, 1, 4), (10, 1, 0)
+    through_opening = cost_to_go(occ, goal)[start]
+    assert through_opening > 4.0 + 4 * 1.0
+    assert belief_cost_to_go(row.ravel(), shape, goal)[start] == pytest.approx(4.0)
+    assert belief_cost_to_go(row.ravel(), shape, goal, 1.0)[start] == pytest.approx(8.0)
+    assert belief_cost_to_go(row.ravel(), shape, goal, 6.0)[start] == pytest.approx(
+        through_opening)
+    # The incremental search agrees, and its first move heads for the opening.
+    pool = WorldPool.from_grids([occ], [start], [goal])
+    robots = _Robots(pool, 1, "stay", 5, 20, 100.0)
+    robots.reset(0, np.random.default_rng(0), {"world": 0})
+    robots.state.belief[0, : occ.size] = row.ravel()
+    plan = BeliefPlan(1, 20)
+    delta = plan.update(robots.state, pool.arrays.shape, unknown_penalty=6.0)[0]
+    assert plan.values(0, shape)[start] == pytest.approx(through_opening, abs=1e-9)
+    best = MOVES[int(np.argmin(delta))]
+    assert best[0] == -1 and best[2] <= 0
+    plan.update(robots.state, pool.arrays.shape, unknown_penalty=0.0)  # another rho: afresh
+    assert plan.runs[0] == 2
+    assert plan.values(0, shape)[start] == pytest.approx(4.0, abs=1e-9)

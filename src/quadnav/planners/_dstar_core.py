@@ -12,7 +12,9 @@ indices of the grid padded with one layer of voxels on every side, as in A*'s
 kernel: the padding is known occupied from the start, so a neighbour is one
 addition of a flat offset and needs no bounds check. An edge ``(u, v)`` costs the
 step length when both ends are free in the *known* map and ∞ otherwise, so a
-known occupied voxel is a vertex whose every edge is infinite (its ``rhs`` is ∞).
+known occupied voxel is a vertex whose every edge is infinite (its ``rhs`` is ∞);
+a vertex may also carry a penalty, added to the cost of every edge into it
+(``DStarState.penalty``; the planner's are 0).
 Two loops visit the neighbours: :func:`_best_successor` (the min and argmin of
 ``c(s, s') + g(s')``) and :func:`_update_predecessors` (the ``rhs`` repair after
 ``g(u)`` changes).
@@ -69,6 +71,7 @@ __all__ = [
     "next_vertex",
     "replan",
     "update_changed_vertices",
+    "update_penalties",
     "vertex_arrays",
 ]
 
@@ -107,6 +110,8 @@ class DStarState(NamedTuple):
     costs: np.ndarray
     strides: np.ndarray
     kind: int
+    penalty: np.ndarray
+    rho: float = 0.0
     tol: float = 0.0
 
 
@@ -119,21 +124,22 @@ def heap_capacity(voxels: int) -> int:
 def vertex_arrays(n: int, zeros: Callable[..., np.ndarray] = np.zeros
                   ) -> tuple[np.ndarray, ...]:
     """The per-vertex arrays of :class:`DStarState` for ``n`` vertices, ``(known, g, rhs,
-    in_u, kk1, kk2)``, zeroed by ``zeros(count, dtype)``, as views of two interleaved
-    buffers: a vertex's ``g``, ``rhs`` and key share one half cache line, and its
-    ``known`` and ``in_u`` one pair of bytes. The kernels read a vertex's fields
-    together, and with separate arrays a search whose memory is out of the caches
-    paid a miss per array (docs/design.md, D* Lite)."""
-    flags = zeros(2 * n, np.bool_).reshape(n, 2)
+    in_u, kk1, kk2, penalty)``, zeroed by ``zeros(count, dtype)``, as views of two
+    interleaved buffers: a vertex's ``g``, ``rhs`` and key share one half cache line,
+    and its ``known``, ``in_u`` and ``penalty`` one 4-byte word. The kernels read a
+    vertex's fields together, and with separate arrays a search whose memory is out
+    of the caches paid a miss per array (docs/design.md, D* Lite)."""
+    flags = zeros(4 * n, np.uint8).reshape(n, 4)
     values = zeros(4 * n, np.float64).reshape(n, 4)
-    return flags[:, 0], values[:, 0], values[:, 1], flags[:, 1], values[:, 2], values[:, 3]
+    return (flags[:, 0].view(np.bool_), values[:, 0], values[:, 1], flags[:, 1].view(np.bool_),
+            values[:, 2], values[:, 3], flags[:, 2])
 
 
 def make_state(shape: tuple[int, int, int], offsets: np.ndarray, kind: int) -> DStarState:
     """A state for a grid of ``shape`` voxels (padding occupied, nothing else known);
     run :func:`initialize` on it before anything else."""
     px, py, pz = shape[0] + 2, shape[1] + 2, shape[2] + 2
-    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(px * py * pz)
+    known, g, rhs, in_u, kk1, kk2, penalty = vertex_arrays(px * py * pz)
     padding = np.ones((px, py, pz), dtype=np.bool_)
     padding[1:-1, 1:-1, 1:-1] = False
     known[:] = padding.reshape(-1)
@@ -146,7 +152,7 @@ def make_state(shape: tuple[int, int, int], offsets: np.ndarray, kind: int) -> D
         vertices=np.zeros(3, dtype=np.int64), km=np.zeros(1),
         offsets=offsets, steps=(offsets[:, 0] * py + offsets[:, 1]) * pz + offsets[:, 2],
         costs=np.linalg.norm(offsets, axis=1), strides=np.array([py * pz, pz], dtype=np.int64),
-        kind=int(kind),
+        kind=int(kind), penalty=penalty,
     )
 
 
@@ -266,11 +272,12 @@ def _best_successor(st: DStarState, s: int) -> tuple[int, float]:
     # (argmin, min) over s' in Succ(s) of c(s, s') + g(s'), the first in offset order
     # on ties; (-1, ∞) when every successor is infinitely far.
     best, best_value = -1, _INF
-    steps, known, costs, g = st.steps, st.known, st.costs, st.g
+    steps, known, costs, g, penalty = st.steps, st.known, st.costs, st.g, st.penalty
+    rho = st.rho
     for k in range(steps.shape[0]):
         sp = s + steps[k]
         if not known[sp]:
-            value = costs[k] + g[sp]
+            value = costs[k] + g[sp] + rho * penalty[sp]
             if value < best_value:
                 best, best_value = sp, value
     return best, best_value
@@ -298,10 +305,12 @@ def _update_vertex(st: DStarState, u: int, h_u: float) -> None:
 def _update_predecessors(st: DStarState, u: int, g_u: float, lowered: bool,
                          start: tuple[int, int, int]) -> None:
     # The rhs repair of every s in Pred(u) other than s_goal with c(s, u) finite, after
-    # g(u) changed. ``lowered``: g(u) fell to g_u, so rhs(s) = min(rhs(s), c(s, u) + g_u).
-    # Otherwise u no longer offers g_u (it rose, or u became occupied): an s whose rhs
-    # came through u recomputes it from its successors. Both tests allow the state's
-    # ``tol`` (module docstring). UpdateVertex(s) runs when rhs(s) changed or may have.
+    # g(u) or the cost of entering u changed; ``g_u`` is what u offers its predecessors
+    # on top of the step length, g(u) + rho·penalty(u). ``lowered``: the offer fell to
+    # g_u, so rhs(s) = min(rhs(s), c(s, u) + g(u)). Otherwise u no longer offers g_u (it
+    # rose, or u became occupied): an s whose rhs came through u recomputes it from its
+    # successors. Both tests allow the state's ``tol`` (module docstring).
+    # UpdateVertex(s) runs when rhs(s) changed or may have.
     x, y, z = _xyz(st, u)
     s_goal = st.vertices[GOAL]
     # The arrays are taken out of the state once: each access through it costs.
@@ -454,14 +463,14 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
         if g[u] > rhs[u]:
             # Overconsistent: g(u) = rhs(u), then relax every predecessor.
             g[u] = rhs[u]
-            _update_predecessors(st, u, g[u], True, start)
+            _update_predecessors(st, u, g[u] + st.rho * st.penalty[u], True, start)
         else:
             # Underconsistent: g(u) = ∞; every s in Pred(u) ∪ {u} whose rhs came
             # through u recomputes it from its successors.
             g_old = g[u]
             g[u] = _INF
             if not st.known[u]:
-                _update_predecessors(st, u, g_old, False, start)
+                _update_predecessors(st, u, g_old + st.rho * st.penalty[u], False, start)
             # s = u: rhs(u) never equals c(u, u) + g_old = g_old here (g_old < rhs(u)).
             _update_vertex(st, u, h_u)
     return expanded
@@ -505,12 +514,41 @@ def update_changed_vertices(st: DStarState, cells: np.ndarray) -> int:
         # c_old = c(u, v) < c(u, v) = ∞: "else if (rhs(u) = c_old + g(v))". With
         # g(v) = ∞ the test holds only for rhs(u) = ∞, which stays ∞.
         if g_v < _INF:
-            _update_predecessors(st, v, g_v, False, start)
+            _update_predecessors(st, v, g_v + st.rho * st.penalty[v], False, start)
         if v != st.vertices[GOAL]:
             st.rhs[v] = _INF
         x, y, z = _xyz(st, v)
         _update_vertex(st, v, _h(st, x, y, z, start))
     return learned
+
+
+@numba.njit(cache=True)
+def update_penalties(st: DStarState, cells: np.ndarray, counts: np.ndarray) -> int:
+    """Map changes that make entering free or unknown vertices dearer or cheaper: vertex
+    ``cells[i]`` (flat, padded) gets ``penalty = counts[i]`` (``c(u, v) = |u − v| +
+    rho·penalty[v]`` for every ``u``). As in :func:`update_changed_vertices`, ``km =
+    km + h(s_last, s_start)`` and ``s_last = s_start`` if anything changed, then every
+    predecessor of a vertex whose cost rose and whose ``rhs`` came through it
+    recomputes its ``rhs``, and where it fell takes the cheaper offer. Returns the
+    vertices whose penalty changed."""
+    s_start = st.vertices[START]
+    start = _xyz(st, s_start)
+    changed = 0
+    for i in range(cells.shape[0]):
+        v = cells[i]
+        old, new = st.penalty[v], counts[i]
+        if old == new or st.known[v]:
+            continue
+        if changed == 0:
+            x, y, z = _xyz(st, st.vertices[LAST])
+            st.km[0] += _h(st, x, y, z, start)
+            st.vertices[LAST] = s_start
+        changed += 1
+        st.penalty[v] = new
+        if st.g[v] < _INF:
+            _update_predecessors(st, v, st.g[v] + st.rho * (new if new < old else old),
+                                 new < old, start)
+    return changed
 
 
 @numba.njit(cache=True)

@@ -82,7 +82,7 @@ _DEAD_END = 1000.0
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
                                      "known_free_moves": True, "gain_weight": 1.0,
                                      "edge_inference": True, "gain_onset": 0.2,
-                                     "certified_route": True}
+                                     "certified_route": True, "unknown_penalty": 40.0}
 """The decision rule's settings where a weights file does not store them (the belief plan's
 ``μ = 2``, known-free moves with edge inference, the view gain's ``ν = 1`` and its onset
 ``0.2``: the best measured on the validation suites of
@@ -391,7 +391,8 @@ class GeneralistAgent:
         shapes = robots.pool.arrays.shape
         mu = float(self.setting("plan_weight"))
         certify = bool(self.setting("certified_route"))
-        delta = plan.update(st, shapes, active, certify) if mu else None
+        delta = (plan.update(st, shapes, active, certify,
+                             float(self.setting("unknown_penalty"))) if mu else None)
         certain = plan.certain if mu and certify else None
         if certain is not None and len(certain) == 1 and certain[0] >= 0:
             # A lone robot's certified move: nothing else to weigh. A batch still runs

@@ -32,13 +32,14 @@ the state, and the neighbours in the belief row.
 
 from __future__ import annotations
 
+import heapq
 import mmap
 from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from quadnav.envs.belief import FREE, MOVES, NUM_ACTIONS, OCCUPIED, BatchState
+from quadnav.envs.belief import FREE, MOVES, NUM_ACTIONS, OCCUPIED, UNKNOWN, BatchState
 from quadnav.planners._dstar_core import (
     DStarState,
     compute_shortest_path_to,
@@ -47,6 +48,7 @@ from quadnav.planners._dstar_core import (
     initialize_settled,
     move_start,
     update_changed_vertices,
+    update_penalties,
     vertex_arrays,
 )
 from quadnav.planners.astar import NEIGHBOR_OFFSETS, _search
@@ -130,6 +132,7 @@ class _Slabs(NamedTuple):
     in_u: np.ndarray
     kk1: np.ndarray
     kk2: np.ndarray
+    penalty: np.ndarray
     heap_k1: np.ndarray
     heap_k2: np.ndarray
     heap_s: np.ndarray
@@ -141,15 +144,77 @@ class _Slabs(NamedTuple):
 
 
 @numba.njit(cache=True, inline="always")
-def _search_of(sl: _Slabs, e: int, s: np.ndarray) -> DStarState:
-    """Robot ``e``'s D* Lite state over its world of voxel shape ``s`` (views of the slabs)."""
+def _search_of(sl: _Slabs, e: int, s: np.ndarray, rho: float) -> DStarState:
+    """Robot ``e``'s D* Lite state over its world of voxel shape ``s`` (views of the slabs),
+    an unknown voxel's known-occupied faces costing ``rho`` each to enter."""
     v, h = sl.layout[e, 0], sl.layout[e, 2]
     n, cap = _slab_lengths(s)
     return DStarState(sl.known[v:v + n], sl.g[v:v + n], sl.rhs[v:v + n], sl.in_u[v:v + n],
                       sl.kk1[v:v + n], sl.kk2[v:v + n], sl.heap_k1[h:h + cap],
                       sl.heap_k2[h:h + cap], sl.heap_s[h:h + cap], sl.heap_size[e],
                       sl.vertices[e], sl.km[e], _OFFSETS, sl.steps[e], _SEARCH_COSTS,
-                      sl.strides[e], _OCTILE, _TOLERANCE)
+                      sl.strides[e], _OCTILE, sl.penalty[v:v + n], rho, _TOLERANCE)
+
+
+_FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]],
+                  dtype=np.int64)
+
+
+@numba.njit(cache=True)
+def _raise_penalties(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarray,
+                     cells: np.ndarray) -> None:
+    """The penalties of the unknown face neighbours of ``cells`` (``(k, 3)``, voxels now
+    known occupied), each its count of known-occupied faces inside the grid; the goal
+    keeps none (:attr:`BeliefPlan.unknown_penalty`)."""
+    ny, nz = s[1], s[2]
+    py, pz = ny + 2, nz + 2
+    vertices = np.empty(6 * cells.shape[0], dtype=np.int64)
+    counts = np.empty(6 * cells.shape[0], dtype=np.uint8)
+    n = 0
+    for c in range(cells.shape[0]):
+        for f in range(6):
+            i, j, k = (cells[c, 0] + _FACES[f, 0], cells[c, 1] + _FACES[f, 1],
+                       cells[c, 2] + _FACES[f, 2])
+            if (not _inside(s, i, j, k) or row[(i * ny + j) * nz + k] & 3 != UNKNOWN
+                    or (i == goal[0] and j == goal[1] and k == goal[2])):
+                continue
+            count = 0
+            for q in range(6):
+                a, b, d = i + _FACES[q, 0], j + _FACES[q, 1], k + _FACES[q, 2]
+                if _inside(s, a, b, d) and st.known[((a + 1) * py + b + 1) * pz + d + 1]:
+                    count += 1
+            vertices[n], counts[n] = ((i + 1) * py + j + 1) * pz + k + 1, count
+            n += 1
+    if n:
+        update_penalties(st, vertices[:n], counts[:n])
+
+
+@numba.njit(cache=True)
+def _clear_penalties(st: DStarState, row: np.ndarray, rays: np.ndarray, s: np.ndarray,
+                     p: np.ndarray) -> None:
+    """Penalties of voxels the rays from ``p`` (their readings ``rays``) have now seen free
+    fall to 0: a voxel becomes known free only on a ray (or where the robot stands). A
+    reading of 0 (nothing within range) is followed to the grid's edge: past the range
+    the belief is unknown, or free from earlier rays, whose penalties are 0 already."""
+    ny, nz = s[1], s[2]
+    py, pz = ny + 2, nz + 2
+    longest = max(s[0], ny, nz)
+    vertices = np.empty(14 * longest + 1, dtype=np.int64)
+    n = 0
+    for d in range(-1, 14):
+        last = 0 if d < 0 else rays[d] if rays[d] > 0 else longest
+        for t in range(0 if d < 0 else 1, last + 1):  # d = −1: the robot's voxel
+            i, j, k = p[0], p[1], p[2]
+            if d >= 0:
+                i, j, k = i + t * _RAYS[d, 0], j + t * _RAYS[d, 1], k + t * _RAYS[d, 2]
+            if not _inside(s, i, j, k):
+                break
+            v = ((i + 1) * py + j + 1) * pz + k + 1
+            if st.penalty[v] and row[(i * ny + j) * nz + k] & 3 == FREE:
+                vertices[n] = v
+                n += 1
+    if n:
+        update_penalties(st, vertices[:n], np.zeros(n, dtype=np.uint8))
 
 
 @numba.njit(cache=True)
@@ -165,27 +230,21 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
     first decision took 2-3 ms this way instead of 13 ms, docs/design.md). Where more
     than one voxel in :data:`_OPEN_START_SHARE` is known occupied, repairing costs
     more than a full Dijkstra from the goal (FIFO queues, the kernel of
-    ``cost_to_go``), which then settles the search on the same padded layout."""
+    ``cost_to_go``), which then settles the search on the same padded layout. Either
+    way the searches' costs then start without penalties, and the penalties of the
+    unknown voxels next to known-occupied ones are raised as map changes."""
     nx, ny, nz = s[0], s[1], s[2]
     py, pz = ny + 2, nz + 2
     occupied = _believed_occupied(row, s)
     n_occupied = 0
     st.known[:] = True  # the padding: known occupied
+    st.penalty[:] = 0
     for i in range(nx):
         for j in range(ny):
             base = ((i + 1) * py + j + 1) * pz + 1
             for k in range(nz):
                 st.known[base + k] = False
                 n_occupied += occupied[i, j, k]
-    if n_occupied > _OPEN_START_SHARE * (nx * ny * nz):
-        for i in range(nx):
-            for j in range(ny):
-                base = ((i + 1) * py + j + 1) * pz + 1
-                for k in range(nz):
-                    st.known[base + k] = occupied[i, j, k]
-        initialize_settled(st, s_start, s_goal, _padded_distances(occupied, goal))
-        return
-    initialize_open(st, s_start, s_goal)
     cells = np.empty((n_occupied, 3), dtype=np.int64)
     c = 0
     for i in range(nx):
@@ -194,7 +253,18 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
                 if occupied[i, j, k]:
                     cells[c, 0], cells[c, 1], cells[c, 2] = i, j, k
                     c += 1
-    update_changed_vertices(st, cells)
+    if n_occupied > _OPEN_START_SHARE * (nx * ny * nz):
+        for i in range(nx):
+            for j in range(ny):
+                base = ((i + 1) * py + j + 1) * pz + 1
+                for k in range(nz):
+                    st.known[base + k] = occupied[i, j, k]
+        initialize_settled(st, s_start, s_goal, _padded_distances(occupied, goal))
+    else:
+        initialize_open(st, s_start, s_goal)
+        update_changed_vertices(st, cells)
+    if st.rho > 0.0:
+        _raise_penalties(st, row, s, goal, cells)
 
 
 @numba.njit(cache=True)
@@ -245,7 +315,8 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
 @numba.njit(cache=True)
 def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
                 goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
-                route: np.ndarray, certain: np.ndarray, certify: bool) -> tuple[int, bool]:
+                route: np.ndarray, certain: np.ndarray, certify: bool, rho: float
+                ) -> tuple[int, bool]:
     """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
     reads it (``rays``: the readings its rays took at ``p``); write the 26 moves' ``c(a)
     + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end move) and keep
@@ -254,7 +325,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
     started afresh."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
-    st = _search_of(sl, e, s)
+    st = _search_of(sl, e, s, rho)
     s_start = ((p[0] + 1) * py + p[1] + 1) * pz + p[2] + 1
     s_goal = ((goal[0] + 1) * py + goal[1] + 1) * pz + goal[2] + 1
     if fresh and st.vertices[1] != s_goal:
@@ -289,6 +360,10 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
                 n_cells += 1
         if n_cells:
             update_changed_vertices(st, cells[:n_cells])
+        if rho > 0.0:
+            if n_cells:
+                _raise_penalties(st, row, s, goal, cells[:n_cells])
+            _clear_penalties(st, row, rays, s, p)
     targets = np.empty((NUM_ACTIONS + 1, 3), dtype=np.int64)  # offsets from s_start
     targets[0] = 0
     n_targets = 1
@@ -305,7 +380,8 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
     for a in range(NUM_ACTIONS):
         i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
         if _inside(s, i, j, k):
-            delta[a] = _COSTS[a] + st.rhs[((i + 1) * py + j + 1) * pz + k + 1] - base
+            t = ((i + 1) * py + j + 1) * pz + k + 1
+            delta[a] = _COSTS[a] + rho * st.penalty[t] + st.rhs[t] - base
         else:
             delta[a] = np.inf
     certain[e] = _certified_move(st, row, s, p, goal, base) if certify else -1
@@ -317,7 +393,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  e: int) -> int:
+                  rho: float, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
     then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
     lose what a prange body writes into a named tuple's array field."""
@@ -331,7 +407,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
-                            delta[e], route[e], certain, certify)
+                            delta[e], route[e], certain, certify, rho)
     fresh[e] = True
     expanded[e] += n
     runs[e] += afresh
@@ -343,14 +419,15 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  short: np.ndarray) -> None:
+                  rho: float, short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
     # gufunc) faster than the same body in a plain loop (one robot's decisions on
     # large worlds took 0.20 ms a step that way, 0.17 ms this way).
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
-                                 expanded, runs, active, delta, route, certain, certify, e)
+                                 expanded, runs, active, delta, route, certain, certify,
+                                 rho, e)
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -376,9 +453,9 @@ def _slabs(sizes: np.ndarray) -> _Slabs:
     layout[:, 0] = np.cumsum(layout[:, 1]) - layout[:, 1]
     layout[:, 2] = np.cumsum(layout[:, 3]) - layout[:, 3]
     nv, nh = int(layout[:, 1].sum()), int(layout[:, 3].sum())
-    known, g, rhs, in_u, kk1, kk2 = vertex_arrays(nv, _fresh_pages)
+    known, g, rhs, in_u, kk1, kk2, penalty = vertex_arrays(nv, _fresh_pages)
     known[:] = True
-    return _Slabs(layout, known, g, rhs, in_u, kk1, kk2, _fresh_pages(nh, np.float64),
+    return _Slabs(layout, known, g, rhs, in_u, kk1, kk2, penalty, _fresh_pages(nh, np.float64),
                   _fresh_pages(nh, np.float64), _fresh_pages(nh, np.int64),
                   np.zeros((n, 1), dtype=np.int64), np.full((n, 3), -1, dtype=np.int64),
                   np.zeros((n, 1)), np.zeros((n, len(_OFFSETS)), dtype=np.int64),
@@ -415,6 +492,9 @@ class BeliefPlan:
         over known-free voxels as short as the optimistic one, ``Cb(s)`` (so optimal on
         the true map, and sure to collide nowhere), or −1 where there is none."""
         self.ray_range = int(ray_range)
+        self.unknown_penalty = 0.0
+        """``ρ`` of the searches: entering an unknown voxel costs ``ρ`` per face it shares
+        with a voxel known occupied, on top of the step (:meth:`update`)."""
         self._slabs = _slabs(np.zeros((n, 3), dtype=np.int64))
         self._all = np.ones(n, dtype=bool)
         self._short = np.zeros(n, dtype=np.int8)
@@ -430,19 +510,28 @@ class BeliefPlan:
         self.certain[rows] = -1
 
     def update(self, state: BatchState, shapes: np.ndarray,
-               active: np.ndarray | None = None, certify: bool = True) -> np.ndarray:
+               active: np.ndarray | None = None, certify: bool = True,
+               unknown_penalty: float = 0.0) -> np.ndarray:
         """Bring every robot's plan up to date with its belief row; returns :attr:`delta`.
 
         ``shapes`` is the ``(worlds, 3)`` voxel shape of each world (the pool's); the
         true occupancy is not an argument. Robots where ``active`` is False keep their
         old rows (an evaluation's finished robots). ``certify`` looks for certified
-        routes (:attr:`certain`, all −1 without).
+        routes (:attr:`certain`, all −1 without). ``unknown_penalty`` is ``ρ``
+        (:attr:`unknown_penalty`; another ``ρ`` than the last update's starts every
+        search afresh).
         """
+        rho = float(unknown_penalty)
+        if not (np.isfinite(rho) and rho >= 0.0):
+            raise ValueError(f"unknown_penalty must be a finite number >= 0, got {rho!r}")
+        if rho != self.unknown_penalty:
+            self.fresh[:] = False
+            self.unknown_penalty = rho
         run = self._all if active is None else np.asarray(active)
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
                 self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
-                self.certain, bool(certify), self._short)
+                self.certain, bool(certify), rho, self._short)
         _update_batch(*args)
         if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the
@@ -479,11 +568,59 @@ class BeliefPlan:
         return rhs[1:-1, 1:-1, 1:-1].copy()
 
 
+@numba.njit(cache=True)
+def _penalized_compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, rho: float,
+                       cb: np.ndarray) -> None:
+    """Full Dijkstra from ``goal`` over the belief ``row`` into ``cb`` (flat), entering an
+    unknown voxel other than the goal costing ``rho`` per known-occupied face on top of
+    the step: the definition the searches' penalties keep (a binary heap, no repair)."""
+    nx, ny, nz = s[0], s[1], s[2]
+    n = nx * ny * nz
+    enter = np.zeros(n)
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                v = (i * ny + j) * nz + k
+                if row[v] & 3 != UNKNOWN or (i == goal[0] and j == goal[1] and k == goal[2]):
+                    continue
+                for q in range(6):
+                    a, b, d = i + _FACES[q, 0], j + _FACES[q, 1], k + _FACES[q, 2]
+                    if _inside(s, a, b, d) and row[(a * ny + b) * nz + d] & 3 == OCCUPIED:
+                        enter[v] += rho
+    cb[:] = np.inf
+    g0 = (goal[0] * ny + goal[1]) * nz + goal[2]
+    cb[g0] = 0.0
+    heap = [(0.0, g0)]
+    while heap:
+        d_v, v = heapq.heappop(heap)
+        if d_v > cb[v]:
+            continue
+        i, j, k = v // (ny * nz), (v // nz) % ny, v % nz
+        offer = d_v + enter[v]
+        for a in range(NUM_ACTIONS):
+            x, y, z = i - MOVES[a, 0], j - MOVES[a, 1], k - MOVES[a, 2]
+            if not _inside(s, x, y, z):
+                continue
+            u = (x * ny + y) * nz + z
+            if row[u] & 3 == OCCUPIED:
+                continue
+            value = offer + _COSTS[a]
+            if value < cb[u]:
+                cb[u] = value
+                heapq.heappush(heap, (value, u))
+
+
 def belief_cost_to_go(belief_row: np.ndarray, shape: tuple[int, int, int],
-                      goal: tuple[int, int, int]) -> np.ndarray:
+                      goal: tuple[int, int, int], unknown_penalty: float = 0.0) -> np.ndarray:
     """``Cb`` of every voxel from one belief row (:mod:`quadnav.envs.belief` layout), by a
-    full Dijkstra: ``cost_to_go`` of the map with unknown voxels free."""
+    full Dijkstra: ``cost_to_go`` of the map with unknown voxels free; with
+    ``unknown_penalty`` ``ρ > 0`` entering an unknown voxel (not the goal) costs ``ρ``
+    more per face it shares with a voxel known occupied (:attr:`BeliefPlan.unknown_penalty`)."""
     cb = np.empty(int(np.prod(shape)))
-    _compute(np.ascontiguousarray(belief_row, dtype=np.uint8), np.asarray(shape, np.int64),
-             np.asarray(goal, np.int64), cb)
+    row = np.ascontiguousarray(belief_row, dtype=np.uint8)
+    s, g = np.asarray(shape, np.int64), np.asarray(goal, np.int64)
+    if unknown_penalty:
+        _penalized_compute(row, s, g, float(unknown_penalty), cb)
+    else:
+        _compute(row, s, g, cb)
     return cb.reshape(shape)

@@ -148,10 +148,13 @@ def test_one_row_s_move_values_equal_numpy_s(monkeypatch: pytest.MonkeyPatch) ->
     agent = load_generalist("default")
     obs = np.random.default_rng(3).uniform(-1, 1, (200, OBS_SIZE)).astype(np.float32)
     obs[::2] = np.round(obs[::2])  # belief-like values too: -1, 0, 1
+    obs[1::4] *= np.random.default_rng(5).random((50, OBS_SIZE)) < 0.3  # mostly zero
     compiled = [agent.q_values(row[None]) for row in obs]
-    monkeypatch.setattr(agent_module, "_q_row", agent_module._q_rows)
+    monkeypatch.setattr(agent_module, "_q_row", agent_module._q_rows_sparse)
     for row, values in zip(obs, compiled, strict=True):
         np.testing.assert_array_equal(values, agent.q_values(row[None]))
+    # The same values as the batch's dense products, up to their rounding.
+    np.testing.assert_allclose(np.vstack(compiled), agent.q_values(obs), rtol=0, atol=1e-4)
 
 
 def test_a_batch_s_move_values_are_numpy_s_run_by_run_on_any_thread_count() -> None:

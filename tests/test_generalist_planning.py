@@ -61,13 +61,13 @@ def test_unknown_voxels_count_as_free(seed: int) -> None:
 
 def _entry_penalties(row: np.ndarray, shape: tuple[int, ...], goal: tuple[int, ...],
                      rho: float) -> np.ndarray:
-    """What entering each voxel costs on top of the step: ``rho`` per face an unknown
-    voxel (not the goal) shares with a known-occupied one (numpy, not the kernels)."""
+    """What entering each voxel costs on top of the step: ``rho`` for an unknown voxel
+    (not the goal) that shares a face with a known-occupied one (numpy, not the kernels)."""
     belief = (np.asarray(row).reshape(shape) & 3)
     blocked = np.pad(belief == OCCUPIED, 1)
     faces = sum(np.roll(blocked, shift, axis)[1:-1, 1:-1, 1:-1]
                 for axis in range(3) for shift in (1, -1))
-    penalty = np.where(belief == UNKNOWN, rho * faces, 0.0)
+    penalty = np.where((belief == UNKNOWN) & (faces > 0), rho, 0.0)
     penalty[goal] = 0.0
     return penalty
 
@@ -510,7 +510,7 @@ def test_the_penalised_cost_to_go_is_networkx_s_dijkstra(seed: int) -> None:
 
 def test_the_unknown_penalty_prefers_the_opening_the_rays_saw() -> None:
     # A slab seen occupied but for one voxel seen free, far off the straight line, and
-    # one voxel of it not seen yet right under the robot (its four faces in the slab
+    # one voxel of it not seen yet right under the robot (beside voxels of the slab
     # seen occupied): without the penalty the plan goes straight down into the unseen
     # voxel, with it through the opening.
     shape = (12, 3, 5)
@@ -521,10 +521,10 @@ def test_the_unknown_penalty_prefers_the_opening_the_rays_saw() -> None:
     row[10, 1, 2] = UNKNOWN                # under the robot: not seen yet
     start, goal = (10, 1, 4), (10, 1, 0)
     through_opening = cost_to_go(occ, goal)[start]
-    assert through_opening > 4.0 + 4 * 1.0
+    assert through_opening > 4.0 + 6.0
     assert belief_cost_to_go(row.ravel(), shape, goal)[start] == pytest.approx(4.0)
-    assert belief_cost_to_go(row.ravel(), shape, goal, 1.0)[start] == pytest.approx(8.0)
-    assert belief_cost_to_go(row.ravel(), shape, goal, 6.0)[start] == pytest.approx(
+    assert belief_cost_to_go(row.ravel(), shape, goal, 1.0)[start] == pytest.approx(5.0)
+    assert belief_cost_to_go(row.ravel(), shape, goal, 20.0)[start] == pytest.approx(
         through_opening)
     # The incremental search agrees, and its first move heads for the opening.
     pool = WorldPool.from_grids([occ], [start], [goal])
@@ -532,7 +532,7 @@ def test_the_unknown_penalty_prefers_the_opening_the_rays_saw() -> None:
     robots.reset(0, np.random.default_rng(0), {"world": 0})
     robots.state.belief[0, : occ.size] = row.ravel()
     plan = BeliefPlan(1, 20)
-    delta = plan.update(robots.state, pool.arrays.shape, unknown_penalty=6.0)[0]
+    delta = plan.update(robots.state, pool.arrays.shape, unknown_penalty=20.0)[0]
     assert plan.values(0, shape)[start] == pytest.approx(through_opening, abs=1e-9)
     best = MOVES[int(np.argmin(delta))]
     assert best[0] == -1 and best[2] <= 0

@@ -251,7 +251,7 @@ def _q_rows(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
             b_out: np.ndarray, split: int, fine: int) -> np.ndarray:
     """The network's forward pass in numpy: the window, goal and coarse parts' products
     summed, the biases, ReLU, the hidden layer, ReLU, the move values. The reference
-    the compiled passes (:func:`_q_row`, :func:`_q_runs`) are tested against."""
+    a batch's compiled pass (:func:`_q_runs`) is tested against."""
     h = x[:, :split] @ w_window
     h += x[:, split:fine] @ w_goal
     h += x[:, fine:] @ w_coarse
@@ -263,12 +263,55 @@ def _q_rows(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
     return out
 
 
+def _q_rows_sparse(x: np.ndarray, w_first: np.ndarray, bias: np.ndarray, w_hidden: np.ndarray,
+                   b_hidden: np.ndarray, w_out: np.ndarray, b_out: np.ndarray) -> np.ndarray:
+    """:func:`_q_rows` with the first layer (the three parts' weights stacked, ``w_first``)
+    summed over each row's non-zero inputs in index order: the reference of one row's
+    compiled pass (:func:`_q_row`)."""
+    h = np.zeros((x.shape[0], w_first.shape[1]), dtype=np.float32)
+    for r in range(x.shape[0]):
+        for i in np.flatnonzero(x[r]):
+            h[r] += x[r, i] * w_first[i]
+    h += bias
+    np.maximum(h, 0.0, out=h)
+    h = h @ w_hidden + b_hidden
+    np.maximum(h, 0.0, out=h)
+    out: np.ndarray = h @ w_out + b_out
+    return out
+
+
 @numba.njit(cache=True)
-def _q_row(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
-           bias: np.ndarray, w_hidden: np.ndarray, b_hidden: np.ndarray, w_out: np.ndarray,
-           b_out: np.ndarray, split: int, fine: int) -> np.ndarray:
-    # _q_rows' products and sums in its order, compiled for one row: numba's np.dot
-    # calls BLAS as numpy's matmul does (the tests hold the values equal).
+def _q_row(x: np.ndarray, w_first: np.ndarray, bias: np.ndarray, w_hidden: np.ndarray,
+           b_hidden: np.ndarray, w_out: np.ndarray, b_out: np.ndarray) -> np.ndarray:
+    # _q_rows_sparse's sums and products in its order, compiled for one ``(1, n)`` row.
+    # About a third of the 953 inputs are non-zero (unknown voxels, unvisited cells and
+    # empty coarse blocks read 0), so the first layer reads a third of its 1 MB: one
+    # decision's values took 11.6 µs instead of 20.6 µs with BLAS's matrix-vector
+    # product. numba's np.dot calls BLAS as numpy's matmul does (the tests hold the
+    # values equal).
+    width = w_first.shape[1]
+    acc = np.zeros(width, dtype=np.float32)
+    row = x[0]
+    for i in range(row.shape[0]):
+        xi = row[i]
+        if xi != 0.0:
+            for j in range(width):
+                acc[j] += xi * w_first[i, j]
+    h = np.empty((1, width), dtype=np.float32)
+    for j in range(width):
+        h[0, j] = max(acc[j] + bias[j], np.float32(0.0))
+    h = np.dot(h, w_hidden) + b_hidden
+    h = np.maximum(h, np.float32(0.0))
+    return np.dot(h, w_out) + b_out
+
+
+@numba.njit(cache=True)
+def _q_dense(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
+             bias: np.ndarray, w_hidden: np.ndarray, b_hidden: np.ndarray, w_out: np.ndarray,
+             b_out: np.ndarray, split: int, fine: int) -> np.ndarray:
+    # _q_rows' products and sums in its order, compiled: numba's np.dot calls BLAS as
+    # numpy's matmul does (the tests hold the values equal). For many rows the
+    # matrix-matrix products are faster than summing each row's non-zero inputs.
     h = np.dot(np.ascontiguousarray(x[:, :split]), w_window)
     h += np.dot(np.ascontiguousarray(x[:, split:fine]), w_goal)
     h += np.dot(np.ascontiguousarray(x[:, fine:]), w_coarse)
@@ -304,7 +347,7 @@ runs of 64)."""
 def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
             bias: np.ndarray, w_hidden: np.ndarray, b_hidden: np.ndarray, w_out: np.ndarray,
             b_out: np.ndarray, split: int, fine: int, run: int) -> np.ndarray:
-    # _q_row's products on runs of ``run`` rows (the last one shorter) side by side,
+    # _q_dense's products on runs of ``run`` rows (the last one shorter) side by side,
     # one single-threaded BLAS call per run on each of numba's threads: the batch's
     # products then share the threads that the env, the plan and the gain run on,
     # and no BLAS thread spins after its call while numba's wait for the cores.
@@ -312,8 +355,8 @@ def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
     out = np.empty((n, w_out.shape[1]), dtype=np.float32)
     for c in numba.prange((n + run - 1) // run):
         first, stop = c * run, min((c + 1) * run, n)
-        out[first:stop] = _q_row(x[first:stop], w_window, w_goal, w_coarse, bias, w_hidden,
-                                 b_hidden, w_out, b_out, split, fine)
+        out[first:stop] = _q_dense(x[first:stop], w_window, w_goal, w_coarse, bias, w_hidden,
+                                   b_hidden, w_out, b_out, split, fine)
     return out
 
 
@@ -335,6 +378,8 @@ class GeneralistAgent:
         self._w_hidden, self._b_hidden = w["trunk.1.weight"].T.copy(), w["trunk.1.bias"]
         self._w_out, self._b_out = w["trunk.3.weight"].T.copy(), w["trunk.3.bias"]
         self._w_coarse, self._b_coarse = w["coarse.weight"].T.copy(), w["coarse.bias"]
+        self._w_first = np.ascontiguousarray(np.vstack([self._w_window, self._w_goal,
+                                                        self._w_coarse]))
         self._split = self._w_window.shape[0]
         self._fine = self._split + self._w_goal.shape[0]
         self._bias = self._b_window + self._b_goal + self._b_coarse
@@ -342,8 +387,8 @@ class GeneralistAgent:
     def q_values(self, obs: np.ndarray) -> np.ndarray:
         """``(n, 26)`` move values of ``(n, OBS_SIZE)`` observations (float32).
 
-        One row (a single robot's decision) goes through one compiled call of the same
-        BLAS products (:func:`_q_row`), a third faster than numpy's ten calls. A batch
+        One row (a single robot's decision) goes through one compiled call
+        (:func:`_q_row`), whose first layer sums only the row's non-zero inputs. A batch
         is cut into runs of :data:`_RUN` rows shared out among numba's threads
         (:func:`_q_runs`): with BLAS limited to one thread, as the batched loops run
         it, 256 rows took 3.8 µs a row on 2 cores instead of numpy's 5.5 µs on one."""
@@ -352,11 +397,12 @@ class GeneralistAgent:
             # The compiled products would fail with an unreadable error.
             raise EnvArgumentError(f"observations must have shape (n, {OBS_SIZE}), "
                                    f"got {x.shape}")
+        if len(x) == 1:
+            row: np.ndarray = _q_row(x, self._w_first, self._bias, self._w_hidden,
+                                     self._b_hidden, self._w_out, self._b_out)
+            return row
         weights = (self._w_window, self._w_goal, self._w_coarse, self._bias, self._w_hidden,
                    self._b_hidden, self._w_out, self._b_out, self._split, self._fine)
-        if len(x) == 1:
-            row: np.ndarray = _q_row(x, *weights)
-            return row
         # Inside numba's threads (OpenMP) each BLAS call must stay on its caller's
         # thread: OpenBLAS threads of its own there warn that the program may hang,
         # and took 7.8k decisions/s instead of 55k in a test run. BLAS is held at one

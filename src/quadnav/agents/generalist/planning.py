@@ -16,6 +16,13 @@ then exact. New occupied voxels can only appear at the ends of the current rays
 or by a bump into a neighbour, so only those are read: the rays' readings kept in
 the state, and the neighbours in the belief row.
 
+With :attr:`BeliefPlan.unknown_penalty` ``ρ > 0`` entering an unknown voxel (not
+the goal) that shares a face with a voxel known occupied costs ``ρ`` more, so
+that the plan prefers what the rays have seen free to unseen voxels in a wall
+or slab they have seen solid. Such a cost rises where a ray's end or a bump
+makes a face known occupied, and falls to the step when the voxel is seen free,
+on a current ray; ``Cb`` is then no longer a lower bound of the true cost-to-go.
+
 >>> import numpy as np
 >>> from quadnav.envs.belief import BatchState, FREE, OCCUPIED
 >>> belief = np.zeros((1, 3 * 2 * 1), dtype=np.uint8)   # one robot, a 3 × 2 × 1 world
@@ -163,46 +170,36 @@ _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 
 @numba.njit(cache=True)
 def _raise_penalties(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarray,
                      cells: np.ndarray) -> None:
-    """The penalties of the unknown face neighbours of ``cells`` (``(k, 3)``, voxels now
-    known occupied), each its count of known-occupied faces inside the grid; the goal
-    keeps none (:attr:`BeliefPlan.unknown_penalty`)."""
+    """The penalty of every unknown face neighbour of ``cells`` (``(k, 3)``, voxels now
+    known occupied) but the goal becomes 1 (:attr:`BeliefPlan.unknown_penalty`)."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
     vertices = np.empty(6 * cells.shape[0], dtype=np.int64)
-    counts = np.empty(6 * cells.shape[0], dtype=np.uint8)
     n = 0
     for c in range(cells.shape[0]):
         for f in range(6):
             i, j, k = (cells[c, 0] + _FACES[f, 0], cells[c, 1] + _FACES[f, 1],
                        cells[c, 2] + _FACES[f, 2])
-            if (not _inside(s, i, j, k) or row[(i * ny + j) * nz + k] & 3 != UNKNOWN
-                    or (i == goal[0] and j == goal[1] and k == goal[2])):
-                continue
-            count = 0
-            for q in range(6):
-                a, b, d = i + _FACES[q, 0], j + _FACES[q, 1], k + _FACES[q, 2]
-                if _inside(s, a, b, d) and st.known[((a + 1) * py + b + 1) * pz + d + 1]:
-                    count += 1
-            vertices[n], counts[n] = ((i + 1) * py + j + 1) * pz + k + 1, count
-            n += 1
+            if (_inside(s, i, j, k) and row[(i * ny + j) * nz + k] & 3 == UNKNOWN
+                    and not (i == goal[0] and j == goal[1] and k == goal[2])):
+                vertices[n] = ((i + 1) * py + j + 1) * pz + k + 1
+                n += 1
     if n:
-        update_penalties(st, vertices[:n], counts[:n])
+        update_penalties(st, vertices[:n], np.ones(n, dtype=np.uint8))
 
 
 @numba.njit(cache=True)
 def _clear_penalties(st: DStarState, row: np.ndarray, rays: np.ndarray, s: np.ndarray,
-                     p: np.ndarray) -> None:
+                     p: np.ndarray, ray_range: int) -> None:
     """Penalties of voxels the rays from ``p`` (their readings ``rays``) have now seen free
     fall to 0: a voxel becomes known free only on a ray (or where the robot stands). A
-    reading of 0 (nothing within range) is followed to the grid's edge: past the range
-    the belief is unknown, or free from earlier rays, whose penalties are 0 already."""
+    reading of 0 means nothing within ``ray_range``, all of it seen free."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
-    longest = max(s[0], ny, nz)
-    vertices = np.empty(14 * longest + 1, dtype=np.int64)
+    vertices = np.empty(14 * ray_range + 1, dtype=np.int64)
     n = 0
     for d in range(-1, 14):
-        last = 0 if d < 0 else rays[d] if rays[d] > 0 else longest
+        last = 0 if d < 0 else rays[d] if rays[d] > 0 else ray_range
         for t in range(0 if d < 0 else 1, last + 1):  # d = −1: the robot's voxel
             i, j, k = p[0], p[1], p[2]
             if d >= 0:
@@ -231,8 +228,8 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
     than one voxel in :data:`_OPEN_START_SHARE` is known occupied, repairing costs
     more than a full Dijkstra from the goal (FIFO queues, the kernel of
     ``cost_to_go``), which then settles the search on the same padded layout. Either
-    way the searches' costs then start without penalties, and the penalties of the
-    unknown voxels next to known-occupied ones are raised as map changes."""
+    way the search's costs then start without penalties, and those of the unknown
+    voxels next to known-occupied ones are raised as map changes."""
     nx, ny, nz = s[0], s[1], s[2]
     py, pz = ny + 2, nz + 2
     occupied = _believed_occupied(row, s)
@@ -315,8 +312,8 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
 @numba.njit(cache=True)
 def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
                 goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
-                route: np.ndarray, certain: np.ndarray, certify: bool, rho: float
-                ) -> tuple[int, bool]:
+                route: np.ndarray, certain: np.ndarray, certify: bool, rho: float,
+                ray_range: int) -> tuple[int, bool]:
     """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
     reads it (``rays``: the readings its rays took at ``p``); write the 26 moves' ``c(a)
     + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end move) and keep
@@ -363,7 +360,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
         if rho > 0.0:
             if n_cells:
                 _raise_penalties(st, row, s, goal, cells[:n_cells])
-            _clear_penalties(st, row, rays, s, p)
+            _clear_penalties(st, row, rays, s, p, ray_range)
     targets = np.empty((NUM_ACTIONS + 1, 3), dtype=np.int64)  # offsets from s_start
     targets[0] = 0
     n_targets = 1
@@ -393,7 +390,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  rho: float, e: int) -> int:
+                  rho: float, ray_range: int, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
     then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
     lose what a prange body writes into a named tuple's array field."""
@@ -407,7 +404,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
-                            delta[e], route[e], certain, certify, rho)
+                            delta[e], route[e], certain, certify, rho, ray_range)
     fresh[e] = True
     expanded[e] += n
     runs[e] += afresh
@@ -419,7 +416,7 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  rho: float, short: np.ndarray) -> None:
+                  rho: float, ray_range: int, short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
     # gufunc) faster than the same body in a plain loop (one robot's decisions on
@@ -427,7 +424,7 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
                                  expanded, runs, active, delta, route, certain, certify,
-                                 rho, e)
+                                 rho, ray_range, e)
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -493,8 +490,8 @@ class BeliefPlan:
         the true map, and sure to collide nowhere), or −1 where there is none."""
         self.ray_range = int(ray_range)
         self.unknown_penalty = 0.0
-        """``ρ`` of the searches: entering an unknown voxel costs ``ρ`` per face it shares
-        with a voxel known occupied, on top of the step (:meth:`update`)."""
+        """``ρ`` of the searches: entering an unknown voxel (not the goal) that shares a
+        face with a voxel known occupied costs ``ρ`` on top of the step (:meth:`update`)."""
         self._slabs = _slabs(np.zeros((n, 3), dtype=np.int64))
         self._all = np.ones(n, dtype=bool)
         self._short = np.zeros(n, dtype=np.int8)
@@ -531,7 +528,7 @@ class BeliefPlan:
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
                 self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
-                self.certain, bool(certify), rho, self._short)
+                self.certain, bool(certify), rho, self.ray_range, self._short)
         _update_batch(*args)
         if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the
@@ -572,8 +569,9 @@ class BeliefPlan:
 def _penalized_compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, rho: float,
                        cb: np.ndarray) -> None:
     """Full Dijkstra from ``goal`` over the belief ``row`` into ``cb`` (flat), entering an
-    unknown voxel other than the goal costing ``rho`` per known-occupied face on top of
-    the step: the definition the searches' penalties keep (a binary heap, no repair)."""
+    unknown voxel other than the goal that shares a face with a known-occupied one
+    costing ``rho`` on top of the step: the definition the searches' penalties keep (a
+    binary heap, no repair)."""
     nx, ny, nz = s[0], s[1], s[2]
     n = nx * ny * nz
     enter = np.zeros(n)
@@ -586,7 +584,7 @@ def _penalized_compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, rho: fl
                 for q in range(6):
                     a, b, d = i + _FACES[q, 0], j + _FACES[q, 1], k + _FACES[q, 2]
                     if _inside(s, a, b, d) and row[(a * ny + b) * nz + d] & 3 == OCCUPIED:
-                        enter[v] += rho
+                        enter[v] = rho
     cb[:] = np.inf
     g0 = (goal[0] * ny + goal[1]) * nz + goal[2]
     cb[g0] = 0.0
@@ -614,8 +612,8 @@ def belief_cost_to_go(belief_row: np.ndarray, shape: tuple[int, int, int],
                       goal: tuple[int, int, int], unknown_penalty: float = 0.0) -> np.ndarray:
     """``Cb`` of every voxel from one belief row (:mod:`quadnav.envs.belief` layout), by a
     full Dijkstra: ``cost_to_go`` of the map with unknown voxels free; with
-    ``unknown_penalty`` ``ρ > 0`` entering an unknown voxel (not the goal) costs ``ρ``
-    more per face it shares with a voxel known occupied (:attr:`BeliefPlan.unknown_penalty`)."""
+    ``unknown_penalty`` ``ρ > 0`` entering an unknown voxel (not the goal) that shares a
+    face with a voxel known occupied costs ``ρ`` more (:attr:`BeliefPlan.unknown_penalty`)."""
     cb = np.empty(int(np.prod(shape)))
     row = np.ascontiguousarray(belief_row, dtype=np.uint8)
     s, g = np.asarray(shape, np.int64), np.asarray(goal, np.int64)

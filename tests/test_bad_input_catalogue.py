@@ -178,6 +178,9 @@ CASES: list[Case] = [
       message=r"onset.pt: decision setting gain_onset = -0.2; expected a finite number >= 0"),
     C("navigate", "fixed", "--agent", "{d}/flag.pt",
       message=r"flag.pt: decision setting edge_inference = 'yes'; expected true or false"),
+    C("navigate", "fixed", "--agent", "{d}/penalty.pt",
+      message=r"penalty.pt: decision setting unknown_penalty = inf; expected a finite "
+              r"number >= 0"),
     C("generalist", "train", "--output-dir", "", message=r"--output-dir '': expected a folder"),
     C("generalist", "train", "--output-dir", "afile", message=r"'afile' is not a folder"),
     C("generalist", "train", "--output-dir", "g", "--hidden", "1000000",
@@ -219,7 +222,8 @@ def inputs(tmp_path_factory) -> Path:
     from quadnav.agents.generalist import DEFAULT_WEIGHTS
     shipped = torch.load(DEFAULT_WEIGHTS, weights_only=True)
     for name, key, value in (("onset.pt", "gain_onset", -0.2),
-                             ("flag.pt", "edge_inference", "yes")):
+                             ("flag.pt", "edge_inference", "yes"),
+                             ("penalty.pt", "unknown_penalty", float("inf"))):
         settings = {**json.loads(shipped["settings_json"]), key: value}
         torch.save({**shipped, "settings_json": json.dumps(settings)}, d / name)
     return d

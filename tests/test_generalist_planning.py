@@ -488,8 +488,8 @@ def test_the_penalised_cost_to_go_is_networkx_s_dijkstra(seed: int) -> None:
 
     rng = np.random.default_rng(300 + seed)
     occ, goal = _random_map(rng, (7, 6, 4), 0.3)
-    known = rng.random(occ.shape) < 0.5
-    row = np.where(known, np.where(occ, OCCUPIED, FREE), UNKNOWN).astype(np.uint8)
+    row = np.where(rng.random(occ.shape) < 0.5, np.where(occ, OCCUPIED, FREE),
+                   UNKNOWN).astype(np.uint8)  # half of it seen
     rho = 1.5
     penalty = _entry_penalties(row.ravel(), occ.shape, goal, rho)
     assert penalty.max() > 0

@@ -42,6 +42,7 @@ def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
     try:
         yield pool
     except BaseException:
+        manager = getattr(pool, "_executor_manager_thread", None)
         workers = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
         for worker in workers:
@@ -53,8 +54,23 @@ def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
                 worker.kill()
                 worker.join(timeout=10)
         pool.shutdown(wait=True)  # lets the pool's manager thread release its queues
+        _forget_wakeup(manager)
         raise
     pool.shutdown(wait=True)
+
+
+def _forget_wakeup(manager: threading.Thread | None) -> None:
+    """Drop a shut-down pool's manager thread from the exit hook of
+    ``concurrent.futures.process``, which writes to every wakeup pipe it still knows.
+    After workers were terminated, that write now and then found the pipe's descriptor
+    closed, and the interpreter printed ``OSError: [Errno 9] Bad file descriptor``
+    after the CLI's last line (Python 3.11; the interrupt tests caught it). The
+    manager has been joined: there is nothing left to wake."""
+    from concurrent.futures import process
+
+    wakeups = getattr(process, "_threads_wakeups", None)
+    if manager is not None and wakeups is not None:
+        wakeups.pop(manager, None)
 
 
 def pool_tasks(function: Callable[..., R], calls: Sequence[tuple[Any, ...]],

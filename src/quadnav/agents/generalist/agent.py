@@ -254,6 +254,12 @@ def _q_rows(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
     h = x[:, :split] @ w_window
     h += x[:, split:fine] @ w_goal
     h += x[:, fine:] @ w_coarse
+    return _trunk_rows(h, bias, w_hidden, b_hidden, w_out, b_out)
+
+
+def _trunk_rows(h: np.ndarray, bias: np.ndarray, w_hidden: np.ndarray, b_hidden: np.ndarray,
+                w_out: np.ndarray, b_out: np.ndarray) -> np.ndarray:
+    # The references' rest after the first layer's products ``h`` (modified in place).
     h += bias
     np.maximum(h, 0.0, out=h)
     h = h @ w_hidden + b_hidden
@@ -271,12 +277,7 @@ def _q_rows_sparse(x: np.ndarray, w_first: np.ndarray, bias: np.ndarray, w_hidde
     for r in range(x.shape[0]):
         for i in np.flatnonzero(x[r]):
             h[r] += x[r, i] * w_first[i]
-    h += bias
-    np.maximum(h, 0.0, out=h)
-    h = h @ w_hidden + b_hidden
-    np.maximum(h, 0.0, out=h)
-    out: np.ndarray = h @ w_out + b_out
-    return out
+    return _trunk_rows(h, bias, w_hidden, b_hidden, w_out, b_out)
 
 
 @numba.njit(cache=True)

@@ -523,9 +523,9 @@ def update_changed_vertices(st: DStarState, cells: np.ndarray) -> int:
 
 
 @numba.njit(cache=True)
-def update_penalties(st: DStarState, cells: np.ndarray, counts: np.ndarray) -> int:
+def update_penalties(st: DStarState, cells: np.ndarray, penalties: np.ndarray) -> int:
     """Map changes that make entering free or unknown vertices dearer or cheaper: vertex
-    ``cells[i]`` (flat, padded) gets ``penalty = counts[i]`` (``c(u, v) = |u − v| +
+    ``cells[i]`` (flat, padded) gets ``penalty = penalties[i]`` (``c(u, v) = |u − v| +
     rho·penalty[v]`` for every ``u``). As in :func:`update_changed_vertices`, ``km =
     km + h(s_last, s_start)`` and ``s_last = s_start`` if anything changed, then every
     predecessor of a vertex whose cost rose and whose ``rhs`` came through it
@@ -536,7 +536,7 @@ def update_penalties(st: DStarState, cells: np.ndarray, counts: np.ndarray) -> i
     changed = 0
     for i in range(cells.shape[0]):
         v = cells[i]
-        old, new = st.penalty[v], counts[i]
+        old, new = st.penalty[v], penalties[i]
         if old == new or st.known[v]:
             continue
         if changed == 0:

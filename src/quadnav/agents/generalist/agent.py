@@ -426,7 +426,7 @@ class GeneralistAgent:
         """Greedy moves of ``robots`` by the full rule of :func:`choose`: revisit penalty,
         the belief plan ``plan`` (brought up to date here, for the ``active`` robots),
         the view gain and known-free moves; with ``certified_route``, a robot whose plan
-        certifies a known-free route as short as the optimistic one takes its move
+        certifies a known-free route as short as the plan's own takes its move
         (:attr:`BeliefPlan.certain`).
 
         With ``gain_onset`` ``κ > 0`` a robot's view gain is weighted by ``min(1,
@@ -465,8 +465,8 @@ class GeneralistAgent:
                        float(self.setting("revisit_penalty")), plan_delta=delta,
                        plan_weight=mu, known_free=free, view_gain=gain, gain_weight=nu)
         if certain is not None:
-            # A known-free route as short as the optimistic one is optimal on the true
-            # map (BeliefPlan.certain): nothing is left to learn, so it is taken.
+            # The plan's best route runs over known-free voxels (BeliefPlan.certain):
+            # nothing on it can collide and nothing is left to learn, so it is taken.
             moves = np.where(certain >= 0, certain, moves)
         return moves
 

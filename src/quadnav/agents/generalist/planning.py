@@ -153,7 +153,7 @@ class _Slabs(NamedTuple):
 @numba.njit(cache=True, inline="always")
 def _search_of(sl: _Slabs, e: int, s: np.ndarray, rho: float) -> DStarState:
     """Robot ``e``'s D* Lite state over its world of voxel shape ``s`` (views of the slabs),
-    an unknown voxel's known-occupied faces costing ``rho`` each to enter."""
+    with the unknown penalty ``rho`` (:attr:`BeliefPlan.unknown_penalty`)."""
     v, h = sl.layout[e, 0], sl.layout[e, 2]
     n, cap = _slab_lengths(s)
     return DStarState(sl.known[v:v + n], sl.g[v:v + n], sl.rhs[v:v + n], sl.in_u[v:v + n],
@@ -163,8 +163,8 @@ def _search_of(sl: _Slabs, e: int, s: np.ndarray, rho: float) -> DStarState:
                       sl.strides[e], _OCTILE, sl.penalty[v:v + n], rho, _TOLERANCE)
 
 
-_FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]],
-                  dtype=np.int64)
+_FACES = _RAYS[:6]
+"""The six face neighbours' offsets: the first six rays, along the axes."""
 
 
 @numba.njit(cache=True)
@@ -197,13 +197,14 @@ def _clear_penalties(st: DStarState, row: np.ndarray, rays: np.ndarray, s: np.nd
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
     vertices = np.empty(14 * ray_range + 1, dtype=np.int64)
+    here = ((p[0] + 1) * py + p[1] + 1) * pz + p[2] + 1
     n = 0
-    for d in range(-1, 14):
-        last = 0 if d < 0 else rays[d] if rays[d] > 0 else ray_range
-        for t in range(0 if d < 0 else 1, last + 1):  # d = −1: the robot's voxel
-            i, j, k = p[0], p[1], p[2]
-            if d >= 0:
-                i, j, k = i + t * _RAYS[d, 0], j + t * _RAYS[d, 1], k + t * _RAYS[d, 2]
+    if st.penalty[here]:  # the robot stands there: free
+        vertices[n] = here
+        n += 1
+    for d in range(14):
+        for t in range(1, (rays[d] if rays[d] > 0 else ray_range) + 1):
+            i, j, k = p[0] + t * _RAYS[d, 0], p[1] + t * _RAYS[d, 1], p[2] + t * _RAYS[d, 2]
             if not _inside(s, i, j, k):
                 break
             v = ((i + 1) * py + j + 1) * pz + k + 1
@@ -270,8 +271,9 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
     """The first move of a route from ``p`` to ``goal`` over voxels the belief ``row``
     knows free whose cost is ``Cb(p) = base``, else −1 (:attr:`BeliefPlan.certain`).
 
-    ``Cb`` is a lower bound of the true cost-to-go, and known-free voxels are truly
-    free, so such a route is an optimal one of the true map. The walk steps to the
+    Known-free voxels are truly free, so no move on such a route can collide; with no
+    unknown penalty ``Cb`` is a lower bound of the true cost-to-go, and the route is
+    then also an optimal one of the true map. The walk steps to the
     known-free neighbour with the least ``c + rhs`` and gives up as soon as the cost
     so far plus that ``rhs`` exceeds ``base``: ``rhs`` guides it, the cost it sums
     decides (docs/design.md, the decision rule)."""
@@ -486,8 +488,9 @@ class BeliefPlan:
         learned, not where it went: :meth:`surprise`)."""
         self.certain = np.full(n, -1, dtype=np.int64)
         """``(n,)`` after the last :meth:`update`: the first move of a route to the goal
-        over known-free voxels as short as the optimistic one, ``Cb(s)`` (so optimal on
-        the true map, and sure to collide nowhere), or −1 where there is none."""
+        over known-free voxels as short as the plan's, ``Cb(s)`` (sure to collide
+        nowhere; without the unknown penalty also optimal on the true map), or −1 where
+        there is none."""
         self.ray_range = int(ray_range)
         self.unknown_penalty = 0.0
         """``ρ`` of the searches: entering an unknown voxel (not the goal) that shares a

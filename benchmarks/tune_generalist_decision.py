@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 from quadnav.agents.generalist import EvaluationResult, load_generalist
+from quadnav.agents.generalist.planning import MAX_UNKNOWN_PENALTY
 from quadnav.bench.problem import step_budget
 from quadnav.envs.pool import WorldPool
 from quadnav.grid import VoxelGrid
@@ -69,6 +70,9 @@ def main() -> None:
         counts[size] = int(n)
     if any(not onset >= 0 for onset in args.onset):
         parser.error(f"--onset takes numbers >= 0, got {args.onset}")
+    if any(not 0 <= rho <= MAX_UNKNOWN_PENALTY for rho in args.penalty):
+        parser.error(f"--penalty takes numbers in [0, {MAX_UNKNOWN_PENALTY:g}], "
+                     f"got {args.penalty}")
     if args.seed in (0, 1000):
         parser.error("validation seeds must differ from the training and evaluation seeds")
     agent = load_generalist(args.agent)

@@ -181,6 +181,9 @@ CASES: list[Case] = [
     C("navigate", "fixed", "--agent", "{d}/penalty.pt",
       message=r"penalty.pt: decision setting unknown_penalty = inf; expected a finite "
               r"number >= 0"),
+    C("navigate", "fixed", "--agent", "{d}/huge_penalty.pt",
+      message=r"huge_penalty.pt: decision setting unknown_penalty = 1e\+300; expected at "
+              r"most 1000"),
     C("generalist", "train", "--output-dir", "", message=r"--output-dir '': expected a folder"),
     C("generalist", "train", "--output-dir", "afile", message=r"'afile' is not a folder"),
     C("generalist", "train", "--output-dir", "g", "--hidden", "1000000",
@@ -223,7 +226,8 @@ def inputs(tmp_path_factory) -> Path:
     shipped = torch.load(DEFAULT_WEIGHTS, weights_only=True)
     for name, key, value in (("onset.pt", "gain_onset", -0.2),
                              ("flag.pt", "edge_inference", "yes"),
-                             ("penalty.pt", "unknown_penalty", float("inf"))):
+                             ("penalty.pt", "unknown_penalty", float("inf")),
+                             ("huge_penalty.pt", "unknown_penalty", 1e300)):
         settings = {**json.loads(shipped["settings_json"]), key: value}
         torch.save({**shipped, "settings_json": json.dumps(settings)}, d / name)
     return d

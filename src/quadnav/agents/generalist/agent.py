@@ -20,7 +20,7 @@ import numpy as np
 
 from quadnav.agents.generalist.exploration import view_gains
 from quadnav.agents.generalist.network import GeneralistNet
-from quadnav.agents.generalist.planning import BeliefPlan
+from quadnav.agents.generalist.planning import MAX_UNKNOWN_PENALTY, BeliefPlan
 from quadnav.agents.generalist.settings import TrainingError
 from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, OBS_SIZE, VISIT_OF_MOVE
 from quadnav.envs.multiworld import _Robots
@@ -94,8 +94,10 @@ _FLAG_SETTINGS = ("known_free_moves", "edge_inference", "certified_route")
 
 def check_decision_settings(settings: dict[str, Any], source: str) -> None:
     """Refuse a weights file's decision settings (``source`` names it) that the rule cannot
-    use: the weights and the onset must be finite numbers ≥ 0, the switches true or
-    false. Settings it does not name are training settings and are not checked here."""
+    use: the weights and the onset must be finite numbers ≥ 0 (the unknown penalty at
+    most :data:`~quadnav.agents.generalist.planning.MAX_UNKNOWN_PENALTY`), the switches
+    true or false. Settings it does not name are training settings and are not checked
+    here."""
     for name in DECISION_DEFAULTS:
         if name not in settings:
             continue
@@ -108,6 +110,10 @@ def check_decision_settings(settings: dict[str, Any], source: str) -> None:
               or not np.isfinite(value) or value < 0):
             raise TrainingError(f"{source}: decision setting {name} = {value!r}; "
                                 "expected a finite number >= 0")
+        elif name == "unknown_penalty" and value > MAX_UNKNOWN_PENALTY:
+            raise TrainingError(f"{source}: decision setting {name} = {value!r}; expected at "
+                                f"most {MAX_UNKNOWN_PENALTY:g} (larger penalties leave the "
+                                "plan's rounding tolerance behind)")
 
 
 def _edge_faces() -> np.ndarray:

@@ -61,7 +61,7 @@ from quadnav.planners._dstar_core import (
 from quadnav.planners.astar import NEIGHBOR_OFFSETS, _search
 from quadnav.sensing import RAY_DIRECTIONS
 
-__all__ = ["BeliefPlan", "belief_cost_to_go"]
+__all__ = ["MAX_UNKNOWN_PENALTY", "BeliefPlan", "belief_cost_to_go"]
 
 _COSTS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
 _SEARCH_COSTS = np.linalg.norm(NEIGHBOR_OFFSETS, axis=1)
@@ -74,6 +74,10 @@ octile start values are consistent with their neighbours' only up to rounding.""
 _CERTIFIED_TOLERANCE = 1e-9
 """Relative slack of the certified route's cost against ``Cb`` (:func:`_certified_move`):
 rounding only; two path costs differ by 10⁻⁵ voxels or more."""
+MAX_UNKNOWN_PENALTY = 1000.0
+"""The largest unknown penalty ``ρ`` (:meth:`BeliefPlan.update`): the validation suites
+measured the same from 40 to 1000, and far above it route costs of ρ per voxel would
+leave the searches' rounding tolerance (:data:`_TOLERANCE`) behind."""
 _OPEN_START_SHARE = 1 / 64
 """Above this share of voxels known occupied a search starts by a full Dijkstra
 (:func:`_start_search`; measured at 100 × 100 × 20 voxels: repairing 1 % of them
@@ -522,8 +526,9 @@ class BeliefPlan:
         search afresh).
         """
         rho = float(unknown_penalty)
-        if not (np.isfinite(rho) and rho >= 0.0):
-            raise ValueError(f"unknown_penalty must be a finite number >= 0, got {rho!r}")
+        if not 0.0 <= rho <= MAX_UNKNOWN_PENALTY:
+            raise ValueError(f"unknown_penalty must be a number in [0, {MAX_UNKNOWN_PENALTY:g}]"
+                             f", got {rho!r}")
         if rho != self.unknown_penalty:
             self.fresh[:] = False
             self.unknown_penalty = rho

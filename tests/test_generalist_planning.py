@@ -211,6 +211,30 @@ def test_the_fused_rule_equals_the_whole_array_rule(revisit_penalty: float) -> N
     np.testing.assert_array_equal(known_free_moves(obs, pos, goal), expected)
 
 
+@pytest.mark.parametrize("change", [{}, {"plan_weight": 0.0}, {"gain_weight": 0.0},
+                                    {"known_free_moves": False, "edge_inference": False},
+                                    {"certified_route": False, "gain_onset": 0.0},
+                                    {"revisit_penalty": 0.5, "unknown_penalty": 0.0}])
+def test_a_lone_robot_s_decision_is_the_batch_rule_s(change: dict[str, object]) -> None:
+    # A lone robot's decide() runs the rule after the plan in one compiled call; a
+    # batch of one (``active`` given) goes through the batch path's kernels.
+    agent = load_generalist("default")
+    agent.settings.update(change)
+    worlds = [world_suite(1, family=f, size="paper", seed=3)[0]
+              for f in ("maze", "floors", "clutter")]
+    for world in worlds:
+        pool = WorldPool.from_worlds([world])
+        robots = _Robots(pool, 1, "stay", 120, 20, 100.0)
+        robots.reset(0, np.random.default_rng(0), {"world": 0})
+        lone, batch = BeliefPlan(1, 20), BeliefPlan(1, 20)
+        for _ in range(120):
+            move = agent.decide(robots, lone)
+            assert move.tolist() == agent.decide(robots, batch, np.ones(1, bool)).tolist()
+            robots.step(move)
+            if robots.reached[0]:
+                break
+
+
 def _faces_of_edge_move(m: np.ndarray) -> list[tuple[int, int, int]]:
     # Written from the geometry, not from the module's table: the voxels that share a
     # face with the target p + m and lie in the robot's 3 × 3 × 3 cube.

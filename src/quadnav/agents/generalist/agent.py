@@ -18,7 +18,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from quadnav.agents.generalist.exploration import view_gains
+from quadnav.agents.generalist.exploration import _gains_serial, view_gains
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.planning import MAX_UNKNOWN_PENALTY, BeliefPlan
 from quadnav.agents.generalist.settings import TrainingError
@@ -251,6 +251,31 @@ def _choose_rows(q: np.ndarray, obs: np.ndarray, allowed: np.ndarray, visit_weig
         out[e] = best
 
 
+@numba.njit(cache=True)
+def _lone_choice(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, visit_weight: np.float32,
+                 delta: np.ndarray, mu: float, free_moves: bool, edge_inference: bool,
+                 belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
+                 shapes: np.ndarray, ray_range: int, nu: float, weight: float,
+                 gain: np.ndarray, free: np.ndarray, out: np.ndarray) -> None:
+    # GeneralistAgent.decide's rule for one robot in one call: the known-free moves,
+    # the view gain weighted by ``weight`` (cast only where it is not 0) and
+    # _choose_rows, with the arithmetic of the batch path's kernels and numpy steps.
+    # ``gain`` and ``free`` are scratch rows; empty ``delta`` or ``nu = 0``: term off.
+    if free_moves:
+        _known_free_rows(obs, pos, goal, edge_inference, free)
+    gains = gain[:0]
+    if nu != 0.0:
+        gains = gain
+        gain[:] = 0.0
+        if weight > 0.0:
+            _gains_serial(belief, world, pos, shapes, ray_range, np.ones(1, dtype=np.bool_),
+                          gain)
+            if weight != 1.0:
+                gain *= weight
+    _choose_rows(q, obs, mask != 0, visit_weight, delta, mu,
+                 free if free_moves else free[:0], gains, nu, out)
+
+
 def _q_rows(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
             bias: np.ndarray, w_hidden: np.ndarray, b_hidden: np.ndarray, w_out: np.ndarray,
             b_out: np.ndarray, split: int, fine: int) -> np.ndarray:
@@ -439,6 +464,8 @@ class GeneralistAgent:
         surprise / κ)`` (:meth:`BeliefPlan.surprise`): nothing where the world has
         proved as open as the plan assumed, in full once the optimistic route has
         proved ``κ`` longer than it first seemed (docs/design.md, the decision rule)."""
+        if len(robots.state.pos) == 1 and active is None:
+            return self._decide_lone(robots, plan)
         st = robots.state
         shapes = robots.pool.arrays.shape
         mu = float(self.setting("plan_weight"))
@@ -475,6 +502,34 @@ class GeneralistAgent:
             # nothing on it can collide and nothing is left to learn, so it is taken.
             moves = np.where(certain >= 0, certain, moves)
         return moves
+
+    def _decide_lone(self, robots: _Robots, plan: BeliefPlan) -> np.ndarray:
+        # decide() for a lone robot, the rule after the plan in one compiled call
+        # (_lone_choice): the same move, without the batch path's numpy steps between
+        # kernels (about 15 µs of a decision).
+        st = robots.state
+        shapes = robots.pool.arrays.shape
+        mu = float(self.setting("plan_weight"))
+        certify = bool(self.setting("certified_route"))
+        delta = _NO_ROWS
+        weight = 1.0
+        if mu:
+            delta = plan.update(st, shapes, None, certify,
+                                float(self.setting("unknown_penalty")))
+            if certify and plan.certain[0] >= 0:
+                return plan.certain.copy()
+            onset = float(self.setting("gain_onset"))
+            if onset:
+                weight = min(1.0, float(plan.surprise()[0]) / onset)
+        out = np.empty(1, dtype=np.int64)
+        _lone_choice(self.q_values(robots.obs), robots.obs, robots.mask,
+                     np.float32(7.0 * float(self.setting("revisit_penalty"))), delta, mu,
+                     bool(self.setting("known_free_moves")),
+                     bool(self.setting("edge_inference")), st.belief, st.world, st.pos,
+                     st.goal, shapes, int(plan.ray_range), float(self.setting("gain_weight")),
+                     weight, np.empty((1, NUM_ACTIONS)), np.empty((1, NUM_ACTIONS), dtype=bool),
+                     out)
+        return out
 
     def warm_up(self) -> None:
         """Load (or compile) the numba kernels once, so that no decision time counts it."""

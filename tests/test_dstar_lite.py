@@ -287,6 +287,25 @@ def test_replan_is_learning_then_searching():
     assert two.known_occupied[2, :4, 0].all() and two.known_occupied.sum() == 4
 
 
+def test_replan_in_its_parallel_loop_equals_the_plain_kernel_and_keeps_the_threads():
+    import numba
+
+    from quadnav.planners import _dstar_core as core
+
+    rng = np.random.default_rng(3)
+    cells = np.argwhere(rng.random((30, 20, 6)) < 0.15)
+    cells = cells[(cells != [0, 0, 0]).any(axis=1) & (cells != [29, 19, 5]).any(axis=1)]
+    one, two = (DStarLite((30, 20, 6), (0, 0, 0), (29, 19, 5)) for _ in range(2))
+    threads = numba.get_num_threads()
+    for step, batch in enumerate(np.array_split(cells, 4)):
+        one.move_to((step, step, 0))
+        two.move_to((step, step, 0))
+        counts = core.replan(one._state, batch)
+        assert two.replan(batch) == (int(counts[0]), int(counts[1]))
+        assert np.array_equal(one.g, two.g) and np.array_equal(one.rhs, two.rhs)
+        assert one.km == two.km and numba.get_num_threads() == threads
+
+
 def test_next_voxel_is_none_when_boxed_in():
     planner = DStarLite((3, 3, 1), (0, 0, 0), (2, 2, 0))
     planner.learn_occupied(np.array([[1, 0, 0], [0, 1, 0], [1, 1, 0]]))

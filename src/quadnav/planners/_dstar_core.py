@@ -70,6 +70,7 @@ __all__ = [
     "move_start",
     "next_vertex",
     "replan",
+    "replan_in_parallel_loop",
     "update_changed_vertices",
     "update_penalties",
     "vertex_arrays",
@@ -569,6 +570,20 @@ def replan(st: DStarState, cells: np.ndarray) -> tuple[int, int]:
     from Python: ``(voxels not known before, vertices expanded)``."""
     learned = update_changed_vertices(st, cells)
     return learned, compute_shortest_path(st)
+
+
+@numba.njit(cache=True, parallel=True)
+def replan_in_parallel_loop(st: DStarState, cells: np.ndarray, out: np.ndarray) -> None:
+    """:func:`replan` as the body of a one-pass parallel loop, its counts written to
+    ``out[0], out[1]``; the caller holds numba at one thread (there is nothing to share
+    out). numba compiles the search about twice as fast there: a first search on a
+    100 × 100 × 20 grid with 20,154 occupied voxels took 26 ms instead of 47-50 ms, the
+    same 23,110 vertices expanded, and a serial ``njit`` wrapper was as slow as the
+    direct call. We have not pinned the cause down in numba's code generation (it is
+    not the arrays' aliasing: numba finds they may alias, and marks none)."""
+    for _ in numba.prange(1):
+        learned, expanded = replan(st, cells)
+        out[0], out[1] = learned, expanded
 
 
 @numba.njit(cache=True)

@@ -42,6 +42,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 
+import numba
 import numpy as np
 
 from quadnav.errors import NoPathError, QuadnavError
@@ -216,11 +217,18 @@ class DStarLite:
         return int(core.compute_shortest_path(self._state))
 
     def replan(self, voxels: np.ndarray) -> tuple[int, int]:
-        """:meth:`learn_occupied` then :meth:`compute_shortest_path` (one kernel call):
-        ``(voxels not known before, vertices expanded)``."""
+        """:meth:`learn_occupied` then :meth:`compute_shortest_path` (one kernel call,
+        :func:`~quadnav.planners._dstar_core.replan_in_parallel_loop`, on one of numba's
+        threads): ``(voxels not known before, vertices expanded)``."""
         cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
-        learned, expanded = core.replan(self._state, cells)
-        return int(learned), int(expanded)
+        counts = np.zeros(2, dtype=np.int64)
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            core.replan_in_parallel_loop(self._state, cells, counts)
+        finally:
+            numba.set_num_threads(threads)
+        return int(counts[0]), int(counts[1])
 
     def next_voxel(self) -> Voxel | None:
         """``argmin_{s'} c(s_start, s') + g(s')`` (first in offset order on ties), or

@@ -91,29 +91,34 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
 
 
 def success_figure(rows: Sequence[BenchRow]) -> Figure:
-    """Per family, a bar per method: success (light) and strict success (dark)."""
+    """Per family a panel, in it a bar per method: success (light) and strict success
+    (dark). Laid out as :func:`cost_ratio_figure` (at most four panels a row), so
+    that many families and methods stay readable."""
     families, methods = _order(rows)
     labels = _labels(methods)
-    fig, ax = new_figure(figsize=(max(5.0, 1.1 * len(families) * len(methods) ** 0.5 + 3), 4.2))
-    width = 0.8 / max(len(methods), 1)
-    for i, method in enumerate(methods):
-        color = _color(methods, method)
-        xs, success, strict = [], [], []
-        for f, family in enumerate(families):
+    cols = min(len(families), 4)
+    nrows = math.ceil(len(families) / cols)
+    panel = max(3.4, 0.32 * len(methods))  # inches a family, wider for many methods
+    fig, axes = new_figure(nrows, cols, figsize=(max(4.0, panel * cols), 3.6 * nrows + 0.4),
+                           squeeze=False, sharey=True)
+    for ax in axes.flat[len(families):]:
+        ax.set_visible(False)
+    for ax, family in zip(axes.flat, families, strict=False):
+        for x, method in enumerate(methods):
             group = [r for r in rows if r.family == family and r.method == method]
             if not group:
                 continue
-            xs.append(f - 0.4 + width * (i + 0.5))
-            success.append(100 * np.mean([r.success for r in group]))
-            strict.append(100 * np.mean([r.success_strict for r in group]))
-        ax.bar(xs, success, width * 0.92, color=color, alpha=0.4)
-        ax.bar(xs, strict, width * 0.92, color=color, label=labels[i])
-    ax.set_xticks(range(len(families)), families)
-    ax.set_ylim(0, 105)
-    ax.set_ylabel("episodes reaching the goal (%)")
-    ax.set_title("Success per family and method (dark: with no collision)")
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    ax.grid(axis="y", alpha=0.3)
+            color = _color(methods, method)
+            ax.bar(x, 100 * np.mean([r.success for r in group]), 0.8, color=color, alpha=0.4)
+            ax.bar(x, 100 * np.mean([r.success_strict for r in group]), 0.8, color=color,
+                   label=labels[x])
+        ax.set_xticks(range(len(methods)), labels, rotation=35, ha="right", fontsize=8)
+        ax.set_ylim(0, 105)
+        ax.set_title(family)
+        ax.grid(axis="y", alpha=0.3)
+    for row in axes:
+        row[0].set_ylabel("episodes reaching the goal (%)")
+    fig.suptitle("Success per family and method (dark: with no collision)")
     fig.tight_layout()
     return fig
 

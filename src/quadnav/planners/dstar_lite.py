@@ -107,6 +107,9 @@ class SensorModel:
         return cells[self.grid.occupied[cells[:, 0], cells[:, 1], cells[:, 2]]]
 
 
+_NO_VOXELS = np.zeros((0, 3), dtype=np.int64)
+
+
 class DStarLite:
     """The state of D* Lite on one grid: ``g``, ``rhs``, ``km``, ``U`` and the known map.
 
@@ -213,11 +216,12 @@ class DStarLite:
         return int(core.update_changed_vertices(self._state, cells))
 
     def compute_shortest_path(self) -> int:
-        """ComputeShortestPath(); returns the number of vertices expanded."""
-        return int(core.compute_shortest_path(self._state))
+        """ComputeShortestPath(); returns the number of vertices expanded (as
+        :meth:`replan` runs it)."""
+        return self.replan(_NO_VOXELS)[1]
 
     def replan(self, voxels: np.ndarray) -> tuple[int, int]:
-        """:meth:`learn_occupied` then :meth:`compute_shortest_path` (one kernel call,
+        """:meth:`learn_occupied` then ComputeShortestPath() (one kernel call,
         :func:`~quadnav.planners._dstar_core.replan_in_parallel_loop`, on one of numba's
         threads): ``(voxels not known before, vertices expanded)``."""
         cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)

@@ -99,8 +99,9 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
     cols = min(len(families), 4)
     nrows = math.ceil(len(families) / cols)
     panel = max(3.4, 0.32 * len(methods))  # inches a family, wider for many methods
-    fig, axes = new_figure(nrows, cols, figsize=(max(4.0, panel * cols), 3.6 * nrows + 0.4),
-                           squeeze=False, sharey=True)
+    width = max(4.0, panel * cols)
+    fig, axes = new_figure(nrows, cols, figsize=(width, 3.6 * nrows + 0.4), squeeze=False,
+                           sharey=True)
     for ax in axes.flat[len(families):]:
         ax.set_visible(False)
     for ax, family in zip(axes.flat, families, strict=False):
@@ -118,7 +119,9 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
         ax.grid(axis="y", alpha=0.3)
     for row in axes:
         row[0].set_ylabel("episodes reaching the goal (%)")
-    fig.suptitle("Success per family and method (dark: with no collision)")
+    # On one or two panels the title takes two lines, or it would be cut at the edges.
+    fig.suptitle("Success per family and method" + ("\n" if width < 7 else " ")
+                 + "(dark: with no collision)")
     fig.tight_layout()
     return fig
 

@@ -18,7 +18,7 @@ from typing import Any, TypeVar
 
 from quadnav.errors import QuadnavError
 
-__all__ = ["pool_tasks", "process_pool", "ray_tasks"]
+__all__ = ["one_numba_thread", "pool_tasks", "process_pool", "ray_tasks"]
 
 R = TypeVar("R")
 
@@ -30,6 +30,21 @@ def _worker_init() -> None:
     from tqdm import tqdm
 
     tqdm.set_lock(threading.RLock())
+
+
+@contextmanager
+def one_numba_thread() -> Iterator[None]:
+    """Hold numba's parallel loops at one thread in the body (the calling thread's
+    count, given back after): for work with nothing to share out, which then does not
+    wait on threads that other processes' work occupies."""
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(threads)
 
 
 @contextmanager

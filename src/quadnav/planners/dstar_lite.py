@@ -42,7 +42,6 @@ import math
 import time
 from collections.abc import Callable, Sequence
 
-import numba
 import numpy as np
 
 from quadnav.errors import NoPathError, QuadnavError
@@ -51,6 +50,7 @@ from quadnav.planners import _dstar_core as core
 from quadnav.planners.astar import HEURISTICS, NEIGHBOR_OFFSETS, search_occupancy
 from quadnav.planners.dstar_result import DStarLiteResult
 from quadnav.planners.result import PlanResult
+from quadnav.processes import one_numba_thread
 from quadnav.sensing import PAPER_RAY_RANGE, RaySensor
 
 __all__ = ["SENSORS", "DStarLite", "DStarLiteResult", "SensorModel", "dstar_lite", "warm_up"]
@@ -226,12 +226,8 @@ class DStarLite:
         threads): ``(voxels not known before, vertices expanded)``."""
         cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
         counts = np.zeros(2, dtype=np.int64)
-        threads = numba.get_num_threads()
-        numba.set_num_threads(1)
-        try:
+        with one_numba_thread():
             core.replan_in_parallel_loop(self._state, cells, counts)
-        finally:
-            numba.set_num_threads(threads)
         return int(counts[0]), int(counts[1])
 
     def next_voxel(self) -> Voxel | None:

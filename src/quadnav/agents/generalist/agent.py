@@ -26,6 +26,7 @@ from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, OBS_SIZE, VI
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.envs.tables import EnvArgumentError
+from quadnav.processes import one_numba_thread
 from quadnav.sensing import PAPER_RAY_RANGE
 
 __all__ = ["DECISION_DEFAULTS", "EvaluationResult", "GeneralistAgent", "GeneralistEpisode",
@@ -556,13 +557,8 @@ class GeneralistAgent:
         took 5-8 ms a decision on 2 cores instead of 0.14 ms."""
         from threadpoolctl import threadpool_limits
 
-        threads = numba.get_num_threads()
-        numba.set_num_threads(1)
-        try:
-            with threadpool_limits(limits=1, user_api="blas"):
-                return self._run_episode(task, max_steps)
-        finally:
-            numba.set_num_threads(threads)
+        with one_numba_thread(), threadpool_limits(limits=1, user_api="blas"):
+            return self._run_episode(task, max_steps)
 
     def _run_episode(self, task: Any, max_steps: int) -> GeneralistEpisode:
         pool = WorldPool.from_grids([task.grid.occupied], [task.start], [task.goal])

@@ -306,6 +306,16 @@ def test_replan_in_its_parallel_loop_equals_the_plain_kernel_and_keeps_the_threa
         assert one.km == two.km and numba.get_num_threads() == threads
 
 
+@pytest.mark.parametrize("voxels", [[[5, 0, 0]], [[0, -1, 0]], [[1.5, 2.0, 0.0]], [[1, 2]]])
+def test_learning_refuses_voxels_outside_the_grid_or_not_integer(voxels):
+    planner = DStarLite((5, 5, 1), (0, 0, 0), (4, 4, 0))
+    before = planner.known_occupied.copy()
+    for learn in (planner.learn_occupied, planner.replan):
+        with pytest.raises(QuadnavError, match="voxel"):
+            learn(np.array(voxels))
+    assert np.array_equal(planner.known_occupied, before)
+
+
 def test_next_voxel_is_none_when_boxed_in():
     planner = DStarLite((3, 3, 1), (0, 0, 0), (2, 2, 0))
     planner.learn_occupied(np.array([[1, 0, 0], [0, 1, 0], [1, 1, 0]]))

@@ -212,8 +212,7 @@ class DStarLite:
         changed edge updates its vertices (the paper's Main()). Returns the number
         of voxels that were not known before. Call :meth:`compute_shortest_path` next.
         """
-        cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
-        return int(core.update_changed_vertices(self._state, cells))
+        return int(core.update_changed_vertices(self._state, self._cells(voxels)))
 
     def compute_shortest_path(self) -> int:
         """ComputeShortestPath(); returns the number of vertices expanded (as
@@ -224,11 +223,31 @@ class DStarLite:
         """:meth:`learn_occupied` then ComputeShortestPath() (one kernel call,
         :func:`~quadnav.planners._dstar_core.replan_in_parallel_loop`, on one of numba's
         threads): ``(voxels not known before, vertices expanded)``."""
-        cells = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
+        return self._replan(self._cells(voxels))
+
+    def _replan(self, cells: np.ndarray) -> tuple[int, int]:
+        # replan() of (k, 3) int64 voxels known to lie in the grid (the sensor's).
         counts = np.zeros(2, dtype=np.int64)
         with one_numba_thread():
             core.replan_in_parallel_loop(self._state, cells, counts)
         return int(counts[0]), int(counts[1])
+
+    def _cells(self, voxels: np.ndarray) -> np.ndarray:
+        """``voxels`` as ``(k, 3)`` int64, refused unless they are integer voxel indices
+        inside the grid: the kernels do not check, and a voxel outside would mark
+        another vertex of the padded layout."""
+        cells = np.asarray(voxels)
+        if cells.size == 0:
+            return _NO_VOXELS
+        if cells.dtype.kind not in "iu" or cells.ndim > 2 or cells.shape[-1] != 3:
+            raise QuadnavError(f"voxels must be (k, 3) integer voxel indices, got shape "
+                               f"{cells.shape} of {cells.dtype}")
+        cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 3)
+        outside = (cells < 0).any(axis=1) | (cells >= self.shape).any(axis=1)
+        if outside.any():
+            raise QuadnavError(f"voxel {cells[outside][0].tolist()} lies outside the grid "
+                               f"of shape {list(self.shape)}")
+        return cells
 
     def next_voxel(self) -> Voxel | None:
         """``argmin_{s'} c(s_start, s') + g(s')`` (first in offset order on ties), or
@@ -307,7 +326,7 @@ def dstar_lite(
         # Map change -> edge repair + ComputeShortestPath; returns the time spent, s.
         nonlocal expanded
         tic = time.perf_counter()
-        expanded += planner.replan(seen)[1]
+        expanded += planner._replan(np.ascontiguousarray(seen, dtype=np.int64))[1]
         elapsed = time.perf_counter() - tic
         if on_replan is not None:
             on_replan(known_view, planner.position, planner.rhs_start)

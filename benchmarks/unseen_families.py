@@ -29,6 +29,27 @@ The families (the bench draws each world's start and goal, seeded):
   from the goal (the classic trap of a planner that heads for the goal), and a
   few blocks on the way; start and goal are in the file.
 
+Eight more, added later (after the agent and its decision rule were fixed; a check,
+never tuned on):
+
+- ``slalom`` (12 × 10 × 3 m): 4–6 full walls across x, each open only at one end
+  (1.2–2 m), the ends alternating, so that the way zigzags; start and goal in the file;
+- ``spiral`` (10 × 10 × 3 m): three nested square rings of walls, each with one
+  0.9–1.3 m door, the doors on alternate sides; the goal at the centre, the start
+  in a corner outside;
+- ``cage`` (10 × 8 × 4 m): the goal inside a closed 2.4 m box whose only opening
+  is a 1 m window in the face away from the start, a few blocks on the way;
+- ``jungle`` (8 × 8 × 4 m): a jungle gym of bars 0.1 m thick on a 1 m lattice
+  along x, y and z, about half of them left out;
+- ``plates`` (10 × 8 × 4 m): 8–14 sheets 3 cm thick (thinner than a voxel),
+  upright or flat, 0.6–2 m on a side;
+- ``chimney`` (10 × 8 × 5 m): the start at the bottom of a shaft 1.2–1.8 m wide
+  whose only opening is its top, 3.5–4.4 m up; the goal on the floor outside;
+- ``ribs`` (12 × 6 × 4 m): walls across the way every 1.5 m, each with a 0.9 m
+  slot across its width at a random height, half of them closed but for a 1 m
+  window;
+- ``empty`` (12 × 10 × 6 m): nothing; the bench's start and goal.
+
 Each family draws from its own seeded stream, so adding a family leaves the others'
 worlds as they are.
 """
@@ -36,6 +57,7 @@ worlds as they are.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 from pathlib import Path
 
@@ -215,8 +237,116 @@ def bugtrap(rng: np.random.Generator) -> Made:
     return [0.0, w, 0.0, d, 0.0, h], blocks, start, goal
 
 
+def slalom(rng: np.random.Generator) -> Made:
+    w, d, h, t = 12.0, 10.0, 3.0, 0.15
+    count = int(rng.integers(4, 7))
+    blocks = []
+    for n, x in enumerate(np.linspace(0.0, w, count + 2)[1:-1]):
+        gap = rng.uniform(1.2, 2.0)  # at the end of the wall away from its side
+        blocks.append([x, x + t, 0.0, d - gap, 0.0, h] if n % 2 == 0 else
+                      [x, x + t, gap, d, 0.0, h])
+    return [0.0, w, 0.0, d, 0.0, h], blocks, [0.5, d / 2, h / 2], [w - 0.5, d / 2, h / 2]
+
+
+def _ring(c: float, r: float, t: float, h: float, door_east: bool, door_y: float,
+          width: float) -> list[Box]:
+    """A square ring of walls round ``(c, c)`` of half-side ``r``, with one door of
+    ``width`` from ``y = door_y`` on, in its east (``x = c + r``) or west wall."""
+    lo, hi = c - r, c + r
+    blocks = [[lo, hi, lo, lo + t, 0.0, h], [lo, hi, hi - t, hi, 0.0, h]]  # south, north
+    for x, east in ((lo, False), (hi - t, True)):
+        if east == door_east:
+            blocks += [[x, x + t, lo, door_y, 0.0, h], [x, x + t, door_y + width, hi, 0.0, h]]
+        else:
+            blocks.append([x, x + t, lo, hi, 0.0, h])
+    return blocks
+
+
+def spiral(rng: np.random.Generator) -> Made:
+    w, h, t, c = 10.0, 3.0, 0.15, 5.0
+    blocks = []
+    for n, r in enumerate((4.2, 3.0, 1.8)):  # rings, their doors on alternate sides
+        width = rng.uniform(0.9, 1.3)
+        door_y = rng.uniform(c - r + 0.3, c + r - width - 0.3)
+        blocks += _ring(c, r, t, h, n % 2 == 0, door_y, width)
+    return [0.0, w, 0.0, w, 0.0, h], blocks, [0.4, 0.4, h / 2], [c, c, h / 2]
+
+
+def cage(rng: np.random.Generator) -> Made:
+    w, d, h, t, r, hole = 10.0, 8.0, 4.0, 0.15, 1.2, 0.5
+    cx, cy, cz = rng.uniform(6.5, 8.0), rng.uniform(3.0, 5.0), rng.uniform(1.6, 2.4)
+    x0, x1, y0, y1, z0, z1 = cx - r, cx + r, cy - r, cy + r, cz - r, cz + r
+    blocks = [[x0, x1, y0, y0 + t, z0, z1], [x0, x1, y1 - t, y1, z0, z1],
+              [x0, x1, y0, y1, z0, z0 + t], [x0, x1, y0, y1, z1 - t, z1],
+              [x0, x0 + t, y0, y1, z0, z1],  # the face towards the start: closed
+              # the far face, with a 1 m square window at the goal's height
+              [x1 - t, x1, y0, cy - hole, z0, z1], [x1 - t, x1, cy + hole, y1, z0, z1],
+              [x1 - t, x1, cy - hole, cy + hole, z0, cz - hole],
+              [x1 - t, x1, cy - hole, cy + hole, cz + hole, z1]]
+    for _ in range(int(rng.integers(3, 8))):
+        x, y, z = rng.uniform(1.5, 5.0), rng.uniform(0, d - 1), rng.uniform(0, h - 1)
+        blocks.append([x, x + rng.uniform(0.3, 1.0), y, y + rng.uniform(0.3, 1.0), z,
+                       z + rng.uniform(0.3, 1.0)])
+    return [0.0, w, 0.0, d, 0.0, h], blocks, [0.5, cy, cz], [cx, cy, cz]
+
+
+def jungle(rng: np.random.Generator) -> Made:
+    w, d, h, t = 8.0, 8.0, 4.0, 0.1
+    blocks = []  # bars 0.1 m thick on a 1 m lattice, along x, y and z, some left out
+    for y, z in itertools.product(np.arange(1.0, d, 1.0), np.arange(1.0, h, 1.0)):
+        if rng.random() < 0.6:
+            blocks.append([0.0, w, y, y + t, z, z + t])
+    for x, z in itertools.product(np.arange(1.0, w, 1.0), np.arange(1.0, h, 1.0)):
+        if rng.random() < 0.6:
+            blocks.append([x, x + t, 0.0, d, z, z + t])
+    for x, y in itertools.product(np.arange(1.0, w, 1.0), np.arange(1.0, d, 1.0)):
+        if rng.random() < 0.5:
+            blocks.append([x, x + t, y, y + t, 0.0, h])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def plates(rng: np.random.Generator) -> Made:
+    w, d, h, t = 10.0, 8.0, 4.0, 0.03
+    blocks = []  # sheets 3 cm thick, thinner than a voxel, upright or flat
+    for _ in range(int(rng.integers(8, 15))):
+        x, y, z = rng.uniform(0.5, w - 2.0), rng.uniform(0.0, d - 2.0), rng.uniform(0.3, h - 2.0)
+        a, b = rng.uniform(0.6, 2.0, 2)
+        blocks.append([[x, x + t, y, y + a, z, z + b], [x, x + a, y, y + t, z, z + b],
+                       [x, x + a, y, y + b, z, z + t]][int(rng.integers(3))])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def chimney(rng: np.random.Generator) -> Made:
+    w, d, h, t = 10.0, 8.0, 5.0, 0.15
+    cx, cy, r, top = rng.uniform(2.0, 4.0), rng.uniform(2.0, 6.0), rng.uniform(0.6, 0.9), \
+        rng.uniform(3.5, 4.4)
+    blocks = [[cx - r, cx + r, cy - r, cy - r + t, 0.0, top],
+              [cx - r, cx + r, cy + r - t, cy + r, 0.0, top],
+              [cx - r, cx - r + t, cy - r, cy + r, 0.0, top],
+              [cx + r - t, cx + r, cy - r, cy + r, 0.0, top]]
+    return [0.0, w, 0.0, d, 0.0, h], blocks, [cx, cy, 0.5], [w - 1.0, d - cy, 0.5]
+
+
+def ribs(rng: np.random.Generator) -> Made:
+    w, d, h, t, slot = 12.0, 6.0, 4.0, 0.2, 0.9
+    blocks = []
+    for x in np.arange(1.5, w - 1.0, 1.5):  # walls across the way, each with a slot
+        z0 = rng.uniform(0.4, h - slot - 0.4)
+        blocks += [[x, x + t, 0.0, d, 0.0, z0], [x, x + t, 0.0, d, z0 + slot, h]]
+        if rng.random() < 0.5:  # the slot closed but for a 1 m window
+            y0 = rng.uniform(0.3, d - 1.3)
+            blocks += [[x, x + t, 0.0, y0, z0, z0 + slot], [x, x + t, y0 + 1.0, d, z0, z0 + slot]]
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def empty(rng: np.random.Generator) -> Made:
+    return [0.0, 12.0, 0.0, 10.0, 0.0, 6.0], []
+
+
 FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks, "caves": caves,
-            "terrain": terrain, "pipes": pipes, "windows": windows, "bugtrap": bugtrap}
+            "terrain": terrain, "pipes": pipes, "windows": windows, "bugtrap": bugtrap,
+            "slalom": slalom, "spiral": spiral, "cage": cage, "jungle": jungle,
+            "plates": plates, "chimney": chimney, "ribs": ribs, "empty": empty}
 
 
 def write(folder: Path, count: int, seed: int) -> int:

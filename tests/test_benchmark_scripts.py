@@ -30,8 +30,8 @@ def test_unseen_families_write_loadable_worlds_with_connected_endpoints(tmp_path
     assert families.write(tmp_path, 1, 4242) == len(families.FAMILIES)
     for family in families.FAMILIES:
         world = World.from_file(tmp_path / f"{family}-0.json")
-        assert world.family == family and world.blocks
-        if family == "bugtrap":  # its endpoints are in the file: free and joined
+        assert world.family == family and bool(world.blocks) == (family != "empty")
+        if world.start is not None:  # endpoints in the file: free and joined
             start, goal = world.start, world.goal
         else:
             start, goal = draw_endpoints(world, 0)
@@ -55,6 +55,27 @@ def test_bugtrap_is_open_only_away_from_the_goal(tmp_path):
         # The way out leaves the box through its open side, away from the goal: the
         # optimal path first moves away from the goal along x.
         assert path[:, 0].min() < start[0] < goal[0]
+
+
+def test_the_cage_and_the_chimney_have_their_one_way_out(tmp_path):
+    families = _script("unseen_families")
+    families.write(tmp_path, 3, 4242)
+    for n in range(3):
+        cage = World.from_file(tmp_path / f"cage-{n}.json")
+        grid = VoxelGrid.from_world(cage)
+        start, goal = (grid.check_free_point(cage.start, "start"),
+                       grid.check_free_point(cage.goal, "goal"))
+        path = astar(grid, start, goal).voxel_path
+        # Into the box through its far face only: the path passes beyond the goal in x.
+        assert path[:, 0].max() > goal[0] > start[0]
+        chimney = World.from_file(tmp_path / f"chimney-{n}.json")
+        grid = VoxelGrid.from_world(chimney)
+        start, goal = (grid.check_free_point(chimney.start, "start"),
+                       grid.check_free_point(chimney.goal, "goal"))
+        top = max(b.extents[5] for b in chimney.blocks)  # the shaft's walls
+        path = astar(grid, start, goal).voxel_path
+        highest = grid.index_to_point(path[path[:, 2].argmax()])
+        assert highest[2] > top  # out over the top of the shaft
 
 
 def test_boxes_of_cells_cover_exactly_the_solid_cells():

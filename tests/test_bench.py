@@ -24,6 +24,7 @@ from quadnav.bench.agents import AgentMethod
 from quadnav.bench.methods import PaperLearnerMethod, greedy_rollout
 from quadnav.bench.runner import TIMING_COLUMNS
 from quadnav.cli import main
+from quadnav.grid import VoxelGrid
 from quadnav.worlds import Block, World
 
 PLANNERS = ("astar", "dijkstra", "dstar-lite", "dstar-lite-sphere")
@@ -235,6 +236,27 @@ def test_directory_worlds_family_and_drawn_endpoints(tmp_path):
     given = parse_worlds(str(folder), start=(0.125, 0.125, 0.125), goal=(1.875, 0.875, 0.875))
     assert given[1].world.start == (0.125, 0.125, 0.125)
     assert given[0].world.goal == (1.875, 0.875, 0.875)
+
+
+def test_quadnav_s_own_outputs_beside_the_worlds_are_skipped_with_a_warning(tmp_path):
+    # quadnav plan and navigate write their path documents beside the world file.
+    from quadnav.errors import QuadnavWarning
+    from quadnav.planners import astar
+    from quadnav.planners.documents import write_path_document
+
+    world = corridor()
+    world.to_file(tmp_path / "corridor.json")
+    grid = VoxelGrid.from_world(world)
+    result = astar(grid, grid.check_free_point(world.start, "start"),
+                   grid.check_free_point(world.goal, "goal"))
+    write_path_document(tmp_path / "corridor_astar.json", world, grid, result)
+    with pytest.warns(QuadnavWarning, match="corridor_astar.json.*not a world"):
+        worlds = parse_worlds(str(tmp_path))
+    assert [w.name for w in worlds] == ["corridor"]
+    (tmp_path / "corridor.json").unlink()
+    with pytest.warns(QuadnavWarning), pytest.raises(BenchError,
+                                                     match="only quadnav's own outputs: 1"):
+        parse_worlds(str(tmp_path))
 
 
 def test_suites_are_deterministic_and_named():

@@ -28,6 +28,7 @@ quadnav.bench.suites.BenchError: --worlds suite 'random:paper:x': N must be an i
 from __future__ import annotations
 
 import re
+import warnings
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -36,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from quadnav.errors import QuadnavError, SizeLimitError
+from quadnav.errors import QuadnavError, QuadnavWarning, SizeLimitError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import read_json
 from quadnav.limits import DSTAR_BYTES_PER_VOXEL, GENERALIST_BYTES_PER_VOXEL, Limits, check_grid
@@ -214,10 +215,25 @@ def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTIO
     for those that have none and ``start`` / ``goal`` overriding the files'."""
     folder = Path(directory)
     files = sorted(folder.glob("*.json"))
-    if not files:
-        raise BenchError(f"--worlds directory {str(folder)!r} holds no *.json world files")
+    worlds = [f for f in files if not _is_quadnav_output(f)]
+    if not worlds:
+        skipped = f" (only quadnav's own outputs: {len(files)})" if files else ""
+        raise BenchError(f"--worlds directory {str(folder)!r} holds no *.json world "
+                         f"files{skipped}")
     return [_world_from_document(f, resolution, margin, start, goal, limits or Limits())
-            for f in files]
+            for f in worlds]
+
+
+def _is_quadnav_output(path: Path) -> bool:
+    """Whether ``path`` is a document quadnav wrote (a path or flight document: its
+    ``quadnav_version``, no ``bounds``), which ``quadnav plan`` and ``navigate`` put
+    beside their world; skipped with a warning."""
+    data = read_json(path)
+    if isinstance(data, dict) and "quadnav_version" in data and "bounds" not in data:
+        warnings.warn(f"skipped {str(path)!r}: a document quadnav wrote (a path or "
+                      "flight), not a world", QuadnavWarning, stacklevel=3)
+        return True
+    return False
 
 
 def _check_size(world: World, name: str, resolution: float, limits: Limits) -> None:

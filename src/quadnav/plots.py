@@ -169,9 +169,31 @@ def draw_world(
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
     ax.set_box_aspect(tuple(hi - lo))
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+    _space_ticks(ax, lo, hi)
+
+
+_THIN_AXIS = 0.15
+"""Below this share of the world's longest side an axis keeps one tick (its top)."""
+
+
+def _space_ticks(ax: Axes3D, lo: np.ndarray, hi: np.ndarray) -> None:
+    """Ticks per axis in proportion to its length in the true-proportion box, so that a
+    short axis (a world 12 m long and 3 m high, or a flat one) keeps readable labels; an
+    axis under :data:`_THIN_AXIS` of the longest keeps its top tick, its bottom in the label."""
+    from matplotlib.ticker import MaxNLocator
+
+    extents = hi - lo
+    longest = float(extents.max())
+    for k, (axis, name) in enumerate(((ax.xaxis, "x"), (ax.yaxis, "y"), (ax.zaxis, "z"))):
+        share = float(extents[k]) / longest if longest > 0 else 1.0
+        label = f"{name} (m)"
+        if share < _THIN_AXIS:
+            axis.set_ticks([float(hi[k])])
+            label = f"{name} (m, from {float(lo[k]):g})"
+        else:
+            axis.set_major_locator(MaxNLocator(nbins=max(3, round(7 * share)),
+                                               steps=[1, 2, 2.5, 5, 10]))
+        axis.set_label_text(label)
 
 
 def plot_world(

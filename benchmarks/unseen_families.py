@@ -36,15 +36,17 @@ never tuned on):
   (1.2–2 m), the ends alternating, so that the way zigzags; start and goal in the file;
 - ``spiral`` (10 × 10 × 3 m): three nested square rings of walls, each with one
   0.9–1.3 m door, the doors on alternate sides; the goal at the centre, the start
-  in a corner outside;
+  in a corner outside (both in the file);
 - ``cage`` (10 × 8 × 4 m): the goal inside a closed 2.4 m box whose only opening
-  is a 1 m window in the face away from the start, a few blocks on the way;
+  is a 1 m window in the face away from the start, a few blocks on the way (start
+  and goal in the file);
 - ``jungle`` (8 × 8 × 4 m): a jungle gym of bars 0.1 m thick on a 1 m lattice
   along x, y and z, about half of them left out;
 - ``plates`` (10 × 8 × 4 m): 8–14 sheets 3 cm thick (thinner than a voxel),
   upright or flat, 0.6–2 m on a side;
 - ``chimney`` (10 × 8 × 5 m): the start at the bottom of a shaft 1.2–1.8 m wide
-  whose only opening is its top, 3.5–4.4 m up; the goal on the floor outside;
+  whose only opening is its top, 3.5–4.4 m up; the goal on the floor outside
+  (both in the file);
 - ``ribs`` (12 × 6 × 4 m): walls across the way every 1.5 m, each with a 0.9 m
   slot across its width at a random height, half of them closed but for a 1 m
   window;

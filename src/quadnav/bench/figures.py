@@ -59,8 +59,10 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
     cols = min(len(families), 4)
     nrows = math.ceil(len(families) / cols)
     panel = max(3.4, 0.32 * len(methods))  # inches a family, wider for many methods
+    # Constrained layout keeps the panels under the suptitle at any height (tight_layout
+    # let the first row's titles run into it on a figure of five rows).
     fig, axes = new_figure(nrows, cols, figsize=(max(4.0, panel * cols), 3.9 * nrows),
-                           squeeze=False, sharey=True)
+                           squeeze=False, sharey=True, layout="constrained")
     for ax in axes.flat[len(families):]:
         ax.set_visible(False)
     rng = np.random.default_rng(0)  # jitter of the points only
@@ -86,7 +88,6 @@ def cost_ratio_figure(rows: Sequence[BenchRow]) -> Figure:
     for row in axes:
         row[0].set_ylabel("cost ÷ A* optimum (successes)")
     fig.suptitle("Cost ratio per family and method")
-    fig.tight_layout()
     return fig
 
 
@@ -101,7 +102,7 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
     panel = max(3.4, 0.32 * len(methods))  # inches a family, wider for many methods
     width = max(4.0, panel * cols)
     fig, axes = new_figure(nrows, cols, figsize=(width, 3.6 * nrows + 0.4), squeeze=False,
-                           sharey=True)
+                           sharey=True, layout="constrained")  # as cost_ratio_figure's
     for ax in axes.flat[len(families):]:
         ax.set_visible(False)
     for ax, family in zip(axes.flat, families, strict=False):
@@ -122,7 +123,6 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
     # On one or two panels the title takes two lines, or it would be cut at the edges.
     fig.suptitle("Success per family and method" + ("\n" if width < 7 else " ")
                  + "(dark: with no collision)")
-    fig.tight_layout()
     return fig
 
 

@@ -164,10 +164,10 @@ def _name_seed(name: str) -> int:
     return zlib.crc32(name.encode())
 
 
-def _world_from_document(path: Path, resolution: float, margin: float,
+def _world_from_document(path: Path, data: Any, resolution: float, margin: float,
                          start: Sequence[float] | None,
                          goal: Sequence[float] | None, limits: Limits) -> BenchWorld:
-    data = read_json(path)
+    # ``data``: the file's JSON, read once by load_world_dir.
     if not isinstance(data, dict):
         raise BenchError(f"{str(path)!r}: a world must be a JSON object")
     missing = [k for k in ("start", "goal") if data.get(k) is None]
@@ -178,7 +178,7 @@ def _world_from_document(path: Path, resolution: float, margin: float,
         # A placeholder inside the bounds so that the world loads; replaced below.
         corner = [extents[0], extents[2], extents[4]]
         document.update({k: corner for k in missing})
-    world = _from_dict(document, path) if missing else World.from_file(path)
+    world = _from_dict(document, path)
     _check_size(world, path.stem, resolution, limits)
     if missing and (start is None or goal is None):
         drawn = dict(zip(("start", "goal"),
@@ -215,20 +215,21 @@ def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTIO
     for those that have none and ``start`` / ``goal`` overriding the files'."""
     folder = Path(directory)
     files = sorted(folder.glob("*.json"))
-    worlds = [f for f in files if not _is_quadnav_output(f)]
+    documents = [(f, read_json(f)) for f in files]
+    worlds = [(f, data) for f, data in documents if not _is_quadnav_output(f, data)]
     if not worlds:
         skipped = f" (only quadnav's own outputs: {len(files)})" if files else ""
         raise BenchError(f"--worlds directory {str(folder)!r} holds no *.json world "
                          f"files{skipped}")
-    return [_world_from_document(f, resolution, margin, start, goal, limits or Limits())
-            for f in worlds]
+    return [_world_from_document(f, data, resolution, margin, start, goal,
+                                 limits or Limits())
+            for f, data in worlds]
 
 
-def _is_quadnav_output(path: Path) -> bool:
-    """Whether ``path`` is a document quadnav wrote (a path or flight document: its
-    ``quadnav_version``, no ``bounds``), which ``quadnav plan`` and ``navigate`` put
-    beside their world; skipped with a warning."""
-    data = read_json(path)
+def _is_quadnav_output(path: Path, data: Any) -> bool:
+    """Whether ``data``, read from ``path``, is a document quadnav wrote (a path or
+    flight document: its ``quadnav_version``, no ``bounds``), which ``quadnav plan`` and
+    ``navigate`` put beside their world; skipped with a warning."""
     if isinstance(data, dict) and "quadnav_version" in data and "bounds" not in data:
         warnings.warn(f"skipped {str(path)!r}: a document quadnav wrote (a path or "
                       "flight), not a world", QuadnavWarning, stacklevel=3)

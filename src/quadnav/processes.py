@@ -13,12 +13,12 @@ import multiprocessing
 import threading
 from collections.abc import Callable, Generator, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from typing import Any, TypeVar
 
 from quadnav.errors import QuadnavError
 
-__all__ = ["one_numba_thread", "pool_tasks", "process_pool", "ray_tasks"]
+__all__ = ["one_numba_thread", "one_thread", "pool_tasks", "process_pool", "ray_tasks"]
 
 R = TypeVar("R")
 
@@ -33,18 +33,25 @@ def _worker_init() -> None:
 
 
 @contextmanager
-def one_numba_thread() -> Iterator[None]:
+def one_thread(get_threads: Callable[[], int], set_threads: Callable[[int], Any]
+               ) -> Iterator[None]:
+    """Hold a library's thread count (``get_threads`` / ``set_threads``, say torch's) at
+    one in the body, and give its count back after."""
+    threads = get_threads()
+    set_threads(1)
+    try:
+        yield
+    finally:
+        set_threads(threads)
+
+
+def one_numba_thread() -> AbstractContextManager[None]:
     """Hold numba's parallel loops at one thread in the body (the calling thread's
     count, given back after): for work with nothing to share out, which then does not
     wait on threads that other processes' work occupies."""
     import numba
 
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(threads)
+    return one_thread(numba.get_num_threads, numba.set_num_threads)
 
 
 @contextmanager

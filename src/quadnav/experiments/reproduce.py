@@ -23,8 +23,7 @@ import csv
 import dataclasses
 import io
 import math
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
@@ -38,6 +37,7 @@ from quadnav.experiments.records import best_path_document
 from quadnav.experiments.runs import RunResult, make_task, prepare_run, run_name, train_run
 from quadnav.io import atomic_write_text, csv_text
 from quadnav.planners import PlanResult, astar
+from quadnav.processes import one_thread
 from quadnav.worlds import World
 
 if TYPE_CHECKING:
@@ -156,22 +156,12 @@ def runs_csv_text(runs: Sequence[RunResult]) -> str:
     return buffer.getvalue()
 
 
-@contextmanager
-def _one_torch_thread() -> Iterator[None]:
-    import torch
-
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
-
-
 def _run_one(world: World, settings: LearnerSettings, seed: int, output_dir: Path,
              progress: bool, preset: str, resume: bool = False,
              overwrite: bool = False) -> RunResult:
-    with _one_torch_thread():
+    import torch
+
+    with one_thread(torch.get_num_threads, torch.set_num_threads):
         return train_run(world, settings, seed, output_dir, progress=progress, preset=preset,
                          resume=resume, overwrite=overwrite)
 

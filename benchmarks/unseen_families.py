@@ -376,6 +376,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.count < 1:
         parser.error(f"--count must be at least 1, got {args.count}")
+    if args.seed < 0:
+        parser.error(f"--seed must be an integer >= 0, got {args.seed}")
     if args.folder.exists() and not args.folder.is_dir():
         parser.error(f"folder must be a directory, got the file {str(args.folder)!r}")
     print(f"wrote {write(args.folder, args.count, args.seed)} worlds into {args.folder}")

@@ -103,13 +103,14 @@ def test_the_failure_script_finds_the_wall_in_the_way_and_its_opening():
                                    np.array([8, 1, 1]), 100) == ""
 
 
-@pytest.mark.parametrize("argv", [["--count", "0"]])
-def test_unseen_families_refuses_bad_input(tmp_path, argv, capsys, monkeypatch):
+@pytest.mark.parametrize(("argv", "message"), [(["--count", "0"], "--count must be at least 1"),
+                                             (["--seed", "-3"], "--seed must be an integer >= 0")])
+def test_unseen_families_refuses_bad_input(tmp_path, argv, message, capsys, monkeypatch):
     families = _script("unseen_families")
     monkeypatch.setattr(sys, "argv", ["unseen_families.py", str(tmp_path), *argv])
     with pytest.raises(SystemExit) as stop:
         families.main()
-    assert stop.value.code == 2 and "--count must be at least 1" in capsys.readouterr().err
+    assert stop.value.code == 2 and message in capsys.readouterr().err
 
 
 def test_the_failure_script_reports_a_goal_proved_unreachable(tmp_path, capsys):

@@ -4,6 +4,7 @@ times, and zero-shot success against D* Lite (rays14) on unseen worlds of every 
     .venv/bin/python benchmarks/bench_generalist.py env          # steps/s, 1,000+ worlds
     .venv/bin/python benchmarks/bench_generalist.py decisions    # single and batched
     .venv/bin/python benchmarks/bench_generalist.py eval --agent default --count 20
+    .venv/bin/python benchmarks/bench_generalist.py paired-time default OTHER.pt
 
 ``eval`` uses world seeds from 10**6 on (training pools use seeds below), the paper's
 resolution and margin, and the bench's budget: max(500, 10 × the optimal steps).
@@ -181,6 +182,53 @@ def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str
             print(f"| {family} | {size} | {count} | " + " | ".join(cells) + " |", flush=True)
 
 
+def bench_paired_time(agents: list[str], sizes: list[str]) -> None:
+    """Median per-step decision times of two weights files on the zero-shot suites
+    (``FAMILY:SIZE:N:1000``, the README's counts), each world's episode by each in
+    turn, the order alternating: one process, so that the VM's drift between bench
+    processes does not fall on one of them."""
+    import math
+    import statistics
+
+    from quadnav import worldgen
+    from quadnav.agents.generalist import load_generalist
+    from quadnav.bench.problem import step_budget
+    from quadnav.grid import VoxelGrid
+    from quadnav.planners import astar
+    from quadnav.worldgen.families import world_suite
+
+    loaded = [load_generalist(a) for a in agents]
+    for agent in loaded:
+        agent.warm_up()
+    counts = {"paper": 20, "medium": 20, "12x10x6": 10, "large": 5}
+    print(f"| size | worlds | median ms a step: {agents[0]} | {agents[1]} | "
+          "worlds with the same path | time ratio there (geometric mean) |")
+    print("|---|---|---|---|---|---|")
+    for size in sizes:
+        per_step: list[list[float]] = [[], []]
+        same: list[float] = []
+        for family in sorted(worldgen.FAMILIES):
+            count = 200 if (family, size) == ("random", "paper") else counts[size]
+            for k, world in enumerate(world_suite(count, family=family, size=size, seed=1000)):
+                grid = VoxelGrid.from_world(world)
+                start = grid.check_free_point(world.start, "start")
+                goal = grid.check_free_point(world.goal, "goal")
+                task = type("T", (), {"grid": grid, "start": start, "goal": goal})()
+                budget = step_budget(astar(grid, start, goal).num_steps)
+                runs: dict[int, tuple[float, list[tuple[int, int, int]]]] = {}
+                for i in ((0, 1) if k % 2 == 0 else (1, 0)):
+                    ep = loaded[i].run_episode(task, budget)
+                    runs[i] = (ep.decision_seconds / max(1, ep.steps) * 1e3,
+                               [tuple(v) for v in np.asarray(ep.voxel_path).tolist()])
+                for i in (0, 1):
+                    per_step[i].append(runs[i][0])
+                if runs[0][1] == runs[1][1]:
+                    same.append(math.log(runs[0][0] / runs[1][0]))
+        ratio = f"{math.exp(statistics.mean(same)):.3f}" if same else "—"
+        print(f"| {size} | {len(per_step[0])} | {statistics.median(per_step[0]):.3f} | "
+              f"{statistics.median(per_step[1]):.3f} | {len(same)} | {ratio} |", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     sub = parser.add_subparsers(dest="what", required=True)
@@ -198,6 +246,11 @@ def main() -> None:
     ev.add_argument("--sizes", nargs="+", default=["paper", "medium", "large"])
     ev.add_argument("--families", nargs="+", default=None)
     ev.add_argument("--no-dstar", action="store_true")
+    paired = sub.add_parser("paired-time")
+    paired.add_argument("agents", nargs=2, metavar="AGENT",
+                        help="two weights: default, a file or a run folder")
+    paired.add_argument("--sizes", nargs="+", default=["paper", "medium", "12x10x6", "large"],
+                        choices=["paper", "medium", "12x10x6", "large"])
     args = parser.parse_args()
     if getattr(args, "blas_threads", 0) < 0:
         parser.error(f"--blas-threads must be 0 (no limit) or more, got {args.blas_threads}")
@@ -205,6 +258,8 @@ def main() -> None:
         bench_env(args.worlds, args.num_envs, args.steps)
     elif args.what == "decisions":
         bench_decisions(args.agent, args.blas_threads)
+    elif args.what == "paired-time":
+        bench_paired_time(args.agents, args.sizes)
     else:
         bench_eval(args.agent, args.count, args.sizes, args.families, not args.no_dstar)
 

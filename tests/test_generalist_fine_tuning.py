@@ -138,7 +138,7 @@ def test_fine_tuning_the_shipped_agent_starts_from_its_weights(tmp_path: Path) -
     close = [k for k in shipped if (shipped[k] - tuned[k]).abs().max() < 0.05]
     assert close == list(shipped)  # ... by a small step from the shipped ones
     agent = GeneralistAgent(*_load(weights))
-    assert agent.setting("plan_weight") == 2.0
+    assert agent.setting("plan_weight") == 3.0
 
 
 def _load(path: Path) -> tuple[GeneralistNet, dict[str, object]]:

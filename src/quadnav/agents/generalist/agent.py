@@ -80,12 +80,12 @@ class EvaluationResult:
 
 _DEAD_END = 1000.0
 """``Δ`` of a move into a voxel the belief map cuts off from the goal (voxels)."""
-DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 2.0,
+DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 3.0,
                                      "known_free_moves": True, "gain_weight": 1.0,
                                      "edge_inference": True, "gain_onset": 0.2,
                                      "certified_route": True, "unknown_penalty": 40.0}
 """The decision rule's settings where a weights file does not store them (the belief plan's
-``μ = 2`` with the unknown penalty ``ρ = 40``, known-free moves with edge inference, the
+``μ = 3`` with the unknown penalty ``ρ = 40``, known-free moves with edge inference, the
 view gain's ``ν = 1`` and its onset ``0.2``: the best measured on the validation suites of
 ``benchmarks/tune_generalist_decision.py``; the certified route: docs/design.md)."""
 

@@ -219,6 +219,8 @@ def test_directory_worlds_family_and_drawn_endpoints(tmp_path):
     folder = tmp_path / "worlds"
     folder.mkdir()
     corridor().to_file(folder / "corridor_01.json")
+    corridor().to_file(folder / "corridor-2.json")
+    corridor().to_file(folder / "corridor-2b.json")  # not a trailing number: its own family
     document = pillars().to_dict()
     del document["start"], document["goal"]
     document["family"] = "columns"
@@ -226,13 +228,14 @@ def test_directory_worlds_family_and_drawn_endpoints(tmp_path):
 
     (folder / "rotorpy_style.json").write_text(json.dumps(document))
     worlds = parse_worlds(str(folder))
-    assert [(w.name, w.family) for w in worlds] == [("corridor_01", "corridor"),
-                                                    ("rotorpy_style", "columns")]
-    drawn = worlds[1].world
+    assert [(w.name, w.family) for w in worlds] == [
+        ("corridor-2", "corridor"), ("corridor-2b", "corridor-2b"),
+        ("corridor_01", "corridor"), ("rotorpy_style", "columns")]
+    drawn = worlds[3].world
     assert drawn.start != drawn.goal
     problem = Problem.from_world(drawn, 0.25, 0.2)  # free, connected voxels
     assert problem.optimal is not None and problem.optimal.num_steps >= 4
-    assert parse_worlds(str(folder))[1].world == drawn  # seeded by the file name
+    assert parse_worlds(str(folder))[3].world == drawn  # seeded by the file name
     given = parse_worlds(str(folder), start=(0.125, 0.125, 0.125), goal=(1.875, 0.875, 0.875))
     assert given[1].world.start == (0.125, 0.125, 0.125)
     assert given[0].world.goal == (1.875, 0.875, 0.875)

@@ -7,8 +7,8 @@ size generated from base seed ``SEED``, default 0), e.g. ``random:paper:200``.
 Every world is a :class:`BenchWorld`: a name unique in the benchmark (the file
 name, or ``FAMILY-SIZE-SEED-I``), a family, and a :class:`~quadnav.worlds.World`
 with a start and a goal. ``family`` is the JSON document's ``"family"`` key when
-it has one, else the file name without a trailing ``_NN`` (``maze_03.json`` is
-of family ``maze``).
+it has one, else the file name without a trailing ``_NN`` or ``-NN``
+(``maze_03.json`` and ``maze-3.json`` are of family ``maze``).
 
 A world file without ``start`` / ``goal`` (RotorPy's own worlds leave them out)
 gets seeded endpoints (:func:`draw_endpoints`): two free voxel centres of the
@@ -55,7 +55,7 @@ __all__ = [
 
 ENDPOINT_TRIES = 200
 """Endpoint pairs tried for a world without start and goal."""
-_TRAILING_NUMBER = re.compile(r"_\d+$")
+_TRAILING_NUMBER = re.compile(r"[_-]\d+$")
 
 
 class BenchError(QuadnavError, ValueError):

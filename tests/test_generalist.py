@@ -280,6 +280,24 @@ def test_the_generalist_stops_once_its_belief_proves_the_goal_unreachable() -> N
     assert blind.steps == 60 and blind.failure == "budget"
 
 
+def test_navigate_flies_a_walled_off_goal_and_reports_it_unreachable(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    world = tmp_path / "boxed.json"
+    world.write_text(json.dumps({"bounds": {"extents": [0, 6, 0, 4, 0, 2]}, "blocks": [
+        {"extents": [4, 6, 2, 2.2, 0, 2]}, {"extents": [4, 4.2, 2, 4, 0, 2]}],
+        "start": [0.5, 0.5, 1.0], "goal": [5.2, 3.2, 1.0]}))
+    out = tmp_path / "boxed_generalist.json"
+    assert main(["navigate", str(world), "-o", str(out)]) == 1  # failed, not bad input
+    printed = capsys.readouterr().out
+    assert "proved the goal unreachable" in printed and "A* finds no path either" in printed
+    document = json.loads(out.read_text())
+    assert document["failure"] == "no path" and document["reached_goal"] is False
+    assert document["optimal_cost_voxels"] is None and document["cost_ratio"] is None
+    assert out.with_suffix(".png").stat().st_size > 0
+
+
 def test_a_reachable_goal_is_never_called_unreachable() -> None:
     agent = load_generalist("default")
     worlds = [w for family in ("maze", "floors", "traps")

@@ -23,7 +23,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run the generalist agent (14 rays, belief map; never the true map) from "
                     "the start to the goal. Prints success, collisions, cost and cost ÷ the "
                     "A* optimum; writes the path JSON (for 'quadnav fly --path') and a PNG. "
-                    "Exit 0 when the goal is reached, 1 when not, 2 on bad input.")
+                    "A goal walled off from the start is flown too (the agent may prove it "
+                    "unreachable). Exit 0 when the goal is reached, 1 when not, 2 on bad "
+                    "input.")
     navigate.add_argument("world", help="world JSON file or 'fixed'")
     navigate.add_argument("--agent", default="default",
                           help="a run folder, a weights file, or 'default' (the shipped agent)")
@@ -43,6 +45,7 @@ def _navigate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from quadnav.agents.generalist import load_generalist
+    from quadnav.errors import NoPathError
     from quadnav.io import staged_files
     from quadnav.limits import GENERALIST_BYTES_PER_VOXEL
     from quadnav.planners import PlanResult, astar
@@ -53,8 +56,11 @@ def _navigate(args: argparse.Namespace) -> int:
     output, world, grid = problem.output, problem.world, problem.grid
     start, goal = problem.start, problem.goal
     agent = load_generalist(args.agent)
-    optimum = astar(grid, start, goal)
-    budget = args.max_steps or max(500, 10 * optimum.num_steps)
+    try:
+        optimum: PlanResult | None = astar(grid, start, goal)
+    except NoPathError:  # the goal is walled off: the agent is flown all the same
+        optimum = None
+    budget = args.max_steps or max(500, 10 * (optimum.num_steps if optimum else 0))
     task = _Task(grid, start, goal)
     episode = agent.run_episode(task, budget)
     # A bump leaves the robot in place: the flown path has no repeated voxels.
@@ -63,40 +69,56 @@ def _navigate(args: argparse.Namespace) -> int:
     result = PlanResult.from_voxels(grid, voxels[keep], "generalist", start_point=world.start,
                                     goal_point=world.goal if episode.reached_goal else None,
                                     time_s=episode.decision_seconds)
-    ratio = result.cost / optimum.cost if optimum.cost > 0 else 1.0
+    ratio = (None if optimum is None or not episode.reached_goal
+             else result.cost / optimum.cost if optimum.cost > 0 else 1.0)
     png = None if args.no_png else output.with_suffix(".png")
     with staged_files(output, png) as (staged_json, staged_png):
         assert staged_json is not None
         _write(staged_json, staged_png, world, grid, result, optimum, episode, ratio,
                str(args.agent))
-    verdict = "reached the goal" if episode.reached_goal else "did not reach the goal"
+    verdict = ("reached the goal" if episode.reached_goal else
+               "proved the goal unreachable" if episode.proved_unreachable else
+               "did not reach the goal")
+    if optimum is None:
+        versus = "A* finds no path either (the goal is walled off)"
+    elif ratio is None:
+        versus = f"A* optimal {optimum.cost:.4f} voxels"
+    else:
+        versus = f"cost ÷ A* optimal {ratio:.4f} (A* {optimum.cost:.4f} voxels)"
     print(f"generalist: {verdict} in {episode.steps} steps (budget {budget}), "
           f"{episode.collisions} collisions, cost {result.cost:.4f} voxels "
-          f"({result.cost_m:.3f} m), cost ÷ A* optimal {ratio:.4f} (A* {optimum.cost:.4f} "
-          f"voxels), {1e3 * episode.decision_seconds / max(episode.steps, 1):.3f} ms a decision")
+          f"({result.cost_m:.3f} m), {versus}, "
+          f"{1e3 * episode.decision_seconds / max(episode.steps, 1):.3f} ms a decision")
     print(f"wrote {output}" + ("" if png is None else f" and {png}"))
     return 0 if episode.reached_goal else 1
 
 
 def _write(output: Path, png: Path | None, world: Any, grid: Any, result: Any, optimum: Any,
-           episode: Any, ratio: float, agent: str) -> None:
-    """The path document and (unless ``png`` is None) its picture."""
+           episode: Any, ratio: float | None, agent: str) -> None:
+    """The path document and (unless ``png`` is None) its picture; ``optimum`` is None
+    where A* finds no path, ``ratio`` None unless the goal was reached."""
     from quadnav.planners.documents import write_path_document
 
     if png is not None:
         from quadnav.plots import plot_world, save_figure
 
-        title = (f"generalist: {'reached' if episode.reached_goal else 'failed'}, "
-                 f"{result.cost:.2f} voxels = {ratio:.3f} × A*, {episode.collisions} collisions")
+        outcome = ("reached" if episode.reached_goal else
+                   "proved the goal unreachable" if episode.proved_unreachable else "failed")
+        versus = (f" = {ratio:.3f} × A*" if ratio is not None else
+                  ", no path on the full map" if optimum is None else "")
+        title = (f"generalist: {outcome}, {result.cost:.2f} voxels{versus}, "
+                 f"{episode.collisions} collisions")
         fig = plot_world(world, grid=grid, paths={"generalist": result.metric_path}, title=title)
         ax = fig.axes[0]
-        ax.plot(*optimum.metric_path.T, "--", color="tab:green", lw=1.5,
-                label="A* optimal (full map)")
+        if optimum is not None:
+            ax.plot(*optimum.metric_path.T, "--", color="tab:green", lw=1.5,
+                    label="A* optimal (full map)")
         ax.legend(loc="upper left", fontsize=8)
         save_figure(fig, png)
     write_path_document(output, world, grid, result, agent=agent,
                         reached_goal=episode.reached_goal, collisions=episode.collisions,
-                        steps=episode.steps, optimal_cost_voxels=optimum.cost,
+                        steps=episode.steps, failure=episode.failure,
+                        optimal_cost_voxels=None if optimum is None else optimum.cost,
                         cost_ratio=ratio)
 
 

@@ -52,6 +52,26 @@ never tuned on):
   window;
 - ``empty`` (12 × 10 × 6 m): nothing; the bench's start and goal.
 
+Seven more, added after the decision rule's plan weight was last set (a check, never
+tuned on):
+
+- ``stairs`` (12 × 4 × 6 m): 2–3 floors across the whole world, each open only by a
+  1–1.6 m stairwell at one end, the ends alternating; the start on the ground, the
+  goal on the top floor at the end away from its stairwell (both in the file);
+- ``lattice`` (12 × 10 × 4 m): a regular grid of full-height pillars 0.3 m square,
+  0.9–1.1 m apart (an orchard, not a random forest);
+- ``fence`` (12 × 10 × 4 m): 2–3 fences of bars 0.15 m thick every 0.45 m (the gaps
+  too narrow to pass), each with one 1.1 m gate; start and goal on either side (in
+  the file);
+- ``vshaft`` (4 × 4 × 6 m): a vertical slalom, plates across a shaft open at
+  alternate sides, from the start at the bottom to the goal at the top (in the file);
+- ``offset`` (10 × 8 × 3 m): random boxes in bounds that do not start at the origin
+  (each corner drawn in −8…3 m), below zero in z too;
+- ``bigboxes`` (12 × 10 × 5 m): 3–5 boxes 2–5 m on a side;
+- ``table`` (12 × 10 × 3 m): the goal 0.45 m above the floor under a table 0.9 m high
+  whose three other sides reach the floor, open on one side drawn at random, and a
+  few blocks about; the start high up on the far side (both in the file).
+
 Each family draws from its own seeded stream, so adding a family leaves the others'
 worlds as they are.
 """
@@ -345,10 +365,92 @@ def empty(rng: np.random.Generator) -> Made:
     return [0.0, 12.0, 0.0, 10.0, 0.0, 6.0], []
 
 
+def stairs(rng: np.random.Generator) -> Made:
+    w, d, h, t = 12.0, 4.0, 6.0, 0.2
+    floors = int(rng.integers(2, 4))
+    blocks = []
+    for n in range(1, floors + 1):  # floor n open by a stairwell at its east or west end
+        z, well = n * h / (floors + 1), rng.uniform(1.0, 1.6)
+        blocks.append([0.0, w - well, 0.0, d, z - t / 2, z + t / 2] if n % 2 else
+                      [well, w, 0.0, d, z - t / 2, z + t / 2])
+    goal_x = 1.0 if floors % 2 else w - 1.0  # the top floor's end away from its stairwell
+    return [0.0, w, 0.0, d, 0.0, h], blocks, [1.0, d / 2, 0.5], [goal_x, d / 2, h - 0.4]
+
+
+def lattice(rng: np.random.Generator) -> Made:
+    w, d, h, side = 12.0, 10.0, 4.0, 0.3
+    pitch = rng.uniform(0.9, 1.1)
+    blocks = [[x, x + side, y, y + side, 0.0, h]
+              for x in np.arange(1.0, w - 1.0, pitch) for y in np.arange(0.8, d - 0.8, pitch)]
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def fence(rng: np.random.Generator) -> Made:
+    w, d, h, bar, pitch, gate = 12.0, 10.0, 4.0, 0.15, 0.45, 1.1
+    blocks = []
+    for x in np.linspace(3.0, 9.0, int(rng.integers(2, 4))):
+        at = rng.uniform(0.5, d - gate - 0.5)
+        blocks += [[x, x + bar, y, y + bar, 0.0, h] for y in np.arange(0.0, d - bar, pitch)
+                   if not at - bar < y < at + gate]
+    return ([0.0, w, 0.0, d, 0.0, h], blocks, [0.8, rng.uniform(1.0, d - 1.0), h / 2],
+            [w - 0.8, rng.uniform(1.0, d - 1.0), h / 2])
+
+
+def vshaft(rng: np.random.Generator) -> Made:
+    w, h, t, reach = 4.0, 6.0, 0.15, 2.6
+    blocks = []  # plates across the shaft, each leaving 1.4 m open at alternate sides
+    for n, z in enumerate(np.arange(1.2, h - 1.1, rng.uniform(1.0, 1.4))):
+        blocks.append([w - reach, w, 0.0, w, z, z + t] if n % 2 == 0 else
+                      [0.0, reach, 0.0, w, z, z + t])
+    return [0.0, w, 0.0, w, 0.0, h], blocks, [w / 2, w / 2, 0.4], [w / 2, w / 2, h - 0.3]
+
+
+def offset(rng: np.random.Generator) -> Made:
+    size = np.array([10.0, 8.0, 3.0])
+    # Corners on the 1 mm grid the blocks are written on, so none pokes out by rounding.
+    lower = np.round(rng.uniform([-8.0, -8.0, -2.0], [3.0, 3.0, 0.5]), 3)
+    upper = np.round(lower + size, 3)
+    blocks = []
+    for _ in range(int(rng.integers(15, 26))):
+        lo = rng.uniform(lower, upper - 0.3)
+        hi = np.minimum(lo + rng.uniform(0.3, 1.5, 3), upper)
+        blocks.append([lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]])
+    return [float(v) for pair in zip(lower, upper, strict=True) for v in pair], blocks
+
+
+def bigboxes(rng: np.random.Generator) -> Made:
+    w, d, h = 12.0, 10.0, 5.0
+    blocks = []
+    for _ in range(int(rng.integers(3, 6))):
+        lo = rng.uniform([0.0, 0.0, 0.0], [w - 3.0, d - 3.0, 2.0])
+        hi = np.minimum(lo + rng.uniform(2.0, 5.0, 3), [w, d, h])
+        blocks.append([lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def table(rng: np.random.Generator) -> Made:
+    w, d, h, t, top = 12.0, 10.0, 3.0, 0.15, 0.9
+    x0, y0 = rng.uniform(3.0, 5.0), rng.uniform(2.5, 3.5)
+    x1, y1 = x0 + rng.uniform(3.0, 4.5), y0 + rng.uniform(3.0, 4.0)
+    sides = {"west": [x0, x0 + t, y0, y1, 0.0, top], "east": [x1 - t, x1, y0, y1, 0.0, top],
+             "south": [x0, x1, y0, y0 + t, 0.0, top], "north": [x0, x1, y1 - t, y1, 0.0, top]}
+    del sides[["west", "east", "south", "north"][int(rng.integers(4))]]  # the open side
+    blocks = [[x0, x1, y0, y1, top, top + t], *sides.values()]
+    for _ in range(int(rng.integers(2, 6))):
+        x, y = rng.uniform(0.0, w - 1.0), rng.uniform(0.0, d - 1.0)
+        if not (x0 - 1.5 < x < x1 + 0.5 and y0 - 1.5 < y < y1 + 0.5):  # not on the table
+            blocks.append([x, x + rng.uniform(0.3, 1.0), y, y + rng.uniform(0.3, 1.0), 0.0,
+                           rng.uniform(0.5, h)])
+    start = [w - 0.6 if x0 + x1 < w else 0.6, rng.uniform(1.0, d - 1.0), h - 0.5]
+    return [0.0, w, 0.0, d, 0.0, h], blocks, start, [(x0 + x1) / 2, (y0 + y1) / 2, 0.45]
+
+
 FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks, "caves": caves,
             "terrain": terrain, "pipes": pipes, "windows": windows, "bugtrap": bugtrap,
             "slalom": slalom, "spiral": spiral, "cage": cage, "jungle": jungle,
-            "plates": plates, "chimney": chimney, "ribs": ribs, "empty": empty}
+            "plates": plates, "chimney": chimney, "ribs": ribs, "empty": empty,
+            "stairs": stairs, "lattice": lattice, "fence": fence, "vshaft": vshaft,
+            "offset": offset, "bigboxes": bigboxes, "table": table}
 
 
 def write(folder: Path, count: int, seed: int) -> int:

@@ -78,6 +78,49 @@ def test_the_cage_and_the_chimney_have_their_one_way_out(tmp_path):
         assert highest[2] > top  # out over the top of the shaft
 
 
+def test_the_fence_passes_only_through_its_gates_and_the_table_only_from_its_open_side(
+        tmp_path):
+    from quadnav.errors import NoPathError
+
+    families = _script("unseen_families")
+    families.write(tmp_path, 3, 4242)
+    for n in range(3):
+        fence = World.from_file(tmp_path / f"fence-{n}.json")
+        gates = []
+        for x in sorted({b.extents[0] for b in fence.blocks}):  # one fence per bar x
+            ys = sorted(b.extents[2] for b in fence.blocks if b.extents[0] == x)
+            k = int(np.argmax(np.diff(ys)))  # the gate: the one wide gap between bars
+            gates.append([x, x + 0.15, ys[k] + 0.15, ys[k + 1], 0.0, 4.0])
+        for closed in ([], gates):
+            world = World.from_dict({**fence.to_dict(), "blocks": [
+                {"extents": b.extents} for b in fence.blocks] + [{"extents": g} for g in closed]})
+            grid = VoxelGrid.from_world(world)
+            ends = (grid.check_free_point(world.start, "start"),
+                    grid.check_free_point(world.goal, "goal"))
+            if closed:  # the bars' gaps are too narrow for the robot
+                with pytest.raises(NoPathError):
+                    astar(grid, *ends)
+            else:
+                astar(grid, *ends)
+        table = World.from_file(tmp_path / f"table-{n}.json")
+        top = next(b for b in table.blocks if b.extents[4] == 0.9)  # the table's top
+        x0, x1, y0, y1 = top.extents[:4]
+        grid = VoxelGrid.from_world(table)
+        goal = grid.check_free_point(table.goal, "goal")
+        assert astar(grid, grid.check_free_point(table.start, "start"), goal).cost > 0
+        # Closing all four sides leaves the goal no way in: it is under the table.
+        boxed = World.from_dict({**table.to_dict(), "blocks": [
+            {"extents": b.extents} for b in table.blocks] + [
+            {"extents": [x0 - 0.3, x0, y0, y1, 0.0, 0.9]},
+            {"extents": [x1, x1 + 0.3, y0, y1, 0.0, 0.9]},
+            {"extents": [x0, x1, y0 - 0.3, y0, 0.0, 0.9]},
+            {"extents": [x0, x1, y1, y1 + 0.3, 0.0, 0.9]}]})
+        grid = VoxelGrid.from_world(boxed)
+        with pytest.raises(NoPathError):
+            astar(grid, grid.check_free_point(boxed.start, "start"),
+                  grid.check_free_point(boxed.goal, "goal"))
+
+
 def test_boxes_of_cells_cover_exactly_the_solid_cells():
     families = _script("unseen_families")
     rng = np.random.default_rng(0)

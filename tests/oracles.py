@@ -28,13 +28,17 @@ def grid_graph(occupied: np.ndarray) -> nx.Graph:
 
 
 def naive_occupancy(world: World, resolution: float, margin: float) -> np.ndarray:
-    """The box-distance rule, one voxel at a time."""
+    """The box-distance rule, one voxel at a time; a voxel whose centre lies beyond the
+    world's bounds is occupied."""
     size = world.upper - world.lower
     shape = tuple(math.ceil(s / resolution - 1e-9) for s in size)
     occupied = np.zeros(shape, dtype=bool)
     for index in itertools.product(*(range(n) for n in shape)):
         vlo = world.lower + np.array(index) * resolution
         vhi = vlo + resolution
+        if np.any(vlo + resolution / 2 > world.upper + 1e-9):
+            occupied[index] = True
+            continue
         for block in world.blocks:
             gap = np.maximum(0.0, np.maximum(block.lower - vhi, vlo - block.upper))
             if math.sqrt(float(gap @ gap)) <= margin + 1e-9:

@@ -215,6 +215,35 @@ def test_process_pool_and_ray_agree(tmp_path):
 
 
 # ------------------------------------------------------------------------- worlds
+def test_worlds_rotorpy_generates_run_as_they_are(tmp_path):
+    # RotorPy's own generators, written by its World.to_file: grid_forest's bounds
+    # (8.4 x 6.8 m here) are not a multiple of the voxel, and the drawn endpoints
+    # once fell in the last layer's overhang, outside the world (an error for the run).
+    from rotorpy.world import World as RotorPyWorld
+
+    folder = tmp_path / "rp"
+    folder.mkdir()
+    RotorPyWorld.grid_forest(n_rows=5, n_cols=6, width=0.4, height=4,
+                             spacing=1.6).to_file(str(folder / "gridforest.json"))
+    # random_forest draws from numpy's legacy global generator: seeded here, restored after.
+    state = np.random.get_state()  # noqa: NPY002
+    np.random.seed(5)  # noqa: NPY002
+    try:
+        RotorPyWorld.random_forest(world_dims=(6, 5, 3), tree_width=0.3, tree_height=3,
+                                   num_trees=8).to_file(str(folder / "forest.json"))
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
+    out = tmp_path / "out"
+    assert main(["bench", "--worlds", str(folder), "--methods", "astar,dstar-lite",
+                 "--output-dir", str(out), "--no-progress", "-q"]) == 0
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and all(r["success"] == "1" for r in rows)
+    for world in parse_worlds(str(folder)):
+        assert (np.array(world.world.start) <= world.world.upper).all()
+        assert (np.array(world.world.goal) <= world.world.upper).all()
+
+
 def test_directory_worlds_family_and_drawn_endpoints(tmp_path):
     folder = tmp_path / "worlds"
     folder.mkdir()

@@ -44,6 +44,20 @@ def test_vectorised_occupancy_equals_naive_loop(seed, margin, resolution):
     np.testing.assert_array_equal(grid.occupied, naive_occupancy(world, resolution, margin))
 
 
+def test_voxels_whose_centre_overhangs_the_bounds_are_occupied():
+    # RotorPy's World.grid_forest makes worlds like 8.4 x 6.8 m: not multiples of 0.25.
+    world = World((0, 8.4, 0, 6.8, 0, 4.0), ())
+    grid = VoxelGrid.from_world(world, 0.25, 0.2)
+    assert grid.shape == (34, 28, 16)
+    # x: the last layer spans 8.25-8.5, centre 8.375 inside; y: 6.75-7.0, centre 6.875 out.
+    assert not grid.occupied[33, :27].any() and grid.occupied[:, 27].all()
+    assert grid.occupied.sum() == 34 * 16
+    free = grid.index_to_point(np.argwhere(~grid.occupied))
+    assert (free <= world.upper).all()  # every free voxel's centre lies in the world
+    # A centre exactly on the bound is inside: 5 m at 0.4 m voxels ends on 5.0.
+    assert not VoxelGrid.from_world(World((0, 5, 0, 5, 0, 5), ()), 0.4, 0.0).occupied.any()
+
+
 def test_index_point_conversions(paper):
     grid = VoxelGrid.from_world(paper)
     assert grid.point_to_index(paper.start).tolist() == [2, 2, 2]

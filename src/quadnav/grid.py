@@ -84,7 +84,11 @@ class VoxelGrid:
         margin: float = PAPER_MARGIN_M,
     ) -> VoxelGrid:
         """Voxelise ``world``: ``ceil(extent / resolution)`` voxels per axis, blocks
-        inflated by ``margin`` (vectorised over voxels, one pass per block)."""
+        inflated by ``margin`` (vectorised over voxels, one pass per block).
+
+        Where an extent is not a multiple of ``resolution`` the last layer of voxels
+        overhangs the bounds; a voxel of it whose centre lies beyond them is occupied,
+        as a robot there would stand outside the world (``docs/design.md``, Grid)."""
         if not (math.isfinite(resolution) and resolution > 0):
             raise InvalidPointError(f"resolution must be a positive number of m, got {resolution}")
         if not (math.isfinite(margin) and margin >= 0):
@@ -96,6 +100,9 @@ class VoxelGrid:
         )
         occupied = np.zeros(shape, dtype=bool)
         voxel_lo = [lower[k] + resolution * np.arange(shape[k]) for k in range(3)]
+        for k in range(3):
+            outside = voxel_lo[k] + resolution / 2 > upper[k] + 1e-9  # the centre beyond
+            occupied[(slice(None),) * k + (outside,)] = True
         # A nanometre of tolerance keeps touching voxels occupied despite rounding.
         margin_sq = (margin + 1e-9) ** 2
         for block in world.blocks:

@@ -172,3 +172,29 @@ def test_fly_a_rotorpy_world_with_start_and_goal(rotorpy_world, tmp_path, capsys
     flight = json.loads((out / "flight.json").read_text())
     assert flight["world"]["start"] == [-2.0, 0.0, 1.0]
     assert flight["result"]["success"] is True
+
+
+def test_fly_a_bench_path_on_the_rotorpy_world_file_it_came_from(rotorpy_world, tmp_path,
+                                                                 capsys):
+    # The bench draws a RotorPy world's endpoints; its path file flies on the world file
+    # as given, which takes the path's own start and goal.
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    (folder / rotorpy_world.name).write_text(rotorpy_world.read_text())
+    bench = tmp_path / "bench"
+    assert main(["bench", "--worlds", str(folder), "--methods", "astar", "--output-dir",
+                 str(bench), "--no-progress", "-q"]) == 0
+    path_file = bench / "paths" / "double_pillar" / "astar_s0.json"
+    out = tmp_path / "flight"
+    code = main(["fly", str(folder / rotorpy_world.name), "--path", str(path_file), "-o",
+                 str(out), "--no-progress"])
+    printed = capsys.readouterr()
+    assert code == 0, printed
+    drawn = json.loads((bench / "worlds" / "double_pillar.json").read_text())
+    flight = json.loads((out / "flight.json").read_text())
+    assert flight["world"]["start"] == drawn["start"] and flight["world"]["goal"] == drawn["goal"]
+    # --start still overrides, and a path that does not start there is refused.
+    code = main(["fly", str(folder / rotorpy_world.name), "--path", str(path_file),
+                 "--start", *(str(c + 0.5) for c in drawn["start"][:2]), str(drawn["start"][2]),
+                 "-o", str(tmp_path / "other"), "--no-progress"])
+    assert code == 2 and "start" in capsys.readouterr().err

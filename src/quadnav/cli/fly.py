@@ -26,7 +26,7 @@ from quadnav.cli.world import load_world
 from quadnav.errors import QuadnavError
 from quadnav.flight import FlightSettings, fly_path, validate_path
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
-from quadnav.io import check_output_dir, staged_directory, write_json
+from quadnav.io import check_output_dir, read_json, staged_directory, write_json
 from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_flight, check_grid
 from quadnav.planners.documents import read_path_document
 from quadnav.planners.registry import PLANNERS
@@ -97,11 +97,40 @@ def _plan_now(planner: str, world: World, grid: VoxelGrid) -> tuple[np.ndarray, 
     return result.metric_path, float(result.time_s)
 
 
+def _endpoints_of_path(world: World, source: Path) -> World:
+    """``world`` with the start and goal of the path file to fly where it has none (a
+    RotorPy world file run by ``quadnav bench``, which drew its endpoints): those of the
+    world the file embeds, else the path's first and last points. ``flight.validate_path``
+    then holds the path to them as to any world's."""
+    if world.start is not None and world.goal is not None:
+        return world
+    try:
+        document = read_json(source)
+    except QuadnavError:
+        return world  # read_path_document reports the file
+    if not isinstance(document, dict):
+        return world
+    embedded, path = document.get("world"), document.get("path")
+    if isinstance(embedded, dict):
+        ends = World.from_dict(embedded)
+        start, goal = ends.start, ends.goal
+    elif isinstance(path, list) and len(path) >= 2:
+        start, goal = path[0], path[-1]
+    else:
+        return world
+    return world.with_endpoints(None if world.start is not None else start,
+                                None if world.goal is not None else goal)
+
+
 def _fly(args: argparse.Namespace) -> int:
     out = check_output_dir(args.output_dir if args.output_dir is not None
                            else f"{Path(args.world).stem}_flight")
     limits = limits_from_args(args)
-    world = apply_endpoints(load_world(args.world), args)
+    world = apply_endpoints(load_world(args.world), args, required=False)
+    path_file = Path(args.path) if args.path is not None else None
+    if path_file is not None:
+        world = _endpoints_of_path(world, path_file)
+    world.endpoints()  # a start and a goal, or the one-line error naming --start / --goal
     settings = dataclass_from_args(FlightSettings(speed_m_s=args.speed), args)
     # Each frame takes matplotlib ~30 ms: 10,000 frames are 5 minutes of drawing.
     if not 2 <= args.max_frames <= 10_000:

@@ -12,7 +12,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from quadnav.errors import MissingEndpointError, QuadnavError, QuadnavWarning, WorldFormatError
+from quadnav.errors import (
+    MissingEndpointError,
+    NoPathError,
+    QuadnavError,
+    QuadnavWarning,
+    WorldFormatError,
+)
 from quadnav.grid import VoxelGrid
 from quadnav.planners import astar
 from quadnav.worldgen import random_block
@@ -60,7 +66,9 @@ def _paper_doc():
         (lambda d: d.update(start=[0.0, float("nan"), 1.0]), "finite"),
         (lambda d: d.update(start=[0.0, 1.0]), "3 numbers"),
         (lambda d: d.update(goal="up"), "list of 3 numbers"),
-        (lambda d: d["blocks"][1].update(extents=[1, 0, 0, 1, 0, 1]), "xmin must be below xmax"),
+        (lambda d: d["blocks"][1].update(extents=[1, 0, 0, 1, 0, 1]),
+         "xmin must be at most xmax"),
+        (lambda d: d["bounds"].update(extents=[0, 0, 0, 1, 0, 1]), "xmin must be below xmax"),
         (lambda d: d.update(start=[9.0, 0.0, 1.0]), "start [9.0, 0.0, 1.0] lies outside"),
         (lambda d: d.update(blocks={"a": 1}), "'blocks' must be a list"),
         (lambda d: d["bounds"].pop("extents"), "'extents'"),
@@ -72,6 +80,25 @@ def test_malformed_documents_are_rejected_with_a_named_value(mutate, message):
     mutate(doc)
     with pytest.raises(WorldFormatError, match=message.replace("[", r"\[").replace("]", r"\]")):
         World.from_dict(doc)
+
+
+def test_a_block_of_no_thickness_is_a_sheet_the_margin_inflates():
+    # RotorPy's worlds may hold a block whose min equals its max along an axis.
+    sheet = World.from_dict({"bounds": {"extents": [0, 6, 0, 5, 0, 3]},
+                             "blocks": [{"extents": [3, 3, 0, 5, 0, 3]}]})
+    grid = VoxelGrid.from_world(sheet)
+    # x = 3 m is the face between voxels 11 and 12; the 0.2 m margin reaches only them.
+    assert grid.occupied[11:13].all() and not grid.occupied[:11].any()
+    assert not grid.occupied[13:].any()
+    with pytest.raises(NoPathError):  # the sheet spans the world: nothing gets across
+        astar(grid, grid.check_free_point((1, 2.5, 1.5), "start"),
+              grid.check_free_point((5, 2.5, 1.5), "goal"))
+    # A block that clipping flattens (it only touches the bounds from outside) still
+    # has no part inside and is dropped, with the warning; a sheet inside is kept.
+    with pytest.warns(QuadnavWarning, match=r"block \[1\] dropped"):
+        touching = World.from_dict({"bounds": {"extents": [0, 6, 0, 5, 0, 3]}, "blocks": [
+            {"extents": [3, 3, 0, 5, 0, 3]}, {"extents": [6, 7, 0, 5, 0, 3]}]})
+    assert [b.extents for b in touching.blocks] == [(3.0, 3.0, 0.0, 5.0, 0.0, 3.0)]
 
 
 def test_from_file_errors_name_the_file(tmp_path):

@@ -87,7 +87,7 @@ class World:
         _check_extents(self.bounds, "bounds")
         for index, block in enumerate(self.blocks):
             where = f"block {index}"
-            _check_extents(block.extents, where)
+            _check_extents(block.extents, where, flat=True)
             b, e = self.bounds, block.extents
             inside = all(b[2 * k] <= e[2 * k] and e[2 * k + 1] <= b[2 * k + 1] for k in range(3))
             if not inside:
@@ -211,7 +211,7 @@ class World:
         if family is not None and not isinstance(family, str):
             raise WorldFormatError(f"world 'family' must be a string, got {family!r}")
         for index, block in enumerate(blocks):
-            _check_extents(block.extents, f"block {index}")
+            _check_extents(block.extents, f"block {index}", flat=True)
         return cls(
             bounds=box,
             blocks=_clip_to_bounds(box, blocks, name),
@@ -259,7 +259,8 @@ def paper_world() -> World:
 
 
 def _clip_to_bounds(bounds: Extents, blocks: Sequence[Block], name: str) -> tuple[Block, ...]:
-    """``blocks`` clipped to ``bounds``; those left with no volume are dropped. One
+    """``blocks`` clipped to ``bounds``; those clipping leaves with no volume are dropped
+    (a block flat from the start, a sheet inside the bounds, is kept). One
     :class:`QuadnavWarning` names the clipped blocks, one the dropped."""
     lo, hi = np.array(bounds[0::2]), np.array(bounds[1::2])
     kept: list[Block] = []
@@ -268,7 +269,7 @@ def _clip_to_bounds(bounds: Extents, blocks: Sequence[Block], name: str) -> tupl
     overhang = 0.0
     for index, block in enumerate(blocks):
         low, high = np.maximum(block.lower, lo), np.minimum(block.upper, hi)
-        if np.any(low >= high):
+        if np.any(low > high) or np.any((low == high) & (block.lower < block.upper)):
             dropped.append(index)
             continue
         if np.array_equal(low, block.lower) and np.array_equal(high, block.upper):
@@ -326,12 +327,17 @@ def _as_color(values: Any, what: str) -> tuple[float, float, float]:
     return (c[0], c[1], c[2])
 
 
-def _check_extents(extents: Extents, what: str) -> None:
+def _check_extents(extents: Extents, what: str, *, flat: bool = False) -> None:
+    """Finite extents with each min below its max; with ``flat`` (a block) a min may
+    equal its max: a sheet or a bar of no thickness, which RotorPy's worlds may hold
+    and the margin inflates like any block."""
     _finite_floats(extents, 6, f"{what} extents")
     for k, axis in enumerate("xyz"):
-        if not extents[2 * k] < extents[2 * k + 1]:
+        lo, hi = extents[2 * k], extents[2 * k + 1]
+        if not (lo <= hi if flat else lo < hi):
+            relation = "at most" if flat else "below"
             raise WorldFormatError(
-                f"{what} extents {list(extents)}: {axis}min must be below {axis}max"
+                f"{what} extents {list(extents)}: {axis}min must be {relation} {axis}max"
             )
 
 

@@ -298,6 +298,18 @@ def test_navigate_flies_a_walled_off_goal_and_reports_it_unreachable(
     assert out.with_suffix(".png").stat().st_size > 0
 
 
+def test_a_robot_that_starts_on_its_goal_makes_no_move() -> None:
+    agent = load_generalist("default")
+    occupied = np.zeros((8, 8, 4), dtype=bool)
+    episode = agent.run_episode(_Task(occupied, (1, 1, 1), (1, 1, 1)), max_steps=50)
+    assert episode.reached_goal and episode.steps == 0 and episode.cost == 0.0
+    pool = WorldPool.from_grids([occupied, occupied], [(1, 1, 1), (1, 1, 1)],
+                                [(1, 1, 1), (6, 6, 2)])
+    result = agent.evaluate(pool, max_steps=50)
+    assert result.reached.all() and result.steps[0] == 0 and result.cost[0] == 0.0
+    assert result.steps[1] > 0  # the other robot of the batch flies as before
+
+
 def test_a_reachable_goal_is_never_called_unreachable() -> None:
     agent = load_generalist("default")
     worlds = [w for family in ("maze", "floors", "traps")

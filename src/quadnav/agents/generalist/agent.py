@@ -581,10 +581,12 @@ class GeneralistAgent:
         plan.ray_range = ray_range
         path = [tuple(int(c) for c in task.start)]
         collisions = 0
-        reached = unreachable = False
+        unreachable = False
         begin = time.perf_counter()
         robots.reset(0, np.random.default_rng(0), {"world": 0})
-        for _ in range(int(max_steps)):
+        # A robot that starts on its goal has arrived: no move is made.
+        reached = tuple(int(c) for c in task.start) == tuple(int(c) for c in task.goal)
+        for _ in range(0 if reached else int(max_steps)):
             moves = self.decide(robots, plan)
             if plan.cut_off()[0]:  # never while the plan is off: its rows stay 0
                 unreachable = True
@@ -637,8 +639,9 @@ def _rollout_batch(decide: Callable[[_Robots, np.ndarray], np.ndarray], pool: Wo
     rng = np.random.default_rng(0)
     for e in range(n):
         robots.reset(e, rng, {"world": e})
-    active = np.ones(n, dtype=bool)
-    reached = np.zeros(n, dtype=bool)
+    # A robot that starts on its goal has arrived: no move is made.
+    reached = np.all(pool.arrays.start[:n] == pool.arrays.goal[:n], axis=1)
+    active = ~reached
     collisions = np.zeros(n, dtype=np.int64)
     steps = np.zeros(n, dtype=np.int64)
     cost = np.zeros(n, dtype=np.float64)

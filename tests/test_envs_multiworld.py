@@ -258,6 +258,10 @@ def test_reset_options_choose_world_start_and_goal(pool: WorldPool) -> None:
         env.reset(options={"world": 0, "start": (-1, 0, 0)})
     with pytest.raises(EnvArgumentError, match="options"):
         env.reset(options={"speed": 1})
+    # A file name or a float is not a pool index: one line that says how to run it.
+    for bad in ("maze.json", 2.5, True, []):
+        with pytest.raises(EnvArgumentError, match=r"pool index .* WorldPool.from_worlds"):
+            env.reset(options={"world": bad})
 
 
 def test_registered_ids_pass_check_env_and_make_vec() -> None:

@@ -101,14 +101,26 @@ class _Robots:
             raise EnvArgumentError(
                 f"reset options must be among ['goal', 'start', 'world'], got {sorted(unknown)}"
             )
-        w = int(rng.integers(len(self.pool))) if opts.get("world") is None else int(
-            np.asarray(opts["world"]).reshape(-1)[e % np.asarray(opts["world"]).size])
-        if not 0 <= w < len(self.pool):
-            raise EnvArgumentError(f"world must be in 0..{len(self.pool) - 1}, got {w}")
+        w = (int(rng.integers(len(self.pool))) if opts.get("world") is None
+             else self._world_index(opts["world"], e))
         start = self._voxel(opts.get("start"), a.start[w], w, e, "start")
         goal = self._voxel(opts.get("goal"), a.goal[w], w, e, "goal")
         belief.reset_one(a, self.state, e, w, start, goal, self.ray_range, self.obs[e],
                          self.mask[e])
+
+    def _world_index(self, given: Any, e: int) -> int:
+        # A pool index, or one per robot (robot e takes entry e modulo their number).
+        last = len(self.pool) - 1
+        index = np.asarray(given)
+        if index.size == 0 or index.dtype.kind not in "iu":
+            raise EnvArgumentError(
+                f"world must be a pool index in 0..{last} (or one per robot), got {given!r}; "
+                "to run other worlds, build the pool from them: "
+                "WorldPool.from_worlds([World.from_file(...), ...])")
+        w = int(index.reshape(-1)[e % index.size])
+        if not 0 <= w <= last:
+            raise EnvArgumentError(f"world must be in 0..{last}, got {w}")
+        return w
 
     def _voxel(self, given: Any, default: np.ndarray, w: int, e: int, what: str) -> np.ndarray:
         if given is None:

@@ -198,3 +198,10 @@ def test_fly_a_bench_path_on_the_rotorpy_world_file_it_came_from(rotorpy_world, 
                  "--start", *(str(c + 0.5) for c in drawn["start"][:2]), str(drawn["start"][2]),
                  "-o", str(tmp_path / "other"), "--no-progress"])
     assert code == 2 and "start" in capsys.readouterr().err
+    # A malformed first point is named with the file it came from, in one line.
+    bad = tmp_path / "bad_path.json"
+    bad.write_text(json.dumps({"world": "double_pillar", "path": [["a", 0, 1], [1, 0, 1]]}))
+    code = main(["fly", str(folder / rotorpy_world.name), "--path", str(bad), "-o",
+                 str(tmp_path / "bad"), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "bad_path.json" in err[0] and "'a'" in err[0]

@@ -118,8 +118,11 @@ def _endpoints_of_path(world: World, source: Path) -> World:
         start, goal = path[0], path[-1]
     else:
         return world
-    return world.with_endpoints(None if world.start is not None else start,
-                                None if world.goal is not None else goal)
+    try:
+        return world.with_endpoints(None if world.start is not None else start,
+                                    None if world.goal is not None else goal)
+    except QuadnavError as error:  # a malformed point: name the file it came from
+        raise QuadnavError(f"{str(source)!r}: the start or goal it gives: {error}") from None
 
 
 def _fly(args: argparse.Namespace) -> int:

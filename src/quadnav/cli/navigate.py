@@ -88,7 +88,8 @@ def _navigate(args: argparse.Namespace) -> int:
     print(f"generalist: {verdict} in {episode.steps} steps (budget {budget}), "
           f"{episode.collisions} collisions, cost {result.cost:.4f} voxels "
           f"({result.cost_m:.3f} m), {versus}, "
-          f"{1e3 * episode.decision_seconds / max(episode.steps, 1):.3f} ms a decision")
+          + (f"{1e3 * episode.decision_seconds / episode.steps:.3f} ms a decision"
+             if episode.steps else "no decision needed"))
     print(f"wrote {output}" + ("" if png is None else f" and {png}"))
     return 0 if episode.reached_goal else 1
 

@@ -244,6 +244,30 @@ def test_worlds_rotorpy_generates_run_as_they_are(tmp_path):
         assert (np.array(world.world.goal) <= world.world.upper).all()
 
 
+def test_a_pool_of_world_files_without_endpoints_has_the_benchs(tmp_path):
+    import json
+
+    from quadnav.envs.multiworld import MultiWorldEnv
+    from quadnav.envs.pool import WorldPool
+
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    document = pillars().to_dict()
+    del document["start"], document["goal"]
+    (folder / "pillars_a.json").write_text(json.dumps(document))
+    (folder / "pillars_b.json").write_text(json.dumps(document))  # another name, other ends
+    benched = parse_worlds(str(folder))
+    pool = WorldPool.from_worlds([World.from_file(folder / f"{w.name}.json") for w in benched])
+    for k, bench_world in enumerate(benched):
+        grid, world = VoxelGrid.from_world(bench_world.world), bench_world.world
+        assert pool.arrays.start[k].tolist() == grid.point_to_index(world.start).tolist()
+        assert pool.arrays.goal[k].tolist() == grid.point_to_index(world.goal).tolist()
+    assert pool.arrays.start[0].tolist() != pool.arrays.start[1].tolist()
+    env = MultiWorldEnv(pool)  # and the env runs on it
+    env.reset(seed=0, options={"world": 1})
+    env.step(int(np.flatnonzero(env.action_masks())[0]))
+
+
 def test_directory_worlds_family_and_drawn_endpoints(tmp_path):
     folder = tmp_path / "worlds"
     folder.mkdir()

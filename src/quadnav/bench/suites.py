@@ -29,21 +29,20 @@ from __future__ import annotations
 
 import re
 import warnings
-import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from quadnav.errors import QuadnavError, QuadnavWarning, SizeLimitError
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import read_json
 from quadnav.limits import DSTAR_BYTES_PER_VOXEL, GENERALIST_BYTES_PER_VOXEL, Limits, check_grid
+from quadnav.worldgen.endpoints import ENDPOINT_TRIES, draw_endpoints, name_seed
 from quadnav.worlds import World
 
 __all__ = [
+    "ENDPOINT_TRIES",
     "BenchError",
     "BenchWorld",
     "draw_endpoints",
@@ -53,8 +52,6 @@ __all__ = [
     "parse_worlds",
 ]
 
-ENDPOINT_TRIES = 200
-"""Endpoint pairs tried for a world without start and goal."""
 _TRAILING_NUMBER = re.compile(r"[_-]\d+$")
 
 
@@ -121,49 +118,6 @@ def _int(text: str, minimum: int, what: str) -> int:
 
 
 # ------------------------------------------------------------------ directories
-def draw_endpoints(world: World, seed: int | np.random.Generator,
-                   resolution: float = PAPER_RESOLUTION_M,
-                   margin: float = PAPER_MARGIN_M) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """A seeded start and goal (voxel centres, m) for a world that has none.
-
-    Both lie in free voxels of the grid at ``resolution`` and ``margin``, are
-    joined by a path (A*), and lie at least half the bounds' diagonal apart; when
-    :data:`ENDPOINT_TRIES` pairs give no such pair, the farthest connected pair
-    found is taken. Raises :class:`BenchError` when no connected pair exists.
-    """
-    from quadnav.planners import astar
-
-    rng = np.random.default_rng(seed)
-    grid = VoxelGrid.from_world(world, resolution, margin)
-    free = np.argwhere(~grid.occupied)
-    if len(free) < 2:
-        raise BenchError(f"world {world.name!r} has fewer than 2 free voxels at resolution "
-                         f"{resolution} m and margin {margin} m: no start and goal to draw")
-    wanted = 0.5 * float(np.linalg.norm(world.upper - world.lower))
-    best: tuple[float, np.ndarray, np.ndarray] | None = None
-    for _ in range(ENDPOINT_TRIES):
-        a, b = free[rng.choice(len(free), size=2, replace=False)]
-        distance = float(np.linalg.norm((a - b) * grid.resolution))
-        if best is not None and distance <= best[0]:
-            continue
-        try:
-            astar(grid, a, b)
-        except QuadnavError:
-            continue
-        best = (distance, a, b)
-        if distance >= wanted:
-            break
-    if best is None:
-        raise BenchError(f"world {world.name!r}: no connected start and goal found in "
-                         f"{ENDPOINT_TRIES} tries; give them with --start/--goal")
-    start, goal = (tuple(float(v) for v in grid.index_to_point(p)) for p in best[1:])
-    return start, goal
-
-
-def _name_seed(name: str) -> int:
-    return zlib.crc32(name.encode())
-
-
 def _world_from_document(path: Path, data: Any, resolution: float, margin: float,
                          start: Sequence[float] | None,
                          goal: Sequence[float] | None, limits: Limits) -> BenchWorld:
@@ -182,7 +136,7 @@ def _world_from_document(path: Path, data: Any, resolution: float, margin: float
     _check_size(world, path.stem, resolution, limits)
     if missing and (start is None or goal is None):
         drawn = dict(zip(("start", "goal"),
-                         draw_endpoints(world, _name_seed(path.stem), resolution, margin),
+                         draw_endpoints(world, name_seed(path.stem), resolution, margin),
                          strict=True))
         # Only the missing endpoints are drawn; one the file gives is kept.
         start = start if start is not None else (drawn["start"] if "start" in missing

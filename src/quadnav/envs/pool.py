@@ -115,9 +115,16 @@ class WorldPool:
     def from_worlds(cls, worlds: Sequence[World], *, teacher: bool = False,
                     resolution: float = PAPER_RESOLUTION_M,
                     margin: float = PAPER_MARGIN_M) -> WorldPool:
-        """Voxelise ``worlds`` (each needs a start and a goal in free voxels)."""
+        """Voxelise ``worlds``; their starts and goals must lie in free voxels. A world
+        without them (RotorPy's world files) gets the seeded ones ``quadnav bench`` draws
+        for it (:func:`~quadnav.worldgen.endpoints.draw_endpoints`, seeded by its name)."""
+        from quadnav.worldgen.endpoints import draw_endpoints, name_seed
+
         grids, starts, goals = [], [], []
         for world in worlds:
+            if world.start is None or world.goal is None:
+                start, goal = draw_endpoints(world, name_seed(world.name), resolution, margin)
+                world = world.with_endpoints(world.start or start, world.goal or goal)
             grid = VoxelGrid.from_world(world, resolution, margin)
             grids.append(grid.occupied)
             starts.append(grid.check_free_point(world.start, "start"))

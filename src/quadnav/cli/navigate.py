@@ -76,22 +76,25 @@ def _navigate(args: argparse.Namespace) -> int:
         assert staged_json is not None
         _write(staged_json, staged_png, world, grid, result, optimum, episode, ratio,
                str(args.agent))
-    verdict = ("reached the goal" if episode.reached_goal else
-               "proved the goal unreachable" if episode.proved_unreachable else
-               "did not reach the goal")
     if optimum is None:
         versus = "A* finds no path either (the goal is walled off)"
     elif ratio is None:
         versus = f"A* optimal {optimum.cost:.4f} voxels"
     else:
         versus = f"cost ÷ A* optimal {ratio:.4f} (A* {optimum.cost:.4f} voxels)"
-    print(f"generalist: {verdict} in {episode.steps} steps (budget {budget}), "
+    print(f"generalist: {_verdict(episode)} in {episode.steps} steps (budget {budget}), "
           f"{episode.collisions} collisions, cost {result.cost:.4f} voxels "
           f"({result.cost_m:.3f} m), {versus}, "
           + (f"{1e3 * episode.decision_seconds / episode.steps:.3f} ms a decision"
              if episode.steps else "no decision needed"))
     print(f"wrote {output}" + ("" if png is None else f" and {png}"))
     return 0 if episode.reached_goal else 1
+
+
+def _verdict(episode: Any) -> str:
+    return ("reached the goal" if episode.reached_goal else
+            "proved the goal unreachable" if episode.proved_unreachable else
+            "did not reach the goal")
 
 
 def _write(output: Path, png: Path | None, world: Any, grid: Any, result: Any, optimum: Any,
@@ -103,11 +106,9 @@ def _write(output: Path, png: Path | None, world: Any, grid: Any, result: Any, o
     if png is not None:
         from quadnav.plots import plot_world, save_figure
 
-        outcome = ("reached" if episode.reached_goal else
-                   "proved the goal unreachable" if episode.proved_unreachable else "failed")
         versus = (f" = {ratio:.3f} × A*" if ratio is not None else
                   ", no path on the full map" if optimum is None else "")
-        title = (f"generalist: {outcome}, {result.cost:.2f} voxels{versus}, "
+        title = (f"generalist: {_verdict(episode)}, {result.cost:.2f} voxels{versus}, "
                  f"{episode.collisions} collisions")
         fig = plot_world(world, grid=grid, paths={"generalist": result.metric_path}, title=title)
         ax = fig.axes[0]

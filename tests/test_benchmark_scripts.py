@@ -204,3 +204,33 @@ def test_the_tuning_script_refuses_a_negative_onset(capsys, monkeypatch):
     with pytest.raises(SystemExit) as stop:
         tune.main()
     assert stop.value.code == 2 and "--onset takes numbers >= 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--seed", "1000", '{"plan_weight": 2.0}'], "differ from the training (0) and evaluation"),
+    (['{"mu": 2}'], "unknown decision settings ['mu']"),
+    (['{"plan_weight": -1}'], "plan_weight = -1"),
+    (["not json"], "a JSON object of settings"),
+    (['{"plan_weight": 2.0}', "--count", "huge=3"], "--count takes SIZE=N"),
+])
+def test_the_paired_validation_refuses_bad_input(argv, message, capsys, monkeypatch):
+    validation = _script("paired_validation")
+    monkeypatch.setattr(sys, "argv", ["paired_validation.py", *argv])
+    with pytest.raises(SystemExit) as stop:
+        validation.main()
+    assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_the_paired_validation_of_the_shipped_rule_against_itself(capsys, monkeypatch):
+    # A variant equal to the shipped rule flies the same episodes: equal success, ×1.
+    validation = _script("paired_validation")
+    monkeypatch.setattr(sys, "argv", [
+        "paired_validation.py", "--seed", "5000", "--count", "paper=2", "--count", "medium=0",
+        "--count", "12x10x6=0", '{"plan_weight": 3.0}', '{"plan_weight": 0.0}'])
+    validation.main()
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("14 worlds (base seed 5000)")
+    same = out[1]
+    assert "strict success" in same and "×1.0000 of the shipped rule's" in same
+    strict = same.split("strict success ")[1].split(" shipped")[0].split(" % against ")
+    assert strict[0] == strict[1].rstrip(" %")

@@ -110,9 +110,32 @@ def test_path_planned_for_another_world_exits_2(planned: Path, tmp_path, capsys)
     assert main(["fly", "fixed", "--path", str(bad)]) == 2
     assert "was planned for another world" in _error_line(capsys)
     # Without the embedded world, the start and goal still give it away.
+    nameless = tmp_path / "nameless.json"
+    document = json.loads(planned.read_text())
+    del document["world"]
+    write_json(nameless, document)
     world_file = tmp_path / "other.json"
     paper_world().with_endpoints((2.5, 1.5, 1.0), (2.0, 0.0, 1.5)).to_file(world_file)
-    assert main(["fly", str(world_file), "--path", str(planned)]) == 2
+    assert main(["fly", str(world_file), "--path", str(nameless)]) == 2
+    assert "the path starts at" in _error_line(capsys)
+
+
+def test_a_path_planned_with_other_endpoints_on_the_same_world_flies_them(
+        planned: Path, tmp_path, capsys) -> None:
+    # `quadnav plan/navigate WORLD --start ... --goal ...` then `quadnav fly WORLD --path`:
+    # the path file embeds the world it was planned for, endpoints and all.
+    world_file = tmp_path / "same_blocks.json"
+    paper_world().with_endpoints((2.5, 1.5, 1.0), (2.0, 0.0, 1.5)).to_file(world_file)
+    out = tmp_path / "flight"
+    assert main(["fly", str(world_file), "--path", str(planned), "-o", str(out),
+                 "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "was planned from" in err and "flying those" in err
+    flight = json.loads((out / "flight.json").read_text())
+    assert flight["world"]["start"] == list(paper_world().start)
+    # --start given: the user's endpoints, and the path that does not start there is refused.
+    assert main(["fly", str(world_file), "--path", str(planned), "--start", "2.5", "1.5",
+                 "1.0", "-o", str(tmp_path / "o2")]) == 2
     assert "planned for another world" in _error_line(capsys)
 
 

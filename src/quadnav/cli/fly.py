@@ -6,6 +6,7 @@ See docs/design.md, "Flight".
 from __future__ import annotations
 
 import argparse
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,7 @@ from quadnav.cli.options import (
     limits_from_args,
 )
 from quadnav.cli.world import load_world
-from quadnav.errors import QuadnavError
+from quadnav.errors import QuadnavError, QuadnavWarning
 from quadnav.flight import FlightSettings, fly_path, validate_path
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import check_output_dir, read_json, staged_directory, write_json
@@ -97,12 +98,14 @@ def _plan_now(planner: str, world: World, grid: VoxelGrid) -> tuple[np.ndarray, 
     return result.metric_path, float(result.time_s)
 
 
-def _endpoints_of_path(world: World, source: Path) -> World:
-    """``world`` with the start and goal of the path file to fly where it has none (a
-    RotorPy world file run by ``quadnav bench``, which drew its endpoints): those of the
-    world the file embeds, else the path's first and last points. ``flight.validate_path``
-    then holds the path to them as to any world's."""
-    if world.start is not None and world.goal is not None:
+def _endpoints_of_path(world: World, source: Path, given: bool) -> World:
+    """``world`` with the start and goal of the path file to fly, unless the user
+    ``given`` them: where the world has none (a RotorPy world file run by ``quadnav
+    bench``, which drew its endpoints), those of the world the file embeds, else the
+    path's first and last points; where the file embeds this very world with other
+    endpoints (``quadnav plan`` or ``navigate`` run with ``--start``/``--goal``), the
+    file's. ``flight.validate_path`` then holds the path to them as to any world's."""
+    if given:
         return world
     try:
         document = read_json(source)
@@ -112,8 +115,20 @@ def _endpoints_of_path(world: World, source: Path) -> World:
         return world
     embedded, path = document.get("world"), document.get("path")
     if isinstance(embedded, dict):
-        ends = World.from_dict(embedded)
-        start, goal = ends.start, ends.goal
+        try:
+            planned_for = World.from_dict(embedded)
+        except QuadnavError:
+            return world  # read_path_document reports the file
+        if (planned_for.bounds, planned_for.blocks) == (world.bounds, world.blocks):
+            if ((world.start is not None and planned_for.start != world.start)
+                    or (world.goal is not None and planned_for.goal != world.goal)):
+                warnings.warn(f"{str(source)!r} was planned from {planned_for.start} to "
+                              f"{planned_for.goal} in this world: flying those, not the "
+                              f"world file's start and goal", QuadnavWarning, stacklevel=2)
+            return world.with_endpoints(planned_for.start, planned_for.goal)
+        start, goal = planned_for.start, planned_for.goal
+    elif world.start is not None and world.goal is not None:
+        return world
     elif isinstance(path, list) and len(path) >= 2:
         start, goal = path[0], path[-1]
     else:
@@ -132,7 +147,8 @@ def _fly(args: argparse.Namespace) -> int:
     world = apply_endpoints(load_world(args.world), args, required=False)
     path_file = Path(args.path) if args.path is not None else None
     if path_file is not None:
-        world = _endpoints_of_path(world, path_file)
+        world = _endpoints_of_path(world, path_file,
+                                   given=args.start is not None or args.goal is not None)
     world.endpoints()  # a start and a goal, or the one-line error naming --start / --goal
     settings = dataclass_from_args(FlightSettings(speed_m_s=args.speed), args)
     # Each frame takes matplotlib ~30 ms: 10,000 frames are 5 minutes of drawing.

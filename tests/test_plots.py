@@ -26,3 +26,18 @@ def test_a_short_axis_gets_fewer_ticks_and_a_flat_one_only_its_top() -> None:
     assert _ticks(flat)[2] == [0.5]
     fig = plot_world(flat)
     assert fig.axes[0].zaxis.get_label_text() == "z (m, from 0)"
+
+
+def test_the_inflated_points_leave_out_the_voxels_past_the_bounds() -> None:
+    # 8.4 x 6.8 m: the last y layer's centres lie past the bounds and are occupied
+    # (docs/design.md, Grid), but they are no block's margin and are not drawn as one.
+    from quadnav.grid import VoxelGrid
+
+    world = World((0, 8.4, 0, 6.8, 0, 2.0), (Block((2, 3, 2, 3, 0, 2)),))
+    grid = VoxelGrid.from_world(world)
+    assert grid.occupied[:, -1].all()
+    fig = plot_world(world, grid=grid, show_inflated=True)
+    points = next(c for c in fig.axes[0].collections
+                  if str(c.get_label()).startswith("inflated voxels"))
+    ys = points._offsets3d[1]
+    assert len(ys) and max(ys) <= 6.8  # the margin round the block only

@@ -154,6 +154,9 @@ def draw_world(
             faces, facecolors=colors, edgecolors=[(0.2, 0.2, 0.2, 0.6)], linewidths=0.5))
     if show_inflated and grid is not None:
         margin = grid.index_to_point(np.argwhere(grid.occupied & ~_centres_in_blocks(world, grid)))
+        # Voxels whose centre overhangs the bounds are occupied too (docs/design.md, Grid),
+        # but they are no margin of a block: not drawn.
+        margin = margin[np.all(margin <= world.upper + 1e-9, axis=1)]
         if len(margin) > MAX_DRAWN_POINTS:  # an even thinning keeps the picture and the time
             margin = margin[:: -(-len(margin) // MAX_DRAWN_POINTS)]
         ax.scatter(*margin.T, s=4, c="0.55", alpha=0.35, depthshade=False,

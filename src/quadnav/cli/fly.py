@@ -29,7 +29,7 @@ from quadnav.flight import FlightSettings, fly_path, validate_path
 from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
 from quadnav.io import check_output_dir, read_json, staged_directory, write_json
 from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_flight, check_grid
-from quadnav.planners.documents import read_path_document
+from quadnav.planners.documents import check_path_document, read_path_document
 from quadnav.planners.registry import PLANNERS
 from quadnav.worlds import World
 
@@ -98,27 +98,21 @@ def _plan_now(planner: str, world: World, grid: VoxelGrid) -> tuple[np.ndarray, 
     return result.metric_path, float(result.time_s)
 
 
-def _endpoints_of_path(world: World, source: Path, given: bool) -> World:
-    """``world`` with the start and goal of the path file to fly, unless the user
-    ``given`` them: where the world has none (a RotorPy world file run by ``quadnav
+def _endpoints_of_path(world: World, document: Any, source: Path) -> World:
+    """``world`` with the start and goal of the path file to fly (``document``, read
+    from ``source``): where the world has none (a RotorPy world file run by ``quadnav
     bench``, which drew its endpoints), those of the world the file embeds, else the
     path's first and last points; where the file embeds this very world with other
     endpoints (``quadnav plan`` or ``navigate`` run with ``--start``/``--goal``), the
     file's. ``flight.validate_path`` then holds the path to them as to any world's."""
-    if given:
-        return world
-    try:
-        document = read_json(source)
-    except QuadnavError:
-        return world  # read_path_document reports the file
     if not isinstance(document, dict):
-        return world
+        return world  # check_path_document reports the file
     embedded, path = document.get("world"), document.get("path")
     if isinstance(embedded, dict):
         try:
             planned_for = World.from_dict(embedded)
         except QuadnavError:
-            return world  # read_path_document reports the file
+            return world  # check_path_document reports the file
         if (planned_for.bounds, planned_for.blocks) == (world.bounds, world.blocks):
             if ((world.start is not None and planned_for.start != world.start)
                     or (world.goal is not None and planned_for.goal != world.goal)):
@@ -144,12 +138,8 @@ def _fly(args: argparse.Namespace) -> int:
     out = check_output_dir(args.output_dir if args.output_dir is not None
                            else f"{Path(args.world).stem}_flight")
     limits = limits_from_args(args)
-    world = apply_endpoints(load_world(args.world), args, required=False)
-    path_file = Path(args.path) if args.path is not None else None
-    if path_file is not None:
-        world = _endpoints_of_path(world, path_file,
-                                   given=args.start is not None or args.goal is not None)
-    world.endpoints()  # a start and a goal, or the one-line error naming --start / --goal
+    # With --path (and no --start / --goal of the user's) the path file may give them.
+    world = apply_endpoints(load_world(args.world), args, required=args.path is None)
     settings = dataclass_from_args(FlightSettings(speed_m_s=args.speed), args)
     # Each frame takes matplotlib ~30 ms: 10,000 frames are 5 minutes of drawing.
     if not 2 <= args.max_frames <= 10_000:
@@ -163,7 +153,11 @@ def _fly(args: argparse.Namespace) -> int:
         if args.run is not None and not source.is_file():
             raise QuadnavError(f"no best_path.json in run folder {args.run!r} "
                                f"(did any episode reach the goal?)")
-        document = load_path_document(source, world)
+        raw = read_json(source)
+        if args.path is not None and args.start is None and args.goal is None:
+            world = _endpoints_of_path(world, raw, source)
+        world.endpoints()  # a start and a goal, or the one-line error naming --start / --goal
+        document = check_path_document(raw, source, world)
         label = str(source)
     resolution, margin = _grid_settings(args, document)
     check_grid(world.lower, world.upper, resolution, limits,

@@ -66,7 +66,12 @@ def read_path_document(path: str | os.PathLike[str], world: World) -> dict[str, 
         If the file is not a JSON object with a ``path`` key, or is for another world
         (its ``world`` is the world itself, or the name of a benchmark's world file).
     """
-    document = read_json(path)
+    return check_path_document(read_json(path), path, world)
+
+
+def check_path_document(document: Any, path: str | os.PathLike[str],
+                        world: World) -> dict[str, Any]:
+    """:func:`read_path_document`'s checks on a ``document`` already read from ``path``."""
     if not isinstance(document, dict) or "path" not in document:
         raise QuadnavError(f"{os.fspath(path)!r} is not a path file: expected a JSON object "
                            f"with key 'path' (a list of [x, y, z] points in m)")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import Any
 
 import numpy as np
 
@@ -143,12 +144,24 @@ def _bench_decisions(agent_path: str) -> None:
               f"a whole batched decision's share of the 2 cores")
 
 
+def _task(world: Any) -> tuple[Any, Any]:
+    """A world's grid, start and goal as the agents' task, and its A* optimum."""
+    from quadnav.grid import VoxelGrid
+    from quadnav.planners import astar
+
+    grid = VoxelGrid.from_world(world)
+    start = grid.check_free_point(world.start, "start")
+    goal = grid.check_free_point(world.goal, "goal")
+    task = type("T", (), {"grid": grid, "start": start, "goal": goal})()
+    return task, astar(grid, start, goal)
+
+
 def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str] | None,
                dstar: bool) -> None:
     from quadnav import worldgen
     from quadnav.agents.generalist import load_generalist
-    from quadnav.grid import VoxelGrid
-    from quadnav.planners import astar, dstar_lite
+    from quadnav.bench.problem import step_budget
+    from quadnav.planners import dstar_lite
 
     agent = load_generalist(agent_path)
     print("| family | size | worlds | generalist strict success | cost ratio | collisions/ep |"
@@ -158,18 +171,14 @@ def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str
         for size in sizes:
             rows = []
             for k in range(count):
-                world = worldgen.generate_world(family, size, 10**6 + k)
-                grid = VoxelGrid.from_world(world)
-                start = grid.check_free_point(world.start, "start")
-                goal = grid.check_free_point(world.goal, "goal")
-                opt = astar(grid, start, goal)
-                budget = max(500, 10 * opt.num_steps)
-                task = type("T", (), {"grid": grid, "start": start, "goal": goal})()
+                task, opt = _task(worldgen.generate_world(family, size, 10**6 + k))
+                budget = step_budget(opt.num_steps)
                 ep = agent.run_episode(task, budget)
                 row = [ep.reached_goal and ep.collisions == 0, ep.cost / opt.cost if
                        ep.reached_goal else np.nan, ep.collisions]
                 if dstar:
-                    d = dstar_lite(grid, start, goal, sensor="rays14", max_steps=budget)
+                    d = dstar_lite(task.grid, task.start, task.goal, sensor="rays14",
+                                   max_steps=budget)
                     row += [d.reached_goal and d.collisions == 0,
                             d.cost_ratio if d.reached_goal else np.nan, d.collisions]
                 rows.append(row)
@@ -193,8 +202,6 @@ def bench_paired_time(agents: list[str], sizes: list[str]) -> None:
     from quadnav import worldgen
     from quadnav.agents.generalist import load_generalist
     from quadnav.bench.problem import step_budget
-    from quadnav.grid import VoxelGrid
-    from quadnav.planners import astar
     from quadnav.worldgen.families import world_suite
 
     loaded = [load_generalist(a) for a in agents]
@@ -210,11 +217,8 @@ def bench_paired_time(agents: list[str], sizes: list[str]) -> None:
         for family in sorted(worldgen.FAMILIES):
             count = 200 if (family, size) == ("random", "paper") else counts[size]
             for k, world in enumerate(world_suite(count, family=family, size=size, seed=1000)):
-                grid = VoxelGrid.from_world(world)
-                start = grid.check_free_point(world.start, "start")
-                goal = grid.check_free_point(world.goal, "goal")
-                task = type("T", (), {"grid": grid, "start": start, "goal": goal})()
-                budget = step_budget(astar(grid, start, goal).num_steps)
+                task, optimum = _task(world)
+                budget = step_budget(optimum.num_steps)
                 runs: dict[int, tuple[float, list[tuple[int, int, int]]]] = {}
                 for i in ((0, 1) if k % 2 == 0 else (1, 0)):
                     ep = loaded[i].run_episode(task, budget)

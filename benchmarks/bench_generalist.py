@@ -263,7 +263,12 @@ def main() -> None:
     elif args.what == "decisions":
         bench_decisions(args.agent, args.blas_threads)
     elif args.what == "paired-time":
-        bench_paired_time(args.agents, args.sizes)
+        from quadnav.errors import QuadnavError
+
+        try:
+            bench_paired_time(args.agents, args.sizes)
+        except QuadnavError as error:  # a missing or bad weights file: one line, exit 2
+            parser.error(str(error))
     else:
         bench_eval(args.agent, args.count, args.sizes, args.families, not args.no_dstar)
 

@@ -79,7 +79,10 @@ def main() -> None:
             parser.error(f"--count takes SIZE=N with SIZE in {list(counts)}, got {item!r}")
         counts[size] = int(n)
 
-    agent = load_generalist(args.agent)
+    try:
+        agent = load_generalist(args.agent)
+    except QuadnavError as error:  # a missing or bad weights file
+        parser.error(str(error))
     shipped = dict(agent.settings)
     suites = {}
     for family, size in itertools.product(sorted(FAMILIES), counts):

@@ -212,6 +212,7 @@ def test_the_tuning_script_refuses_a_negative_onset(capsys, monkeypatch):
     (['{"plan_weight": -1}'], "plan_weight = -1"),
     (["not json"], "a JSON object of settings"),
     (['{"plan_weight": 2.0}', "--count", "huge=3"], "--count takes SIZE=N"),
+    (["--agent", "missing.pt", '{"plan_weight": 2.0}'], "no generalist weights at missing.pt"),
 ])
 def test_the_paired_validation_refuses_bad_input(argv, message, capsys, monkeypatch):
     validation = _script("paired_validation")

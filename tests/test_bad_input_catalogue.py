@@ -184,6 +184,9 @@ CASES: list[Case] = [
     C("navigate", "fixed", "--agent", "{d}/huge_penalty.pt",
       message=r"huge_penalty.pt: decision setting unknown_penalty = 1e\+300; expected at "
               r"most 1000"),
+    C("navigate", "fixed", "--agent", "{d}/radius.pt",
+      message=r"radius.pt: decision setting penalty_radius = 2.5; expected an integer from 1 "
+              r"to 8"),
     C("generalist", "train", "--output-dir", "", message=r"--output-dir '': expected a folder"),
     C("generalist", "train", "--output-dir", "afile", message=r"'afile' is not a folder"),
     C("generalist", "train", "--output-dir", "g", "--hidden", "1000000",
@@ -227,7 +230,8 @@ def inputs(tmp_path_factory) -> Path:
     for name, key, value in (("onset.pt", "gain_onset", -0.2),
                              ("flag.pt", "edge_inference", "yes"),
                              ("penalty.pt", "unknown_penalty", float("inf")),
-                             ("huge_penalty.pt", "unknown_penalty", 1e300)):
+                             ("huge_penalty.pt", "unknown_penalty", 1e300),
+                             ("radius.pt", "penalty_radius", 2.5)):
         settings = {**json.loads(shipped["settings_json"]), key: value}
         torch.save({**shipped, "settings_json": json.dumps(settings)}, d / name)
     return d

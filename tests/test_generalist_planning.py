@@ -21,6 +21,7 @@ from quadnav.envs.belief import (
     UNKNOWN,
     VISIT_OF_MOVE,
     WINDOW,
+    BatchState,
 )
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
@@ -60,14 +61,17 @@ def test_unknown_voxels_count_as_free(seed: int) -> None:
 
 
 def _entry_penalties(row: np.ndarray, shape: tuple[int, ...], goal: tuple[int, ...],
-                     rho: float) -> np.ndarray:
+                     rho: float, radius: int = 1) -> np.ndarray:
     """What entering each voxel costs on top of the step: ``rho`` for an unknown voxel
-    (not the goal) that shares a face with a known-occupied one (numpy, not the kernels)."""
+    (not the goal) with a known-occupied one at most ``radius`` voxels away along an
+    axis (numpy, not the kernels)."""
     belief = (np.asarray(row).reshape(shape) & 3)
-    blocked = np.pad(belief == OCCUPIED, 1)
-    faces = sum(np.roll(blocked, shift, axis)[1:-1, 1:-1, 1:-1]
-                for axis in range(3) for shift in (1, -1))
-    penalty = np.where((belief == UNKNOWN) & (faces > 0), rho, 0.0)
+    r = radius
+    blocked = np.pad(belief == OCCUPIED, r)  # np.roll wraps round: only into the padding
+    inner = (slice(r, -r),) * 3
+    near = sum(np.roll(blocked, sign * d, axis)[inner]
+               for axis in range(3) for sign in (1, -1) for d in range(1, r + 1))
+    penalty = np.where((belief == UNKNOWN) & (near > 0), rho, 0.0)
     penalty[goal] = 0.0
     return penalty
 
@@ -85,21 +89,21 @@ def _assert_deltas_of(cb: np.ndarray, p: np.ndarray, delta: np.ndarray,
 
 
 def _episode_deltas(occ: np.ndarray, start: tuple[int, int, int], goal: tuple[int, int, int],
-                    actions: np.ndarray, rho: float = 0.0
+                    actions: np.ndarray, rho: float = 0.0, radius: int = 1
                     ) -> tuple[list[np.ndarray], list[np.ndarray], BeliefPlan]:
     """Fly ``actions`` (collisions stay); per step the lazy plan's Δ and a full rerun's,
-    with the unknown voxels' penalty ``rho``."""
+    with the unknown voxels' penalty ``rho`` reaching ``radius``."""
     pool = WorldPool.from_grids([occ], [start], [goal])
     robots = _Robots(pool, 1, "stay", len(actions) + 1, 20, 100.0)
     robots.reset(0, np.random.default_rng(0), {"world": 0})
     plan = BeliefPlan(1, 20)
     lazy, full = [], []
     for a in actions:
-        lazy.append(plan.update(robots.state, pool.arrays.shape,
-                                unknown_penalty=rho)[0].copy())
+        lazy.append(plan.update(robots.state, pool.arrays.shape, unknown_penalty=rho,
+                                penalty_radius=radius)[0].copy())
         row = robots.state.belief[0, : occ.size]
-        cb = belief_cost_to_go(row, occ.shape, goal, rho)
-        penalty = _entry_penalties(row, occ.shape, goal, rho)
+        cb = belief_cost_to_go(row, occ.shape, goal, rho, radius)
+        penalty = _entry_penalties(row, occ.shape, goal, rho, radius)
         p = robots.state.pos[0]
         delta = np.full(NUM_ACTIONS, np.inf)
         for m, d in enumerate(MOVES):
@@ -111,20 +115,20 @@ def _episode_deltas(occ: np.ndarray, start: tuple[int, int, int], goal: tuple[in
     return lazy, full, plan
 
 
-@pytest.mark.parametrize("rho", [0.0, 3.0])
+@pytest.mark.parametrize(("rho", "radius"), [(0.0, 1), (3.0, 1), (3.0, 3)])
 @pytest.mark.parametrize(("family", "size", "seed"), [
     ("maze", "paper", 77), ("floors", "paper", 5), ("walls", "medium", 3), ("traps", "medium", 8),
     ("clutter", "paper", 11), ("random", "medium", 2)])
 def test_the_incremental_plan_equals_a_full_rerun_where_the_decision_reads_it(
-        family: str, size: str, seed: int, rho: float) -> None:
-    # With rho > 0 the penalties of unknown voxels rise as their faces are seen
-    # occupied and fall to 0 when the rays see them free: the repairs keep them.
+        family: str, size: str, seed: int, rho: float, radius: int) -> None:
+    # With rho > 0 the penalties of unknown voxels rise as voxels near them (radius)
+    # are seen occupied and fall to 0 when the rays see them free: the repairs keep them.
     world = world_suite(1, family=family, size=size, seed=seed)[0]
     grid = VoxelGrid.from_world(world)
     start, goal = (grid.check_free_point(world.start, "start"),
                    grid.check_free_point(world.goal, "goal"))
     actions = np.random.default_rng(seed).integers(0, NUM_ACTIONS, 150)
-    lazy, full, plan = _episode_deltas(grid.occupied, start, goal, actions, rho)
+    lazy, full, plan = _episode_deltas(grid.occupied, start, goal, actions, rho, radius)
     assert sum(np.isfinite(d).sum() for d in full) > 150  # the robot saw routes
     for a, b in zip(lazy, full, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-9)
@@ -367,9 +371,9 @@ def test_the_shipped_agent_stores_its_decision_settings() -> None:
     assert agent.setting("gain_weight") == 1.0
 
 
-@pytest.mark.parametrize("rho", [0.0, 2.0])
-def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches(rho: float
-                                                                             ) -> None:
+@pytest.mark.parametrize(("rho", "radius"), [(0.0, 1), (2.0, 1), (2.0, 3)])
+def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches(
+        rho: float, radius: int) -> None:
     worlds = world_suite(20, family="walls", size="paper", seed=21)
     pool = WorldPool.from_worlds(worlds)
     n = len(worlds)  # at least the robots from which the update runs in parallel
@@ -380,13 +384,14 @@ def test_the_parallel_batch_update_equals_full_reruns_and_keeps_its_searches(rho
     plan = BeliefPlan(n, 20)
     shapes = pool.arrays.shape
     for _ in range(12):
-        delta = plan.update(robots.state, shapes, unknown_penalty=rho)
+        delta = plan.update(robots.state, shapes, unknown_penalty=rho, penalty_radius=radius)
         for e in range(n):
             shape = tuple(int(c) for c in shapes[e])
             row = robots.state.belief[e, : int(np.prod(shape))]
             goal = tuple(int(c) for c in robots.state.goal[e])
-            _assert_deltas_of(belief_cost_to_go(row, shape, goal, rho), robots.state.pos[e],
-                              delta[e], _entry_penalties(row, shape, goal, rho))
+            _assert_deltas_of(belief_cost_to_go(row, shape, goal, rho, radius),
+                              robots.state.pos[e], delta[e],
+                              _entry_penalties(row, shape, goal, rho, radius))
         robots.step(rng.integers(0, NUM_ACTIONS, n))
     assert plan.runs.tolist() == [1] * n  # each robot's search was repaired, never restarted
 
@@ -504,8 +509,9 @@ def test_episodes_that_reuse_an_earlier_episode_s_plan_fly_as_a_fresh_agent_does
     assert len(reused._spare_plans) == 1
 
 
+@pytest.mark.parametrize("radius", [1, 2])
 @pytest.mark.parametrize("seed", range(4))
-def test_the_penalised_cost_to_go_is_networkx_s_dijkstra(seed: int) -> None:
+def test_the_penalised_cost_to_go_is_networkx_s_dijkstra(seed: int, radius: int) -> None:
     # The reference the searches are held against, against networkx: a directed graph
     # whose edge into v costs the step plus v's penalty.
     import networkx as nx
@@ -515,7 +521,7 @@ def test_the_penalised_cost_to_go_is_networkx_s_dijkstra(seed: int) -> None:
     row = np.where(rng.random(occ.shape) < 0.5, np.where(occ, OCCUPIED, FREE),
                    UNKNOWN).astype(np.uint8)  # half of it seen
     rho = 1.5
-    penalty = _entry_penalties(row.ravel(), occ.shape, goal, rho)
+    penalty = _entry_penalties(row.ravel(), occ.shape, goal, rho, radius)
     assert penalty.max() > 0
     graph = nx.DiGraph()
     free = [tuple(int(c) for c in v) for v in np.argwhere(row != OCCUPIED)]
@@ -528,8 +534,56 @@ def test_the_penalised_cost_to_go_is_networkx_s_dijkstra(seed: int) -> None:
     expected = np.full(occ.shape, np.inf)
     for v, length in lengths.items():
         expected[v] = length
-    np.testing.assert_allclose(belief_cost_to_go(row.ravel(), occ.shape, goal, rho), expected,
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(belief_cost_to_go(row.ravel(), occ.shape, goal, rho, radius),
+                               expected, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(("radius", "penalised"), [(1, False), (2, True), (3, True)])
+def test_the_penalty_reaches_radius_voxels_along_the_axes(radius: int, penalised: bool
+                                                          ) -> None:
+    # A 7 × 3 corridor, all unknown but one voxel seen occupied at (3, 2): the column
+    # x = 3 can only be crossed at (3, 1), a face away from it (penalised from radius
+    # 1 on), or at (3, 0), two voxels away along y (from radius 2 on). (2, 1) and
+    # (4, 1) are diagonal to it and never penalised.
+    shape = (7, 3, 1)
+    occ = np.zeros(shape, dtype=bool)
+    occ[3, 2, 0] = True
+    row = np.full(shape, UNKNOWN, dtype=np.uint8)
+    row[3, 2, 0] = OCCUPIED
+    start, goal = (6, 0, 0), (0, 0, 0)
+    rho = 10.0
+    expected = 6.0 + (rho if penalised else 0.0)
+    penalty = _entry_penalties(row.ravel(), shape, goal, rho, radius)
+    assert penalty[3, 0, 0] == (rho if penalised else 0.0) and penalty[3, 1, 0] == rho
+    assert penalty[2, 1, 0] == penalty[4, 1, 0] == 0.0
+    cb = belief_cost_to_go(row.ravel(), shape, goal, rho, radius)
+    assert cb[start] == pytest.approx(expected)
+    pool = WorldPool.from_grids([occ], [start], [goal])
+    robots = _Robots(pool, 1, "stay", 5, 20, 100.0)
+    robots.reset(0, np.random.default_rng(0), {"world": 0})
+    robots.state.belief[0, : occ.size] = row.ravel()
+    robots.state.rays[0] = 0  # nothing read here: the row above is all the plan knows
+    plan = BeliefPlan(1, 20)
+    plan.update(robots.state, pool.arrays.shape, unknown_penalty=rho, penalty_radius=radius)
+    assert plan.values(0, shape)[start] == pytest.approx(expected, abs=1e-9)
+    # Another reach starts the search afresh, with the other costs.
+    other = 1 if radius > 1 else 2
+    plan.update(robots.state, pool.arrays.shape, unknown_penalty=rho, penalty_radius=other)
+    assert plan.runs[0] == 2
+    assert plan.values(0, shape)[start] == pytest.approx(6.0 + (rho if other > 1 else 0.0),
+                                                         abs=1e-9)
+
+
+@pytest.mark.parametrize("radius", [0, 9, 1.5, True, "2"])
+def test_a_penalty_radius_outside_one_to_eight_is_refused(radius: object) -> None:
+    plan = BeliefPlan(1, 20)
+    state = BatchState(np.zeros(1, np.int64), np.zeros((1, 3), np.int64),
+                       np.zeros((1, 3), np.int64), np.zeros(1, np.int64),
+                       np.zeros((1, 8), np.uint8), np.zeros((1, 3), np.uint8),
+                       np.zeros((1, 14), np.int64))
+    with pytest.raises(ValueError, match=r"penalty_radius must be an integer in \[1, 8\], got"):
+        plan.update(state, np.array([[2, 2, 2]]), unknown_penalty=1.0,
+                    penalty_radius=radius)  # type: ignore[arg-type]
 
 
 def test_the_unknown_penalty_prefers_the_opening_the_rays_saw() -> None:

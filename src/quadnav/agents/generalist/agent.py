@@ -20,7 +20,7 @@ import numpy as np
 
 from quadnav.agents.generalist.exploration import _gains_serial, view_gains
 from quadnav.agents.generalist.network import GeneralistNet
-from quadnav.agents.generalist.planning import MAX_UNKNOWN_PENALTY, BeliefPlan
+from quadnav.agents.generalist.planning import MAX_PENALTY_RADIUS, MAX_UNKNOWN_PENALTY, BeliefPlan
 from quadnav.agents.generalist.settings import TrainingError
 from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, OBS_SIZE, VISIT_OF_MOVE
 from quadnav.envs.multiworld import _Robots
@@ -83,9 +83,11 @@ _DEAD_END = 1000.0
 DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 3.0,
                                      "known_free_moves": True, "gain_weight": 1.0,
                                      "edge_inference": True, "gain_onset": 0.2,
-                                     "certified_route": True, "unknown_penalty": 40.0}
+                                     "certified_route": True, "unknown_penalty": 40.0,
+                                     "penalty_radius": 3}
 """The decision rule's settings where a weights file does not store them (the belief plan's
-``μ = 3`` with the unknown penalty ``ρ = 40``, known-free moves with edge inference, the
+``μ = 3`` with the unknown penalty ``ρ = 40`` reaching 3 voxels, known-free moves with
+edge inference, the
 view gain's ``ν = 1`` and its onset ``0.2``: the best measured on the validation suites of
 ``benchmarks/tune_generalist_decision.py``; the certified route: docs/design.md)."""
 
@@ -96,14 +98,21 @@ _FLAG_SETTINGS = ("known_free_moves", "edge_inference", "certified_route")
 def check_decision_settings(settings: dict[str, Any], source: str) -> None:
     """Refuse a weights file's decision settings (``source`` names it) that the rule cannot
     use: the weights and the onset must be finite numbers ≥ 0 (the unknown penalty at
-    most :data:`~quadnav.agents.generalist.planning.MAX_UNKNOWN_PENALTY`), the switches
-    true or false. Settings it does not name are training settings and are not checked
+    most :data:`~quadnav.agents.generalist.planning.MAX_UNKNOWN_PENALTY`), the penalty's
+    reach an integer from 1 to
+    :data:`~quadnav.agents.generalist.planning.MAX_PENALTY_RADIUS`, the switches true
+    or false. Settings it does not name are training settings and are not checked
     here."""
     for name in DECISION_DEFAULTS:
         if name not in settings:
             continue
         value = settings[name]
-        if name in _FLAG_SETTINGS:
+        if name == "penalty_radius":
+            if (isinstance(value, bool) or not isinstance(value, int)
+                    or not 1 <= value <= MAX_PENALTY_RADIUS):
+                raise TrainingError(f"{source}: decision setting {name} = {value!r}; "
+                                    f"expected an integer from 1 to {MAX_PENALTY_RADIUS}")
+        elif name in _FLAG_SETTINGS:
             if not isinstance(value, bool):
                 raise TrainingError(f"{source}: decision setting {name} = {value!r}; "
                                     "expected true or false")
@@ -472,7 +481,8 @@ class GeneralistAgent:
         mu = float(self.setting("plan_weight"))
         certify = bool(self.setting("certified_route"))
         delta = (plan.update(st, shapes, active, certify,
-                             float(self.setting("unknown_penalty"))) if mu else None)
+                             float(self.setting("unknown_penalty")),
+                             int(self.setting("penalty_radius"))) if mu else None)
         certain = plan.certain if mu and certify else None
         if certain is not None and len(certain) == 1 and certain[0] >= 0:
             # A lone robot's certified move: nothing else to weigh. A batch still runs
@@ -516,7 +526,8 @@ class GeneralistAgent:
         weight = 1.0
         if mu:
             delta = plan.update(st, shapes, None, certify,
-                                float(self.setting("unknown_penalty")))
+                                float(self.setting("unknown_penalty")),
+                                int(self.setting("penalty_radius")))
             if certify and plan.certain[0] >= 0:
                 return plan.certain.copy()
             onset = float(self.setting("gain_onset"))

@@ -17,11 +17,12 @@ or by a bump into a neighbour, so only those are read: the rays' readings kept i
 the state, and the neighbours in the belief row.
 
 With :attr:`BeliefPlan.unknown_penalty` ``ρ > 0`` entering an unknown voxel (not
-the goal) that shares a face with a voxel known occupied costs ``ρ`` more, so
-that the plan prefers what the rays have seen free to unseen voxels in a wall
-or slab they have seen solid. Such a cost rises where a ray's end or a bump
-makes a face known occupied, and falls to the step when the voxel is seen free,
-on a current ray; ``Cb`` is then no longer a lower bound of the true cost-to-go.
+the goal) with a voxel known occupied at most :attr:`BeliefPlan.penalty_radius`
+voxels away along an axis costs ``ρ`` more, so that the plan prefers what the
+rays have seen free to unseen voxels in or next to a wall or slab they have seen
+solid. Such a cost rises where a ray's end or a bump makes a voxel known
+occupied, and falls to the step when the voxel is seen free, on a current ray;
+``Cb`` is then no longer a lower bound of the true cost-to-go.
 
 >>> import numpy as np
 >>> from quadnav.envs.belief import BatchState, FREE, OCCUPIED
@@ -61,7 +62,7 @@ from quadnav.planners._dstar_core import (
 from quadnav.planners.astar import NEIGHBOR_OFFSETS, _search
 from quadnav.sensing import RAY_DIRECTIONS
 
-__all__ = ["MAX_UNKNOWN_PENALTY", "BeliefPlan", "belief_cost_to_go"]
+__all__ = ["MAX_PENALTY_RADIUS", "MAX_UNKNOWN_PENALTY", "BeliefPlan", "belief_cost_to_go"]
 
 _COSTS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
 _SEARCH_COSTS = np.linalg.norm(NEIGHBOR_OFFSETS, axis=1)
@@ -78,6 +79,10 @@ MAX_UNKNOWN_PENALTY = 1000.0
 """The largest unknown penalty ``ρ`` (:meth:`BeliefPlan.update`): the validation suites
 measured the same from 40 to 1000, and far above it route costs of ρ per voxel would
 leave the searches' rounding tolerance (:data:`_TOLERANCE`) behind."""
+MAX_PENALTY_RADIUS = 8
+"""The farthest reach of the unknown penalty (:attr:`BeliefPlan.penalty_radius`): each
+voxel newly known occupied raises up to ``6 × radius`` voxels, and the validation
+suites measured 4 worse than 3 already."""
 _OPEN_START_SHARE = 1 / 64
 """Above this share of voxels known occupied a search starts by a full Dijkstra
 (:func:`_start_search`; measured at 100 × 100 × 20 voxels: repairing 1 % of them
@@ -173,21 +178,25 @@ _FACES = _RAYS[:6]
 
 @numba.njit(cache=True)
 def _raise_penalties(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarray,
-                     cells: np.ndarray) -> None:
-    """The penalty of every unknown face neighbour of ``cells`` (``(k, 3)``, voxels now
-    known occupied) but the goal becomes 1 (:attr:`BeliefPlan.unknown_penalty`)."""
+                     cells: np.ndarray, radius: int) -> None:
+    """The penalty of every unknown voxel but the goal at most ``radius`` voxels from one
+    of ``cells`` (``(k, 3)``, voxels now known occupied) along an axis becomes 1
+    (:attr:`BeliefPlan.unknown_penalty`, :attr:`BeliefPlan.penalty_radius`)."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
-    vertices = np.empty(6 * cells.shape[0], dtype=np.int64)
+    vertices = np.empty(6 * radius * cells.shape[0], dtype=np.int64)
     n = 0
     for c in range(cells.shape[0]):
         for f in range(6):
-            i, j, k = (cells[c, 0] + _FACES[f, 0], cells[c, 1] + _FACES[f, 1],
-                       cells[c, 2] + _FACES[f, 2])
-            if (_inside(s, i, j, k) and row[(i * ny + j) * nz + k] & 3 == UNKNOWN
-                    and not (i == goal[0] and j == goal[1] and k == goal[2])):
-                vertices[n] = ((i + 1) * py + j + 1) * pz + k + 1
-                n += 1
+            for r in range(1, radius + 1):
+                i, j, k = (cells[c, 0] + r * _FACES[f, 0], cells[c, 1] + r * _FACES[f, 1],
+                           cells[c, 2] + r * _FACES[f, 2])
+                if not _inside(s, i, j, k):
+                    break  # and so is the rest of this axis
+                if (row[(i * ny + j) * nz + k] & 3 == UNKNOWN
+                        and not (i == goal[0] and j == goal[1] and k == goal[2])):
+                    vertices[n] = ((i + 1) * py + j + 1) * pz + k + 1
+                    n += 1
     if n:
         update_penalties(st, vertices[:n], np.ones(n, dtype=np.uint8))
 
@@ -221,7 +230,7 @@ def _clear_penalties(st: DStarState, row: np.ndarray, rays: np.ndarray, s: np.nd
 
 @numba.njit(cache=True)
 def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarray,
-                  s_start: int, s_goal: int) -> None:
+                  s_start: int, s_goal: int, radius: int) -> None:
     """A search from scratch over the belief ``row``, left settled where the first
     :func:`compute_shortest_path_to` needs it.
 
@@ -234,7 +243,7 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
     more than a full Dijkstra from the goal (FIFO queues, the kernel of
     ``cost_to_go``), which then settles the search on the same padded layout. Either
     way the search's costs then start without penalties, and those of the unknown
-    voxels next to known-occupied ones are raised as map changes."""
+    voxels near known-occupied ones (``radius``) are raised as map changes."""
     nx, ny, nz = s[0], s[1], s[2]
     py, pz = ny + 2, nz + 2
     occupied = _believed_occupied(row, s)
@@ -266,7 +275,7 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
         initialize_open(st, s_start, s_goal)
         update_changed_vertices(st, cells)
     if st.rho > 0.0:
-        _raise_penalties(st, row, s, goal, cells)
+        _raise_penalties(st, row, s, goal, cells, radius)
 
 
 @numba.njit(cache=True)
@@ -319,13 +328,13 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
 def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
                 goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
                 route: np.ndarray, certain: np.ndarray, certify: bool, rho: float,
-                ray_range: int) -> tuple[int, bool]:
+                radius: int, ray_range: int) -> tuple[int, bool]:
     """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
     reads it (``rays``: the readings its rays took at ``p``); write the 26 moves' ``c(a)
     + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end move) and keep
     its ``route`` row (:attr:`BeliefPlan.route`) and, with ``certify``, ``certain[e]``
-    (:attr:`BeliefPlan.certain`; else −1). Returns the vertices expanded and whether the search
-    started afresh."""
+    (:attr:`BeliefPlan.certain`; else −1); ``rho`` and ``radius``: the unknown penalty and
+    its reach. Returns the vertices expanded and whether the search started afresh."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
     st = _search_of(sl, e, s, rho)
@@ -338,7 +347,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
         st.strides[0], st.strides[1] = py * pz, pz
         for a in range(_OFFSETS.shape[0]):
             st.steps[a] = (_OFFSETS[a, 0] * py + _OFFSETS[a, 1]) * pz + _OFFSETS[a, 2]
-        _start_search(st, row, s, goal, s_start, s_goal)
+        _start_search(st, row, s, goal, s_start, s_goal, radius)
     else:
         move_start(st, s_start)
         before = st.rhs[s_start]  # Cb(s) before what is learned here (a last target)
@@ -365,7 +374,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
             update_changed_vertices(st, cells[:n_cells])
         if rho > 0.0:
             if n_cells:
-                _raise_penalties(st, row, s, goal, cells[:n_cells])
+                _raise_penalties(st, row, s, goal, cells[:n_cells], radius)
             _clear_penalties(st, row, rays, s, p, ray_range)
     targets = np.empty((NUM_ACTIONS + 1, 3), dtype=np.int64)  # offsets from s_start
     targets[0] = 0
@@ -396,7 +405,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  rho: float, ray_range: int, e: int) -> int:
+                  rho: float, radius: int, ray_range: int, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
     then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
     lose what a prange body writes into a named tuple's array field."""
@@ -410,7 +419,7 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
-                            delta[e], route[e], certain, certify, rho, ray_range)
+                            delta[e], route[e], certain, certify, rho, radius, ray_range)
     fresh[e] = True
     expanded[e] += n
     runs[e] += afresh
@@ -422,7 +431,7 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  rho: float, ray_range: int, short: np.ndarray) -> None:
+                  rho: float, radius: int, ray_range: int, short: np.ndarray) -> None:
     # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
     # gufunc) faster than the same body in a plain loop (one robot's decisions on
@@ -430,7 +439,7 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
                                  expanded, runs, active, delta, route, certain, certify,
-                                 rho, ray_range, e)
+                                 rho, radius, ray_range, e)
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -497,8 +506,13 @@ class BeliefPlan:
         there is none."""
         self.ray_range = int(ray_range)
         self.unknown_penalty = 0.0
-        """``ρ`` of the searches: entering an unknown voxel (not the goal) that shares a
-        face with a voxel known occupied costs ``ρ`` on top of the step (:meth:`update`)."""
+        """``ρ`` of the searches: entering an unknown voxel (not the goal) within
+        :attr:`penalty_radius` of a voxel known occupied costs ``ρ`` on top of the step
+        (:meth:`update`)."""
+        self.penalty_radius = 1
+        """How far the unknown penalty reaches: an unknown voxel is penalised when a voxel
+        known occupied lies at most this many voxels from it along an axis (1: it shares
+        a face with one)."""
         self._slabs = _slabs(np.zeros((n, 3), dtype=np.int64))
         self._all = np.ones(n, dtype=bool)
         self._short = np.zeros(n, dtype=np.int8)
@@ -515,28 +529,29 @@ class BeliefPlan:
 
     def update(self, state: BatchState, shapes: np.ndarray,
                active: np.ndarray | None = None, certify: bool = True,
-               unknown_penalty: float = 0.0) -> np.ndarray:
+               unknown_penalty: float = 0.0, penalty_radius: int = 1) -> np.ndarray:
         """Bring every robot's plan up to date with its belief row; returns :attr:`delta`.
 
         ``shapes`` is the ``(worlds, 3)`` voxel shape of each world (the pool's); the
         true occupancy is not an argument. Robots where ``active`` is False keep their
         old rows (an evaluation's finished robots). ``certify`` looks for certified
         routes (:attr:`certain`, all −1 without). ``unknown_penalty`` is ``ρ``
-        (:attr:`unknown_penalty`; another ``ρ`` than the last update's starts every
-        search afresh).
+        (:attr:`unknown_penalty`) and ``penalty_radius`` its reach (:attr:`penalty_radius`);
+        another ``ρ`` or reach than the last update's starts every search afresh.
         """
         rho = float(unknown_penalty)
         if not 0.0 <= rho <= MAX_UNKNOWN_PENALTY:
             raise ValueError(f"unknown_penalty must be a number in [0, {MAX_UNKNOWN_PENALTY:g}]"
                              f", got {rho!r}")
-        if rho != self.unknown_penalty:
+        radius = _check_radius(penalty_radius)
+        if rho != self.unknown_penalty or radius != self.penalty_radius:
             self.fresh[:] = False
-            self.unknown_penalty = rho
+            self.unknown_penalty, self.penalty_radius = rho, radius
         run = self._all if active is None else np.asarray(active)
         shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
                 self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
-                self.certain, bool(certify), rho, self.ray_range, self._short)
+                self.certain, bool(certify), rho, radius, self.ray_range, self._short)
         _update_batch(*args)
         if self._short.any():
             # Some robot's world outgrew its slabs: lay them all out again for the
@@ -573,13 +588,21 @@ class BeliefPlan:
         return rhs[1:-1, 1:-1, 1:-1].copy()
 
 
+def _check_radius(radius: object) -> int:
+    if (isinstance(radius, bool) or not isinstance(radius, (int, np.integer))
+            or not 1 <= radius <= MAX_PENALTY_RADIUS):
+        raise ValueError(f"penalty_radius must be an integer in [1, {MAX_PENALTY_RADIUS}], "
+                         f"got {radius!r}")
+    return int(radius)
+
+
 @numba.njit(cache=True)
 def _penalized_compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, rho: float,
-                       cb: np.ndarray) -> None:
+                       radius: int, cb: np.ndarray) -> None:
     """Full Dijkstra from ``goal`` over the belief ``row`` into ``cb`` (flat), entering an
-    unknown voxel other than the goal that shares a face with a known-occupied one
-    costing ``rho`` on top of the step: the definition the searches' penalties keep (a
-    binary heap, no repair)."""
+    unknown voxel other than the goal with a known-occupied one at most ``radius``
+    voxels away along an axis costing ``rho`` on top of the step: the definition the
+    searches' penalties keep (a binary heap, no repair)."""
     nx, ny, nz = s[0], s[1], s[2]
     n = nx * ny * nz
     enter = np.zeros(n)
@@ -590,9 +613,11 @@ def _penalized_compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, rho: fl
                 if row[v] & 3 != UNKNOWN or (i == goal[0] and j == goal[1] and k == goal[2]):
                     continue
                 for q in range(6):
-                    a, b, d = i + _FACES[q, 0], j + _FACES[q, 1], k + _FACES[q, 2]
-                    if _inside(s, a, b, d) and row[(a * ny + b) * nz + d] & 3 == OCCUPIED:
-                        enter[v] = rho
+                    for r in range(1, radius + 1):
+                        a, b, d = (i + r * _FACES[q, 0], j + r * _FACES[q, 1],
+                                   k + r * _FACES[q, 2])
+                        if _inside(s, a, b, d) and row[(a * ny + b) * nz + d] & 3 == OCCUPIED:
+                            enter[v] = rho
     cb[:] = np.inf
     g0 = (goal[0] * ny + goal[1]) * nz + goal[2]
     cb[g0] = 0.0
@@ -617,16 +642,19 @@ def _penalized_compute(row: np.ndarray, s: np.ndarray, goal: np.ndarray, rho: fl
 
 
 def belief_cost_to_go(belief_row: np.ndarray, shape: tuple[int, int, int],
-                      goal: tuple[int, int, int], unknown_penalty: float = 0.0) -> np.ndarray:
+                      goal: tuple[int, int, int], unknown_penalty: float = 0.0,
+                      penalty_radius: int = 1) -> np.ndarray:
     """``Cb`` of every voxel from one belief row (:mod:`quadnav.envs.belief` layout), by a
     full Dijkstra: ``cost_to_go`` of the map with unknown voxels free; with
-    ``unknown_penalty`` ``ρ > 0`` entering an unknown voxel (not the goal) that shares a
-    face with a voxel known occupied costs ``ρ`` more (:attr:`BeliefPlan.unknown_penalty`)."""
+    ``unknown_penalty`` ``ρ > 0`` entering an unknown voxel (not the goal) with a voxel
+    known occupied at most ``penalty_radius`` voxels away along an axis costs ``ρ`` more
+    (:attr:`BeliefPlan.unknown_penalty`, :attr:`BeliefPlan.penalty_radius`)."""
     cb = np.empty(int(np.prod(shape)))
     row = np.ascontiguousarray(belief_row, dtype=np.uint8)
     s, g = np.asarray(shape, np.int64), np.asarray(goal, np.int64)
     if unknown_penalty:
-        _penalized_compute(row, s, g, float(unknown_penalty), cb)
+        _penalized_compute(row, s, g, float(unknown_penalty),
+                           _check_radius(penalty_radius), cb)
     else:
         _compute(row, s, g, cb)
     return cb.reshape(shape)

@@ -164,27 +164,25 @@ def _key_less(a1: float, a2: float, b1: float, b2: float) -> bool:
     return a1 < b1 or (a1 == b1 and a2 < b2)
 
 
-@numba.njit(cache=True, inline="always")
-def _swap(k1: np.ndarray, k2: np.ndarray, hs: np.ndarray, a: int, b: int) -> None:
-    k1[a], k1[b] = k1[b], k1[a]
-    k2[a], k2[b] = k2[b], k2[a]
-    hs[a], hs[b] = hs[b], hs[a]
-
-
 @numba.njit(cache=True)
 def _sift_down(st: DStarState, size: int, i: int) -> None:
+    # The entry at i moves down through a hole: each level copies the smaller child up
+    # once and the entry is written where it stops, the places a swap at every level
+    # would give (the same heap, a third of the writes).
     k1, k2, hs = st.heap_k1, st.heap_k2, st.heap_s
+    a1, a2, s = k1[i], k2[i], hs[i]
     while True:
         left = 2 * i + 1
         if left >= size:
-            return
+            break
         best = left
         if left + 1 < size and _key_less(k1[left + 1], k2[left + 1], k1[left], k2[left]):
             best = left + 1
-        if not _key_less(k1[best], k2[best], k1[i], k2[i]):
-            return
-        _swap(k1, k2, hs, i, best)
+        if not _key_less(k1[best], k2[best], a1, a2):
+            break
+        k1[i], k2[i], hs[i] = k1[best], k2[best], hs[best]
         i = best
+    k1[i], k2[i], hs[i] = a1, a2, s
 
 
 @numba.njit(cache=True, inline="always")
@@ -221,14 +219,14 @@ def _heap_push(st: DStarState, k1: float, k2: float, s: int) -> None:
         _heap_compact(st)
     i = st.heap_size[0]
     h1, h2, hs = st.heap_k1, st.heap_k2, st.heap_s
-    h1[i], h2[i], hs[i] = k1, k2, s
     st.heap_size[0] = i + 1
-    while i > 0:
+    while i > 0:  # up through a hole, as _sift_down goes down
         up = (i - 1) // 2
-        if not _key_less(h1[i], h2[i], h1[up], h2[up]):
+        if not _key_less(k1, k2, h1[up], h2[up]):
             break
-        _swap(h1, h2, hs, i, up)
+        h1[i], h2[i], hs[i] = h1[up], h2[up], hs[up]
         i = up
+    h1[i], h2[i], hs[i] = k1, k2, s
 
 
 @numba.njit(cache=True, inline="always")
@@ -395,11 +393,11 @@ _AT_START = np.zeros((1, 3), dtype=np.int64)
 @numba.njit(cache=True)
 def compute_shortest_path(st: DStarState) -> int:
     """ComputeShortestPath(); returns the number of vertices expanded (g changed)."""
-    return compute_shortest_path_to(st, _AT_START)
+    return compute_shortest_path_to(st, _AT_START, False)
 
 
 @numba.njit(cache=True)
-def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
+def compute_shortest_path_to(st: DStarState, offsets: np.ndarray, rekey_in_place: bool) -> int:
     """ComputeShortestPath() with its stop test required of every target vertex
     instead of ``s_start`` alone; returns the vertices expanded. The targets are
     given by their ``(m, 3)`` voxel ``offsets`` from ``s_start`` (``[[0, 0, 0]]`` is
@@ -409,6 +407,16 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
     U.TopKey()``, so ``rhs(t)`` is its exact distance to ``s_goal`` on the known map
     (the keys of the vertices U still holds are lower bounds of the costs of the
     paths through them). With ``offsets = [[0, 0, 0]]`` this is the paper's procedure.
+
+    ``rekey_in_place``: a top entry whose key has grown since it was pushed (``km``
+    grew as the robot moved) takes its new key where it is and sinks, instead of
+    being popped and pushed again (U.Update either way, half the heap work of the
+    re-keys that make most of a moving robot's heap operations). The heap then
+    differs, so vertices of equal keys may come out in another order: the stop test
+    and the values it guarantees at the targets are the same, but which other
+    vertices are settled at the stop may differ. :func:`compute_shortest_path` (the
+    planner's, whose path is read from ``g`` beyond the start) keeps the paper's
+    order.
     """
     g, rhs = st.g, st.rhs
     s_start = st.vertices[START]
@@ -448,8 +456,6 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
         if st.heap_size[0] == 0:
             break  # unreachable with a consistent U; guards against an endless loop
         u = st.heap_s[0]
-        _heap_pop(st)
-        st.in_u[u] = False  # popped; the branches below re-insert it when needed
         x, y, z = _xyz(st, u)
         h_u = _h(st, x, y, z, start)
         m = min(g[u], rhs[u])
@@ -457,9 +463,15 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray) -> int:
         if _key_less(top1, top2, new1, m):
             # k_old < k_new: U.Update(u, k_new)
             st.kk1[u], st.kk2[u] = new1, m
-            st.in_u[u] = True
-            _heap_push(st, new1, m, u)
+            if rekey_in_place:
+                st.heap_k1[0], st.heap_k2[0] = new1, m
+                _sift_down(st, st.heap_size[0], 0)
+            else:
+                _heap_pop(st)
+                _heap_push(st, new1, m, u)
             continue
+        _heap_pop(st)
+        st.in_u[u] = False  # popped; the branches below re-insert it when needed
         expanded += 1
         if g[u] > rhs[u]:
             # Overconsistent: g(u) = rhs(u), then relax every predecessor.

@@ -383,7 +383,7 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
         if not st.known[s_start + (MOVES[a, 0] * py + MOVES[a, 1]) * pz + MOVES[a, 2]]:
             targets[n_targets] = MOVES[a]
             n_targets += 1
-    expanded = compute_shortest_path_to(st, targets[:n_targets])
+    expanded = compute_shortest_path_to(st, targets[:n_targets], True)
     base = st.rhs[s_start]
     if not fresh:
         route[0], route[1] = base, 0.0

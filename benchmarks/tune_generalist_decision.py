@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from quadnav.agents.generalist import EvaluationResult, load_generalist
-from quadnav.agents.generalist.planning import MAX_UNKNOWN_PENALTY
+from quadnav.agents.generalist.planning import MAX_PENALTY_RADIUS, MAX_UNKNOWN_PENALTY
 from quadnav.bench.problem import step_budget
 from quadnav.envs.pool import WorldPool
 from quadnav.grid import VoxelGrid
@@ -52,8 +52,11 @@ def main() -> None:
                         help="1: a robot with a known-free route as short as the optimistic "
                              "one takes it")
     parser.add_argument("--penalty", type=float, nargs="+", default=[0.0],
-                        help="ρ: an unknown voxel costs ρ more to enter per face it shares "
-                             "with a voxel known occupied")
+                        help="ρ: an unknown voxel near a voxel known occupied (--radius) "
+                             "costs ρ more to enter")
+    parser.add_argument("--radius", type=int, nargs="+", default=[3],
+                        help="the penalty's reach: a voxel known occupied at most this many "
+                             "voxels away along an axis (1: sharing a face)")
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--sizes", nargs="+", default=list(_COUNTS))
     parser.add_argument("--families", nargs="+", default=sorted(FAMILIES))
@@ -73,6 +76,8 @@ def main() -> None:
     if any(not 0 <= rho <= MAX_UNKNOWN_PENALTY for rho in args.penalty):
         parser.error(f"--penalty takes numbers in [0, {MAX_UNKNOWN_PENALTY:g}], "
                      f"got {args.penalty}")
+    if any(not 1 <= radius <= MAX_PENALTY_RADIUS for radius in args.radius):
+        parser.error(f"--radius takes integers in [1, {MAX_PENALTY_RADIUS}], got {args.radius}")
     if args.seed in (0, 1000):
         parser.error("validation seeds must differ from the training and evaluation seeds")
     agent = load_generalist(args.agent)
@@ -86,12 +91,13 @@ def main() -> None:
         optimal = np.array([p.cost for p in plans])
         budget = np.array([step_budget(p.num_steps) for p in plans])
         pools[family, size] = (pool, optimal, budget)
-    for mu, free, lam, nu, infer, onset, certified, rho in itertools.product(
+    for mu, free, lam, nu, infer, onset, certified, rho, radius in itertools.product(
             args.mu, args.known_free, args.lam, args.nu, args.edge_inference, args.onset,
-            args.certified, args.penalty):
+            args.certified, args.penalty, args.radius):
         agent.settings.update(plan_weight=mu, known_free_moves=bool(free), revisit_penalty=lam,
                               gain_weight=nu, edge_inference=bool(infer), gain_onset=onset,
-                              certified_route=bool(certified), unknown_penalty=rho)
+                              certified_route=bool(certified), unknown_penalty=rho,
+                              penalty_radius=radius)
         tic = time.perf_counter()
         strict_all, ratio_all = [], []
         for (family, size), (pool, optimal, budget) in pools.items():
@@ -103,11 +109,11 @@ def main() -> None:
             strict_all.append(strict.mean())
             ratio_all.append(ratio.mean() if ratio.size else np.nan)
             print(f"mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g} "
-                  f"certified={certified} rho={rho:g} {family:8s} {size:8s} "
+                  f"certified={certified} rho={rho:g} reach={radius} {family:8s} {size:8s} "
                   f"strict {100 * strict.mean():5.1f} %  ratio {ratio_all[-1]:.3f}  "
                   f"coll/ep {r.collisions.mean():.2f}", flush=True)
         print(f"== mu={mu:g} free={free} lam={lam:g} nu={nu:g} edge={infer} onset={onset:g} "
-              f"certified={certified} rho={rho:g}: "
+              f"certified={certified} rho={rho:g} reach={radius}: "
               f"mean strict "
               f"{100 * np.mean(strict_all):.1f} %, min {100 * np.min(strict_all):.1f} %, "
               f"mean ratio {np.nanmean(ratio_all):.3f} ({time.perf_counter() - tic:.0f} s)",

@@ -198,12 +198,16 @@ def test_the_paired_script_averages_over_the_worlds_both_reach(tmp_path, capsys,
     assert stop.value.code == 2 and "no results.csv" in capsys.readouterr().err
 
 
-def test_the_tuning_script_refuses_a_negative_onset(capsys, monkeypatch):
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--onset", "0.2", "-1"], "--onset takes numbers >= 0"),
+    (["--radius", "3", "0"], "--radius takes integers in [1, 8], got [3, 0]"),
+])
+def test_the_tuning_script_refuses_bad_settings(argv, message, capsys, monkeypatch):
     tune = _script("tune_generalist_decision")
-    monkeypatch.setattr(sys, "argv", ["tune_generalist_decision.py", "--onset", "0.2", "-1"])
+    monkeypatch.setattr(sys, "argv", ["tune_generalist_decision.py", *argv])
     with pytest.raises(SystemExit) as stop:
         tune.main()
-    assert stop.value.code == 2 and "--onset takes numbers >= 0" in capsys.readouterr().err
+    assert stop.value.code == 2 and message in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(("argv", "message"), [

@@ -218,7 +218,8 @@ def test_the_fused_rule_equals_the_whole_array_rule(revisit_penalty: float) -> N
 @pytest.mark.parametrize("change", [{}, {"plan_weight": 0.0}, {"gain_weight": 0.0},
                                     {"known_free_moves": False, "edge_inference": False},
                                     {"certified_route": False, "gain_onset": 0.0},
-                                    {"revisit_penalty": 0.5, "unknown_penalty": 0.0}])
+                                    {"revisit_penalty": 0.5, "unknown_penalty": 0.0},
+                                    {"penalty_radius": 1}])
 def test_a_lone_robot_s_decision_is_the_batch_rule_s(change: dict[str, object]) -> None:
     # A lone robot's decide() runs the rule after the plan in one compiled call; a
     # batch of one (``active`` given) goes through the batch path's kernels.
@@ -237,6 +238,9 @@ def test_a_lone_robot_s_decision_is_the_batch_rule_s(change: dict[str, object]) 
             robots.step(move)
             if robots.reached[0]:
                 break
+        if agent.setting("plan_weight"):  # both paths plan with the stored reach
+            assert lone.penalty_radius == batch.penalty_radius == agent.setting(
+                "penalty_radius")
 
 
 def _faces_of_edge_move(m: np.ndarray) -> list[tuple[int, int, int]]:
@@ -369,6 +373,7 @@ def test_the_shipped_agent_stores_its_decision_settings() -> None:
         agent.settings)
     assert agent.setting("edge_inference") is True  # from DECISION_DEFAULTS
     assert agent.setting("gain_weight") == 1.0
+    assert agent.setting("penalty_radius") == 3 and agent.setting("unknown_penalty") == 40.0
 
 
 @pytest.mark.parametrize(("rho", "radius"), [(0.0, 1), (2.0, 1), (2.0, 3)])

@@ -198,31 +198,26 @@ def test_the_paired_script_averages_over_the_worlds_both_reach(tmp_path, capsys,
     assert stop.value.code == 2 and "no results.csv" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(("argv", "message"), [
-    (["--onset", "0.2", "-1"], "--onset takes numbers >= 0"),
-    (["--radius", "3", "0"], "--radius takes integers in [1, 8], got [3, 0]"),
+@pytest.mark.parametrize(("name", "argv", "message"), [
+    ("tune_generalist_decision", ["--onset", "0.2", "-1"], "--onset takes numbers >= 0"),
+    ("tune_generalist_decision", ["--radius", "3", "0"],
+     "--radius takes integers in [1, 8], got [3, 0]"),
+    ("paired_validation", ["--seed", "1000", '{"plan_weight": 2.0}'],
+     "differ from the training (0) and evaluation"),
+    ("paired_validation", ['{"mu": 2}'], "unknown decision settings ['mu']"),
+    ("paired_validation", ['{"plan_weight": -1}'], "plan_weight = -1"),
+    ("paired_validation", ["not json"], "a JSON object of settings"),
+    ("paired_validation", ['{"plan_weight": 2.0}', "--count", "huge=3"],
+     "--count takes SIZE=N"),
+    ("paired_validation", ["--agent", "missing.pt", '{"plan_weight": 2.0}'],
+     "no generalist weights at missing.pt"),
 ])
-def test_the_tuning_script_refuses_bad_settings(argv, message, capsys, monkeypatch):
-    tune = _script("tune_generalist_decision")
-    monkeypatch.setattr(sys, "argv", ["tune_generalist_decision.py", *argv])
+def test_the_decision_validation_scripts_refuse_bad_input(name, argv, message, capsys,
+                                                          monkeypatch):
+    script = _script(name)
+    monkeypatch.setattr(sys, "argv", [f"{name}.py", *argv])
     with pytest.raises(SystemExit) as stop:
-        tune.main()
-    assert stop.value.code == 2 and message in capsys.readouterr().err
-
-
-@pytest.mark.parametrize(("argv", "message"), [
-    (["--seed", "1000", '{"plan_weight": 2.0}'], "differ from the training (0) and evaluation"),
-    (['{"mu": 2}'], "unknown decision settings ['mu']"),
-    (['{"plan_weight": -1}'], "plan_weight = -1"),
-    (["not json"], "a JSON object of settings"),
-    (['{"plan_weight": 2.0}', "--count", "huge=3"], "--count takes SIZE=N"),
-    (["--agent", "missing.pt", '{"plan_weight": 2.0}'], "no generalist weights at missing.pt"),
-])
-def test_the_paired_validation_refuses_bad_input(argv, message, capsys, monkeypatch):
-    validation = _script("paired_validation")
-    monkeypatch.setattr(sys, "argv", ["paired_validation.py", *argv])
-    with pytest.raises(SystemExit) as stop:
-        validation.main()
+        script.main()
     assert stop.value.code == 2 and message in capsys.readouterr().err
 
 

@@ -243,6 +243,28 @@ def test_a_lone_robot_s_decision_is_the_batch_rule_s(change: dict[str, object]) 
                 "penalty_radius")
 
 
+def test_a_lone_robot_s_decision_follows_settings_changed_between_decisions() -> None:
+    # The lone path resolves the settings once and keeps them until they change: a
+    # change in place between two decisions must reach the next one, and a bad value
+    # is refused there as the batch path refuses it.
+    agent = load_generalist("default")
+    pool = WorldPool.from_worlds([world_suite(1, family="maze", size="paper", seed=3)[0]])
+    robots = _Robots(pool, 1, "stay", 120, 20, 100.0)
+    robots.reset(0, np.random.default_rng(0), {"world": 0})
+    lone, batch = BeliefPlan(1, 20), BeliefPlan(1, 20)
+    changes = [{}, {"plan_weight": 0.0}, {"plan_weight": 3.0, "penalty_radius": 1},
+               {"revisit_penalty": 2.0, "certified_route": False}]
+    for step in range(40):
+        agent.settings.update(changes[step // 10])
+        move = agent.decide(robots, lone)
+        assert move.tolist() == agent.decide(robots, batch, np.ones(1, bool)).tolist()
+        assert lone.penalty_radius == agent.setting("penalty_radius")
+        robots.step(move)
+    agent.settings["unknown_penalty"] = -1.0
+    with pytest.raises(ValueError, match="unknown_penalty must be a number in"):
+        agent.decide(robots, lone)
+
+
 def _faces_of_edge_move(m: np.ndarray) -> list[tuple[int, int, int]]:
     # Written from the geometry, not from the module's table: the voxels that share a
     # face with the target p + m and lie in the robot's 3 × 3 × 3 cube.

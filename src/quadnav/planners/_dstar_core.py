@@ -368,23 +368,36 @@ def initialize_settled(st: DStarState, s_start: int, s_goal: int, distances: np.
 @numba.njit(cache=True)
 def initialize_open(st: DStarState, s_start: int, s_goal: int) -> None:
     """The state Initialize() and a ComputeShortestPath() run to exhaustion leave when
-    nothing but the padding is known occupied, in closed form: ``g = rhs =`` the
-    octile distance to ``s_goal`` (the exact path cost in an empty box of the
-    26-connected grid), ∞ on the padding, ``U = ∅``, ``km = 0``, ``s_last = s_start``.
-    Voxels known occupied are then given to :func:`update_changed_vertices`; the
-    values are consistent only up to rounding, so the state's ``tol`` must be above
-    it (module docstring)."""
+    nothing but the padding is known occupied, in closed form: ``known`` the padding
+    alone, no penalties, ``g = rhs =`` the octile distance to ``s_goal`` (the exact
+    path cost in an empty box of the 26-connected grid), ∞ on the padding, ``U = ∅``,
+    ``km = 0``, ``s_last = s_start``. Voxels known occupied are then given to
+    :func:`update_changed_vertices`; the values are consistent only up to rounding,
+    so the state's ``tol`` must be above it (module docstring).
+
+    One pass over the vertices writes all their fields (a vertex's share one record,
+    :func:`vertex_arrays`): a pass per field took 2.4 ms on a 100 × 100 × 20-voxel
+    grid, most of a first decision there, the one pass 0.7 ms."""
     row, col = st.strides[0], st.strides[1]
     px, py, pz = st.g.shape[0] // row, row // col, col
     gx, gy, gz = _xyz(st, s_goal)
-    st.g[:] = _INF
-    for i in range(1, px - 1):
-        for j in range(1, py - 1):
+    known, g, rhs, in_u, penalty = st.known, st.g, st.rhs, st.in_u, st.penalty
+    for i in range(px):
+        for j in range(py):
             base = i * row + j * col
-            for k in range(1, pz - 1):
-                st.g[base + k] = _heuristic(i - gx, j - gy, k - gz, 1)
-    st.rhs[:] = st.g
-    _empty_queue(st, s_start, s_goal)
+            padding = i == 0 or i == px - 1 or j == 0 or j == py - 1
+            for k in range(pz):
+                v = base + k
+                edge = padding or k == 0 or k == pz - 1
+                value = _INF if edge else _heuristic(i - gx, j - gy, k - gz, 1)
+                known[v] = edge
+                g[v] = value
+                rhs[v] = value
+                in_u[v] = False
+                penalty[v] = 0
+    st.heap_size[0] = 0
+    st.km[0] = 0.0
+    st.vertices[START], st.vertices[GOAL], st.vertices[LAST] = s_start, s_goal, s_start
 
 
 _AT_START = np.zeros((1, 3), dtype=np.int64)

@@ -13,14 +13,20 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 
 from quadnav.agents.generalist.exploration import _gains_serial, view_gains
 from quadnav.agents.generalist.network import GeneralistNet
-from quadnav.agents.generalist.planning import MAX_PENALTY_RADIUS, MAX_UNKNOWN_PENALTY, BeliefPlan
+from quadnav.agents.generalist.planning import (
+    MAX_PENALTY_RADIUS,
+    MAX_UNKNOWN_PENALTY,
+    BeliefPlan,
+    check_penalty,
+    check_radius,
+)
 from quadnav.agents.generalist.settings import TrainingError
 from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, OBS_SIZE, VISIT_OF_MOVE
 from quadnav.envs.multiworld import _Robots
@@ -401,6 +407,23 @@ def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
     return out
 
 
+class _LoneRule(NamedTuple):
+    """The decision settings as a lone robot's decision reads them (:data:`DECISION_DEFAULTS`
+    names them): the plan's ``μ``, the certified route, the unknown penalty ``ρ`` and its
+    reach, the gain's onset, ``7λ`` (the visit term), known-free moves, edge inference and
+    the gain's ``ν``."""
+
+    mu: float
+    certify: bool
+    rho: float
+    radius: int
+    onset: float
+    visit_weight: np.float32
+    free_moves: bool
+    edge_inference: bool
+    nu: float
+
+
 class GeneralistAgent:
     """Greedy, masked decisions of a :class:`GeneralistNet` (moves known to be blocked
     are never chosen)."""
@@ -408,6 +431,7 @@ class GeneralistAgent:
     def __init__(self, net: GeneralistNet, settings: dict[str, Any] | None = None) -> None:
         self.net = net.eval()
         self.settings = dict(settings or {})
+        self._cached_rule: tuple[tuple[Any, ...], _LoneRule] | None = None
         self._spare_plans: list[BeliefPlan] = []
         """Single-robot plans of finished episodes, whose slabs the next ones reuse
         (:meth:`run_episode`)."""
@@ -514,33 +538,51 @@ class GeneralistAgent:
             moves = np.where(certain >= 0, certain, moves)
         return moves
 
+    def _lone_rule(self) -> _LoneRule:
+        # The settings as _decide_lone reads them, resolved again only when they change.
+        key = tuple(self.settings.items())
+        cached = self._cached_rule
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        rule = _LoneRule(
+            mu=float(self.setting("plan_weight")),
+            certify=bool(self.setting("certified_route")),
+            rho=check_penalty(self.setting("unknown_penalty")),
+            radius=check_radius(self.setting("penalty_radius")),
+            onset=float(self.setting("gain_onset")),
+            visit_weight=np.float32(7.0 * float(self.setting("revisit_penalty"))),
+            free_moves=bool(self.setting("known_free_moves")),
+            edge_inference=bool(self.setting("edge_inference")),
+            nu=float(self.setting("gain_weight")))
+        self._cached_rule = (key, rule)
+        return rule
+
     def _decide_lone(self, robots: _Robots, plan: BeliefPlan) -> np.ndarray:
         # decide() for a lone robot, the rule after the plan in one compiled call
         # (_lone_choice): the same move, without the batch path's numpy steps between
-        # kernels (about 15 µs of a decision).
+        # kernels (about 15 µs of a decision), and with the settings resolved once
+        # (_lone_rule) and the plan's arguments checked once (BeliefPlan.update_checked).
         st = robots.state
-        shapes = robots.pool.arrays.shape
-        mu = float(self.setting("plan_weight"))
-        certify = bool(self.setting("certified_route"))
+        shapes = np.ascontiguousarray(robots.pool.arrays.shape, dtype=np.int64)
+        rule = self._lone_rule()
         delta = _NO_ROWS
         weight = 1.0
-        if mu:
-            delta = plan.update(st, shapes, None, certify,
-                                float(self.setting("unknown_penalty")),
-                                int(self.setting("penalty_radius")))
-            if certify and plan.certain[0] >= 0:
+        if rule.mu:
+            delta = plan.update_checked(st, shapes, plan._all, rule.certify, rule.rho,
+                                        rule.radius)
+            if rule.certify and plan.certain[0] >= 0:
                 return plan.certain.copy()
-            onset = float(self.setting("gain_onset"))
-            if onset:
-                weight = min(1.0, float(plan.surprise()[0]) / onset)
+            if rule.onset:
+                weight = min(1.0, float(plan.route[0, 1] / max(plan.route[0, 0], 1.0))
+                             / rule.onset)  # BeliefPlan.surprise, for robot 0
         out = np.empty(1, dtype=np.int64)
-        _lone_choice(self.q_values(robots.obs), robots.obs, robots.mask,
-                     np.float32(7.0 * float(self.setting("revisit_penalty"))), delta, mu,
-                     bool(self.setting("known_free_moves")),
-                     bool(self.setting("edge_inference")), st.belief, st.world, st.pos,
-                     st.goal, shapes, int(plan.ray_range), float(self.setting("gain_weight")),
-                     weight, np.empty((1, NUM_ACTIONS)), np.empty((1, NUM_ACTIONS), dtype=bool),
-                     out)
+        obs = robots.obs
+        _lone_choice(_q_row(obs, self._w_first, self._bias, self._w_hidden, self._b_hidden,
+                            self._w_out, self._b_out),
+                     obs, robots.mask, rule.visit_weight, delta, rule.mu, rule.free_moves,
+                     rule.edge_inference, st.belief, st.world, st.pos, st.goal, shapes,
+                     int(plan.ray_range), rule.nu, weight, np.empty((1, NUM_ACTIONS)),
+                     np.empty((1, NUM_ACTIONS), dtype=bool), out)
         return out
 
     def warm_up(self) -> None:

@@ -62,7 +62,8 @@ from quadnav.planners._dstar_core import (
 from quadnav.planners.astar import NEIGHBOR_OFFSETS, _search
 from quadnav.sensing import RAY_DIRECTIONS
 
-__all__ = ["MAX_PENALTY_RADIUS", "MAX_UNKNOWN_PENALTY", "BeliefPlan", "belief_cost_to_go"]
+__all__ = ["MAX_PENALTY_RADIUS", "MAX_UNKNOWN_PENALTY", "BeliefPlan", "belief_cost_to_go",
+           "check_penalty", "check_radius"]
 
 _COSTS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
 _SEARCH_COSTS = np.linalg.norm(NEIGHBOR_OFFSETS, axis=1)
@@ -246,25 +247,20 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
     voxels near known-occupied ones (``radius``) are raised as map changes."""
     nx, ny, nz = s[0], s[1], s[2]
     py, pz = ny + 2, nz + 2
-    occupied = _believed_occupied(row, s)
+    n = nx * ny * nz
     n_occupied = 0
-    st.known[:] = True  # the padding: known occupied
-    st.penalty[:] = 0
-    for i in range(nx):
-        for j in range(ny):
-            base = ((i + 1) * py + j + 1) * pz + 1
-            for k in range(nz):
-                st.known[base + k] = False
-                n_occupied += occupied[i, j, k]
+    for v in range(n):
+        n_occupied += row[v] & 3 == OCCUPIED
     cells = np.empty((n_occupied, 3), dtype=np.int64)
     c = 0
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                if occupied[i, j, k]:
-                    cells[c, 0], cells[c, 1], cells[c, 2] = i, j, k
-                    c += 1
-    if n_occupied > _OPEN_START_SHARE * (nx * ny * nz):
+    for v in range(n if n_occupied else 0):
+        if row[v] & 3 == OCCUPIED:
+            cells[c, 0], cells[c, 1], cells[c, 2] = v // (ny * nz), (v // nz) % ny, v % nz
+            c += 1
+    if n_occupied > _OPEN_START_SHARE * n:
+        occupied = _believed_occupied(row, s)
+        st.known[:] = True  # the padding: known occupied
+        st.penalty[:] = 0
         for i in range(nx):
             for j in range(ny):
                 base = ((i + 1) * py + j + 1) * pz + 1
@@ -272,7 +268,7 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
                     st.known[base + k] = occupied[i, j, k]
         initialize_settled(st, s_start, s_goal, _padded_distances(occupied, goal))
     else:
-        initialize_open(st, s_start, s_goal)
+        initialize_open(st, s_start, s_goal)  # the padding alone known, no penalties
         update_changed_vertices(st, cells)
     if st.rho > 0.0:
         _raise_penalties(st, row, s, goal, cells, radius)
@@ -431,8 +427,9 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  rho: float, radius: int, ray_range: int, short: np.ndarray) -> None:
-    # ``short`` is an array, not a sum: with a reduction the loop ran 10-20x slower.
+                  rho: float, radius: int, ray_range: int, short: np.ndarray) -> bool:
+    # Returns whether some robot's slabs were too short (``short``). ``short`` is an
+    # array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
     # gufunc) faster than the same body in a plain loop (one robot's decisions on
     # large worlds took 0.20 ms a step that way, 0.17 ms this way).
@@ -440,6 +437,7 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
                                  expanded, runs, active, delta, route, certain, certify,
                                  rho, radius, ray_range, e)
+    return bool(short.any())
 
 
 def _fresh_pages(n: int, dtype: type) -> np.ndarray:
@@ -539,21 +537,27 @@ class BeliefPlan:
         (:attr:`unknown_penalty`) and ``penalty_radius`` its reach (:attr:`penalty_radius`);
         another ``ρ`` or reach than the last update's starts every search afresh.
         """
-        rho = float(unknown_penalty)
-        if not 0.0 <= rho <= MAX_UNKNOWN_PENALTY:
-            raise ValueError(f"unknown_penalty must be a number in [0, {MAX_UNKNOWN_PENALTY:g}]"
-                             f", got {rho!r}")
-        radius = _check_radius(penalty_radius)
+        return self.update_checked(state, np.ascontiguousarray(shapes, dtype=np.int64),
+                                   self._all if active is None else np.asarray(active),
+                                   bool(certify), check_penalty(unknown_penalty),
+                                   check_radius(penalty_radius))
+
+    def update_checked(self, state: BatchState, shapes: np.ndarray, active: np.ndarray,
+                       certify: bool, unknown_penalty: float, penalty_radius: int
+                       ) -> np.ndarray:
+        """:meth:`update` with its arguments already checked and converted: ``shapes``
+        C-contiguous int64, ``active`` a bool array, ``unknown_penalty`` from
+        :func:`check_penalty` and ``penalty_radius`` from :func:`check_radius` (a lone
+        robot's decisions call it every step, and the checks and conversions were a
+        tenth of a decision's time on small worlds)."""
+        rho, radius = unknown_penalty, penalty_radius
         if rho != self.unknown_penalty or radius != self.penalty_radius:
             self.fresh[:] = False
             self.unknown_penalty, self.penalty_radius = rho, radius
-        run = self._all if active is None else np.asarray(active)
-        shapes = np.ascontiguousarray(shapes, dtype=np.int64)
         args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
-                self.fresh, self._slabs, self.expanded, self.runs, run, self.delta, self.route,
-                self.certain, bool(certify), rho, radius, self.ray_range, self._short)
-        _update_batch(*args)
-        if self._short.any():
+                self.fresh, self._slabs, self.expanded, self.runs, active, self.delta,
+                self.route, self.certain, certify, rho, radius, self.ray_range, self._short)
+        if _update_batch(*args):
             # Some robot's world outgrew its slabs: lay them all out again for the
             # worlds the robots are on now; every search starts afresh.
             self._slabs = _slabs(shapes[state.world])
@@ -566,8 +570,7 @@ class BeliefPlan:
         """``(n,)`` bool: robots whose last :meth:`update` found ``Cb(s) = ∞``, no finite
         route to the goal even with every unknown voxel free. Known-occupied voxels are
         truly occupied, so the goal is then unreachable from where the robot is."""
-        cut: np.ndarray = ~np.any(np.isfinite(self.delta), axis=1)
-        return cut
+        return _cut_rows(self.delta)
 
     def surprise(self) -> np.ndarray:
         """``(n,)`` how much longer the optimistic route has proved than it first seemed:
@@ -588,7 +591,32 @@ class BeliefPlan:
         return rhs[1:-1, 1:-1, 1:-1].copy()
 
 
-def _check_radius(radius: object) -> int:
+@numba.njit(cache=True)
+def _cut_rows(delta: np.ndarray) -> np.ndarray:
+    # BeliefPlan.cut_off: no finite Δ in the row (numpy's isfinite and any took 3-7 µs
+    # of a lone robot's step).
+    cut = np.ones(delta.shape[0], dtype=np.bool_)
+    for e in range(delta.shape[0]):
+        for a in range(delta.shape[1]):
+            if np.isfinite(delta[e, a]):
+                cut[e] = False
+                break
+    return cut
+
+
+def check_penalty(penalty: object) -> float:
+    """The unknown penalty ``ρ`` (:attr:`BeliefPlan.unknown_penalty`) as a float, or a
+    ValueError naming it: a number in [0, :data:`MAX_UNKNOWN_PENALTY`]."""
+    rho = float(penalty)  # type: ignore[arg-type]
+    if not 0.0 <= rho <= MAX_UNKNOWN_PENALTY:
+        raise ValueError(f"unknown_penalty must be a number in [0, {MAX_UNKNOWN_PENALTY:g}]"
+                         f", got {rho!r}")
+    return rho
+
+
+def check_radius(radius: object) -> int:
+    """The unknown penalty's reach (:attr:`BeliefPlan.penalty_radius`) as an int, or a
+    ValueError naming it: an integer in [1, :data:`MAX_PENALTY_RADIUS`]."""
     if (isinstance(radius, bool) or not isinstance(radius, (int, np.integer))
             or not 1 <= radius <= MAX_PENALTY_RADIUS):
         raise ValueError(f"penalty_radius must be an integer in [1, {MAX_PENALTY_RADIUS}], "
@@ -654,7 +682,7 @@ def belief_cost_to_go(belief_row: np.ndarray, shape: tuple[int, int, int],
     s, g = np.asarray(shape, np.int64), np.asarray(goal, np.int64)
     if unknown_penalty:
         _penalized_compute(row, s, g, float(unknown_penalty),
-                           _check_radius(penalty_radius), cb)
+                           check_radius(penalty_radius), cb)
     else:
         _compute(row, s, g, cb)
     return cb.reshape(shape)

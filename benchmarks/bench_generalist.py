@@ -5,6 +5,7 @@ times, and zero-shot success against D* Lite (rays14) on unseen worlds of every 
     .venv/bin/python benchmarks/bench_generalist.py decisions    # single and batched
     .venv/bin/python benchmarks/bench_generalist.py eval --agent default --count 20
     .venv/bin/python benchmarks/bench_generalist.py paired-time default OTHER.pt
+    .venv/bin/python benchmarks/bench_generalist.py paired-time default settle-all
 
 ``eval`` uses world seeds from 10**6 on (training pools use seeds below), the paper's
 resolution and margin, and the bench's budget: max(500, 10 × the optimal steps).
@@ -18,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from quadnav.envs.belief import NUM_ACTIONS
 from quadnav.envs.multiworld import MultiWorldEnv, MultiWorldVectorEnv
 from quadnav.envs.pool import DEFAULT_SIZES, WorldPool, generate_worlds
 
@@ -191,11 +193,52 @@ def bench_eval(agent_path: str, count: int, sizes: list[str], families: list[str
             print(f"| {family} | {size} | {count} | " + " | ".join(cells) + " |", flush=True)
 
 
+SETTLE_ALL = "settle-all"
+"""The second agent of ``paired-time`` that is the first one deciding as before the
+compiled pass: its plan settles all 27 targets every step, then the rule runs."""
+
+
+def _settling_all(agent: Any) -> Any:
+    """``agent`` (a loaded GeneralistAgent) deciding as it did before the compiled pass:
+    the plan's update settling every target, then the rule after it in one call (the
+    same moves, which the bench checks)."""
+    import copy
+
+    from quadnav.agents.generalist import agent as module
+
+    peer = copy.copy(agent)
+
+    def decide_lone(robots: Any, plan: Any) -> np.ndarray:
+        st = robots.state
+        shapes = np.ascontiguousarray(robots.pool.arrays.shape, dtype=np.int64)
+        rule = peer._lone_rule()
+        delta = plan.update_checked(st, shapes, np.ones(1, dtype=bool), rule.certify,
+                                    rule.rho, rule.radius)
+        if rule.certify and plan.certain[0] >= 0:
+            return np.asarray(plan.certain.copy())
+        weight = 1.0
+        if rule.onset:
+            weight = min(1.0, float(plan.surprise()[0]) / rule.onset)
+        out = np.empty(1, dtype=np.int64)
+        module._lone_choice(peer.q_values(robots.obs), robots.obs, robots.mask,
+                            rule.visit_weight, delta, rule.mu, rule.free_moves,
+                            rule.edge_inference, st.belief, st.world, st.pos, st.goal, shapes,
+                            int(plan.ray_range), rule.nu, weight,
+                            np.empty((1, NUM_ACTIONS)), np.empty((1, NUM_ACTIONS), dtype=bool),
+                            out)
+        return out
+
+    peer._decide_lone = decide_lone
+    peer._spare_plans = []
+    return peer
+
+
 def bench_paired_time(agents: list[str], sizes: list[str]) -> None:
     """Median per-step decision times of two weights files on the zero-shot suites
     (``FAMILY:SIZE:N:1000``, the README's counts), each world's episode by each in
     turn, the order alternating: one process, so that the VM's drift between bench
-    processes does not fall on one of them."""
+    processes does not fall on one of them. The second may be :data:`SETTLE_ALL`,
+    the first deciding as before its compiled pass."""
     import math
     import statistics
 
@@ -204,7 +247,9 @@ def bench_paired_time(agents: list[str], sizes: list[str]) -> None:
     from quadnav.bench.problem import step_budget
     from quadnav.worldgen.families import world_suite
 
-    loaded = [load_generalist(a) for a in agents]
+    loaded = [load_generalist(agents[0])]
+    loaded.append(_settling_all(loaded[0]) if agents[1] == SETTLE_ALL
+                  else load_generalist(agents[1]))
     for agent in loaded:
         agent.warm_up()
     counts = {"paper": 20, "medium": 20, "12x10x6": 10, "large": 5}
@@ -252,7 +297,8 @@ def main() -> None:
     ev.add_argument("--no-dstar", action="store_true")
     paired = sub.add_parser("paired-time")
     paired.add_argument("agents", nargs=2, metavar="AGENT",
-                        help="two weights: default, a file or a run folder")
+                        help="two weights: default, a file or a run folder; the second "
+                             f"may be {SETTLE_ALL} (the first, every target settled)")
     paired.add_argument("--sizes", nargs="+", default=["paper", "medium", "12x10x6", "large"],
                         choices=["paper", "medium", "12x10x6", "large"])
     args = parser.parse_args()

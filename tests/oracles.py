@@ -82,3 +82,43 @@ def reference_choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_p
         allowed = np.where(safe.any(axis=1, keepdims=True), safe, allowed)
     q[~allowed] = -np.inf
     return np.argmax(q, axis=1).astype(np.int64)
+
+
+def reference_decide(agent, robots, plan, active=None) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The generalist's full rule by its parts, as decide() ran it before its compiled
+    pass: the plan's update with every target settled (``plan.update``), the view gain,
+    known-free moves, :func:`choose` on the network's values, and the certified moves
+    taken."""
+    from quadnav.agents.generalist.agent import choose, known_free_moves
+    from quadnav.agents.generalist.exploration import view_gains
+
+    st = robots.state
+    shapes = robots.pool.arrays.shape
+    mu = float(agent.setting("plan_weight"))
+    certify = bool(agent.setting("certified_route"))
+    delta = plan.update(st, shapes, active, certify, float(agent.setting("unknown_penalty")),
+                        int(agent.setting("penalty_radius")))
+    certain = plan.certain if certify else None
+    nu = float(agent.setting("gain_weight"))
+    gain = None
+    if nu:
+        run = np.ones(len(st.pos), dtype=bool) if active is None else active
+        if certain is not None:
+            run = run & (certain < 0)
+        onset = float(agent.setting("gain_onset"))
+        weight = None
+        if onset:
+            weight = np.minimum(1.0, plan.surprise() / onset)
+            run = run & (weight > 0.0)
+        gain = view_gains(st.belief, st.world, st.pos, shapes, plan.ray_range, run,
+                          np.zeros((len(st.pos), 26)))
+        if weight is not None:
+            gain *= weight[:, None]
+    free = (known_free_moves(robots.obs, st.pos, st.goal, agent.setting("edge_inference"))
+            if agent.setting("known_free_moves") else None)
+    moves = choose(agent.q_values(robots.obs), robots.obs, robots.mask,
+                   float(agent.setting("revisit_penalty")), plan_delta=delta, plan_weight=mu,
+                   known_free=free, view_gain=gain, gain_weight=nu)
+    if certain is not None:
+        moves = np.where(certain >= 0, certain, moves)
+    return moves

@@ -243,6 +243,42 @@ def test_a_lone_robot_s_decision_is_the_batch_rule_s(change: dict[str, object]) 
                 "penalty_radius")
 
 
+@pytest.mark.parametrize("change", [{}, {"certified_route": False},
+                                    {"gain_onset": 0.0, "revisit_penalty": 0.5},
+                                    {"known_free_moves": False, "edge_inference": False},
+                                    {"unknown_penalty": 0.0, "gain_weight": 0.0}])
+def test_the_compiled_decision_is_the_rule_by_its_parts(change: dict[str, object]) -> None:
+    # decide() settles only the neighbours its rule needs; the rule by its parts
+    # (every target settled, then choose) must make the same move at every step of a
+    # batch over every family, and the compiled pass must have searched less.
+    from oracles import reference_decide
+
+    agent = load_generalist("default")
+    agent.settings.update(change)
+    worlds = [w for f in sorted(FAMILIES) for w in world_suite(2, family=f, size="paper",
+                                                                seed=11)]
+    pool = WorldPool.from_worlds(worlds)
+    n = len(worlds)
+    robots = _Robots(pool, n, "stay", 200, 20, 100.0)
+    for e in range(n):
+        robots.reset(e, np.random.default_rng(0), {"world": e})
+    compiled, parts = BeliefPlan(n, 20), BeliefPlan(n, 20)
+    decided, arrived = 0, np.zeros(n, dtype=bool)
+    for _ in range(200):
+        active = ~arrived
+        if not active.any():
+            break
+        moves = agent.decide(robots, compiled, active)
+        expected = reference_decide(agent, robots, parts, active)
+        np.testing.assert_array_equal(moves[active], expected[active])
+        np.testing.assert_array_equal(compiled.cut_off()[active], parts.cut_off()[active])
+        decided += int(active.sum())
+        robots.step(expected)
+        arrived |= robots.reached
+    assert decided > 250 and arrived.sum() >= n - 1
+    assert compiled.expanded.sum() < 0.8 * parts.expanded.sum()
+
+
 def test_a_lone_robot_s_decision_follows_settings_changed_between_decisions() -> None:
     # The lone path resolves the settings once and keeps them until they change: a
     # change in place between two decisions must reach the next one, and a bad value

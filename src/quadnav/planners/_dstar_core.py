@@ -59,6 +59,7 @@ import numpy as np
 from quadnav.planners.astar import _heuristic
 
 __all__ = [
+    "NEVER",
     "DStarState",
     "compute_shortest_path",
     "compute_shortest_path_to",
@@ -71,6 +72,7 @@ __all__ = [
     "next_vertex",
     "replan",
     "replan_in_parallel_loop",
+    "settled_targets",
     "update_changed_vertices",
     "update_penalties",
     "vertex_arrays",
@@ -401,16 +403,19 @@ def initialize_open(st: DStarState, s_start: int, s_goal: int) -> None:
 
 
 _AT_START = np.zeros((1, 3), dtype=np.int64)
+NEVER = np.full(1, np.inf)
+"""``give_up`` of :func:`compute_shortest_path_to` for one target that never gives up."""
 
 
 @numba.njit(cache=True)
 def compute_shortest_path(st: DStarState) -> int:
     """ComputeShortestPath(); returns the number of vertices expanded (g changed)."""
-    return compute_shortest_path_to(st, _AT_START, False)
+    return compute_shortest_path_to(st, _AT_START, False, NEVER)
 
 
 @numba.njit(cache=True)
-def compute_shortest_path_to(st: DStarState, offsets: np.ndarray, rekey_in_place: bool) -> int:
+def compute_shortest_path_to(st: DStarState, offsets: np.ndarray, rekey_in_place: bool,
+                             give_up: np.ndarray) -> int:
     """ComputeShortestPath() with its stop test required of every target vertex
     instead of ``s_start`` alone; returns the vertices expanded. The targets are
     given by their ``(m, 3)`` voxel ``offsets`` from ``s_start`` (``[[0, 0, 0]]`` is
@@ -420,6 +425,15 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray, rekey_in_place
     U.TopKey()``, so ``rhs(t)`` is its exact distance to ``s_goal`` on the known map
     (the keys of the vertices U still holds are lower bounds of the costs of the
     paths through them). With ``offsets = [[0, 0, 0]]`` this is the paper's procedure.
+
+    ``give_up[i]`` (∞: never): target ``i`` no longer keeps the search going once the
+    first component of ``U.TopKey()`` exceeds it. If its stop test still fails there,
+    its ``rhs`` is not certain, but its distance ``d`` to ``s_goal`` is bounded below:
+    ``d + h(s_start, t) + km ≥ U.TopKey()₁``, because every vertex whose key with its
+    true distance lies below ``U.TopKey()`` is already locally consistent with that
+    distance (LPA*'s invariant; with ``km`` the keys in ``U`` are lower bounds, which
+    only lowers the bound). The caller can then stop as soon as the bound tells it
+    what it needs (the generalist's decision: docs/design.md, the decision rule).
 
     ``rekey_in_place``: a top entry whose key has grown since it was pushed (``km``
     grew as the robot moved) takes its new key where it is and sinks, instead of
@@ -461,7 +475,8 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray, rekey_in_place
                 i -= n_targets
             t = targets[i]
             m_t = min(g[t], rhs[t])
-            if _key_less(top1, top2, m_t + h_targets[i] + km, m_t) or rhs[t] > g[t]:
+            if ((_key_less(top1, top2, m_t + h_targets[i] + km, m_t) or rhs[t] > g[t])
+                    and not top1 > give_up[i]):
                 blocking, unsettled = i, True
                 break
         if not unsettled:
@@ -500,6 +515,27 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray, rekey_in_place
             # s = u: rhs(u) never equals c(u, u) + g_old = g_old here (g_old < rhs(u)).
             _update_vertex(st, u, h_u)
     return expanded
+
+
+@numba.njit(cache=True)
+def settled_targets(st: DStarState, offsets: np.ndarray, settled: np.ndarray) -> float:
+    """Which targets (``(m, 3)`` voxel ``offsets`` from ``s_start``, as in
+    :func:`compute_shortest_path_to`) pass the stop test now, into ``settled``: their
+    ``rhs`` is exact. Returns the first component of ``U.TopKey()`` (∞ when ``U`` is
+    empty), which bounds the others' distances below (``give_up`` there)."""
+    _drop_stale_top(st)
+    top1, top2 = (st.heap_k1[0], st.heap_k2[0]) if st.heap_size[0] > 0 else (_INF, _INF)
+    g, rhs, km = st.g, st.rhs, st.km[0]
+    s_start = st.vertices[START]
+    start = _xyz(st, s_start)
+    row, col = st.strides[0], st.strides[1]
+    for i in range(offsets.shape[0]):
+        dx, dy, dz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
+        t = s_start + dx * row + dy * col + dz
+        m_t = min(g[t], rhs[t])
+        h_t = _h(st, start[0] + dx, start[1] + dy, start[2] + dz, start)
+        settled[i] = not (_key_less(top1, top2, m_t + h_t + km, m_t) or rhs[t] > g[t])
+    return top1
 
 
 @numba.njit(cache=True)

@@ -18,12 +18,19 @@ from typing import Any, NamedTuple
 import numba
 import numpy as np
 
-from quadnav.agents.generalist.exploration import _gains_serial, view_gains
+from quadnav.agents.generalist.exploration import _gain_of_move, _gains_serial, view_gains
 from quadnav.agents.generalist.network import GeneralistNet
 from quadnav.agents.generalist.planning import (
+    _CERTIFIED_TOLERANCE,
     MAX_PENALTY_RADIUS,
     MAX_UNKNOWN_PENALTY,
     BeliefPlan,
+    _certified_move,
+    _prepare_search,
+    _record,
+    _search_targets,
+    _slab_lengths,
+    _write_delta,
     check_penalty,
     check_radius,
 )
@@ -32,6 +39,7 @@ from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, OBS_SIZE, VI
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.envs.tables import EnvArgumentError
+from quadnav.planners._dstar_core import compute_shortest_path_to, settled_targets
 from quadnav.processes import one_numba_thread
 from quadnav.sensing import PAPER_RAY_RANGE
 
@@ -407,6 +415,192 @@ def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
     return out
 
 
+@numba.njit(cache=True, inline="always")
+def _move_value(q: np.ndarray, obs: np.ndarray, a: int, visit_weight: np.float32, d: float,
+                mu: float, gain: float, use_gain: bool, nu: float) -> np.float32:
+    # One move's value in _choose_rows' arithmetic, with the plan's term Δ = d.
+    v = q[a]
+    if visit_weight != 0:
+        v = v - visit_weight * obs[VISIT_OF_MOVE[a]]
+    v = np.float32(np.float64(v) - mu * (d if not d > _DEAD_END else _DEAD_END))
+    if use_gain:
+        v = np.float32(np.float64(v) + nu * gain)
+    return v
+
+
+_ROUNDS = 3
+"""Searches a decision runs past its first two before it settles every candidate left
+(:func:`_decide_robot`)."""
+_BOUND_SLACK = 1e-9
+"""Relative slack of the lower bounds of unsettled moves' ``Δ`` (rounding only)."""
+_VALUE_SLACK = 1e-3
+"""How far past the point where a candidate's bound would lose (voxels of ``Δ``) a decision
+asks its search to go: float32 values round at about 10⁻⁴ of a thousand."""
+
+
+@numba.njit(cache=True)
+def _decide_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
+                  goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: Any,
+                  expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
+                  delta: np.ndarray, route: np.ndarray, cost: np.ndarray, certain: np.ndarray,
+                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, certify: bool,
+                  rho: float, radius: int, ray_range: int, onset: float,
+                  visit_weight: np.float32, free_moves: bool, edge_inference: bool, mu: float,
+                  nu: float, out: np.ndarray, e: int) -> int:
+    """Robot ``e``'s move by the full rule of :meth:`GeneralistAgent.decide` (``mu > 0``),
+    into ``out[e]``; returns 1 when its slabs are too short for its world (it is then
+    left alone), else 0.
+
+    The same move as the belief plan's update followed by :func:`choose`, with less
+    search: the plan settles the robot's voxel, then its neighbours only as far as the
+    decision needs them. A move whose target the search has not settled has ``Δ ≥ ρ·p +
+    U.TopKey()₁ − km − Cb(s)`` (:func:`~quadnav.planners._dstar_core.compute_shortest_path_to`,
+    ``give_up``); once that bound puts its value below the best settled move's, it
+    cannot be chosen and its target is left. The certified route's first step takes
+    only settled neighbours: a neighbour it leaves out has ``c + Cb > Cb(s)``
+    (docs/design.md, the decision rule). ``delta[e]`` is exact at the settled targets;
+    ``q_all[e]`` are the network's move values."""
+    if not active[e]:
+        return 0
+    s = shapes[world[e]]
+    n_vertices, n_heap = _slab_lengths(s)
+    if n_vertices > sl.layout[e, 1] or n_heap > sl.layout[e, 3]:
+        return 1
+    if sl.layout[e, 4] != world[e]:
+        fresh[e] = False  # another world: the old search says nothing
+        sl.layout[e, 4] = world[e]
+    row, p, g_e = belief[e], pos[e], goal[e]
+    st, before, went_on = _prepare_search(row, rays[e], s, p, g_e, fresh[e], sl, e, rho,
+                                          radius, ray_range)
+    fresh[e] = True
+    runs[e] += not went_on
+    targets, moves, n = _search_targets(st, s, p)
+    targets = targets[:n]
+    give_up = np.full(n, -np.inf)
+    give_up[0] = np.inf  # the robot's voxel: always settled
+    done = compute_shortest_path_to(st, targets, True, give_up)
+    base = st.rhs[st.vertices[0]]
+    km = st.km[0]
+    if base < np.inf:
+        # The ties: every neighbour that might continue an optimal route is settled or
+        # bounded above Cb(s), as the certified route's first step needs.
+        budget = base + _CERTIFIED_TOLERANCE * max(1.0, base)
+        give_up[1:] = budget + km
+    else:
+        give_up[:] = np.inf  # cut off: every value as the full rule has it (NaN)
+    done += compute_shortest_path_to(st, targets, True, give_up)
+    base = _record(st, s, p, went_on, before, delta[e], route[e], cost, e, rho)
+    settled = np.empty(n, dtype=np.bool_)
+    top1 = settled_targets(st, targets, settled)
+    target_of = np.full(NUM_ACTIONS, -1, dtype=np.int64)
+    for i in range(1, n):
+        target_of[moves[i]] = i
+    if certify:
+        first_ok = np.ones(NUM_ACTIONS, dtype=np.bool_)
+        for a in range(NUM_ACTIONS):
+            first_ok[a] = target_of[a] < 0 or settled[target_of[a]]
+        certain[e] = _certified_move(st, row, s, p, g_e, base, first_ok)
+        if certain[e] >= 0:
+            out[e] = certain[e]
+            expanded[e] += done
+            return 0
+    else:
+        certain[e] = -1
+    # The rule (_lone_choice, _choose_rows), its values computed as there.
+    q, o = q_all[e], obs[e]
+    weight = 1.0
+    if onset:
+        weight = min(1.0, route[e, 1] / max(route[e, 0], 1.0) / onset)
+    use_gain = nu != 0.0
+    free = np.zeros((1, NUM_ACTIONS), dtype=np.bool_)
+    if free_moves:
+        _known_free_rows(obs[e:e + 1], pos[e:e + 1], goal[e:e + 1], edge_inference, free)
+    ok = np.empty(NUM_ACTIONS, dtype=np.bool_)
+    safe_exists = False
+    for a in range(NUM_ACTIONS):
+        ok[a] = mask[e, a] != 0
+        safe_exists |= ok[a] and free[0, a]
+    gain = np.zeros(NUM_ACTIONS)
+    for a in range(NUM_ACTIONS):
+        if safe_exists and not free[0, a]:
+            ok[a] = False
+        if ok[a] and use_gain and weight > 0.0:
+            gain[a] = _gain_of_move(row, s[0], s[1], s[2], p[0] + MOVES[a, 0],
+                                    p[1] + MOVES[a, 1], p[2] + MOVES[a, 2], ray_range)
+            if weight != 1.0:
+                gain[a] *= weight
+    values = np.full(NUM_ACTIONS, -np.inf, dtype=np.float32)
+    py, pz = s[1] + 2, s[2] + 2
+    s_start = st.vertices[0]
+    slack = _BOUND_SLACK * max(1.0, base)
+    for r in range(_ROUNDS + 1):  # the last only reads the values the one before settled
+        best = -np.inf
+        for a in range(NUM_ACTIONS):
+            i = target_of[a]
+            if ok[a] and (i < 0 or settled[i]):
+                values[a] = _move_value(q, o, a, visit_weight, delta[e, a], mu, gain[a],
+                                        use_gain, nu)
+                if values[a] > best:
+                    best = values[a]
+        more = False
+        for a in range(NUM_ACTIONS):
+            i = target_of[a]
+            if not ok[a] or i < 0 or settled[i]:
+                continue
+            t = s_start + (MOVES[a, 0] * py + MOVES[a, 1]) * pz + MOVES[a, 2]
+            bound = rho * st.penalty[t] + top1 - km - base - slack
+            if _move_value(q, o, a, visit_weight, bound, mu, gain[a], use_gain, nu) < best:
+                give_up[i] = -np.inf  # it cannot win: left unsettled
+                values[a] = -np.inf
+                continue
+            more = True
+            if r >= _ROUNDS - 1 or not best > -np.inf:
+                give_up[i] = np.inf
+            else:  # far enough that its bound loses, and a little more
+                need = (np.float64(q[a]) - np.float64(visit_weight) * o[VISIT_OF_MOVE[a]]
+                        + nu * gain[a] - best) / mu + _VALUE_SLACK
+                give_up[i] = base + km + need - rho * st.penalty[t] + slack
+        if not more or r == _ROUNDS:
+            break
+        for i in range(1, n):
+            if settled[i]:
+                give_up[i] = -np.inf
+        done += compute_shortest_path_to(st, targets, True, give_up)
+        top1 = settled_targets(st, targets, settled)
+        _write_delta(st, s, p, delta[e], rho, base)
+    expanded[e] += done
+    choice, choice_value = 0, values[0]
+    if not np.isnan(choice_value):
+        for a in range(1, NUM_ACTIONS):
+            v = values[a]
+            if np.isnan(v):
+                choice = a
+                break
+            if v > choice_value:
+                choice, choice_value = a, v
+    out[e] = choice
+    return 0
+
+
+@numba.njit(cache=True, parallel=True)
+def _decide_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
+                  goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: Any,
+                  expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
+                  delta: np.ndarray, route: np.ndarray, cost: np.ndarray, certain: np.ndarray,
+                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, certify: bool,
+                  rho: float, radius: int, ray_range: int, onset: float,
+                  visit_weight: np.float32, free_moves: bool, edge_inference: bool, mu: float,
+                  nu: float, out: np.ndarray, short: np.ndarray) -> bool:
+    # _decide_robot for every robot; whether some robot's slabs were too short. A
+    # parallel loop serves a lone robot too (see planning._update_batch).
+    for e in numba.prange(belief.shape[0]):
+        short[e] = _decide_robot(belief, rays, world, pos, goal, shapes, fresh, sl, expanded,
+                                 runs, active, delta, route, cost, certain, obs, mask, q_all,
+                                 certify, rho, radius, ray_range, onset, visit_weight,
+                                 free_moves, edge_inference, mu, nu, out, e)
+    return bool(short.any())
+
+
 class _LoneRule(NamedTuple):
     """The decision settings as a lone robot's decision reads them (:data:`DECISION_DEFAULTS`
     names them): the plan's ``μ``, the certified route, the unknown penalty ``ρ`` and its
@@ -500,43 +694,42 @@ class GeneralistAgent:
         proved ``κ`` longer than it first seemed (docs/design.md, the decision rule)."""
         if len(robots.state.pos) == 1 and active is None:
             return self._decide_lone(robots, plan)
+        rule = self._lone_rule()
+        if rule.mu:
+            return self._decide_planned(robots, plan, active, rule, self.q_values(robots.obs))
+        # Without the plan: the network, the visit term, known-free moves and the gain.
         st = robots.state
-        shapes = robots.pool.arrays.shape
-        mu = float(self.setting("plan_weight"))
-        certify = bool(self.setting("certified_route"))
-        delta = (plan.update(st, shapes, active, certify,
-                             float(self.setting("unknown_penalty")),
-                             int(self.setting("penalty_radius"))) if mu else None)
-        certain = plan.certain if mu and certify else None
-        if certain is not None and len(certain) == 1 and certain[0] >= 0:
-            # A lone robot's certified move: nothing else to weigh. A batch still runs
-            # the network on every row, as its fixed BLAS runs set each row's rounding.
-            return certain.copy()
-        nu = float(self.setting("gain_weight"))
         gain = None
-        if nu:
+        if rule.nu:
             run = np.ones(len(st.pos), dtype=bool) if active is None else active
-            if certain is not None:
-                run = run & (certain < 0)  # a certified robot's gain is not read
-            onset = float(self.setting("gain_onset"))
-            weight = None
-            if onset and mu:  # the surprise needs the plan
-                weight = np.minimum(1.0, plan.surprise() / onset)
-                run = run & (weight > 0.0)  # a gain weighted 0 is not cast (its row: 0)
-            gain = view_gains(st.belief, st.world, st.pos, shapes, plan.ray_range, run,
-                              np.zeros((len(st.pos), NUM_ACTIONS)))
-            if weight is not None:
-                gain *= weight[:, None]
-        free = (known_free_moves(robots.obs, st.pos, st.goal, self.setting("edge_inference"))
-                if self.setting("known_free_moves") else None)
-        moves = choose(self.q_values(robots.obs), robots.obs, robots.mask,
-                       float(self.setting("revisit_penalty")), plan_delta=delta,
-                       plan_weight=mu, known_free=free, view_gain=gain, gain_weight=nu)
-        if certain is not None:
-            # The plan's best route runs over known-free voxels (BeliefPlan.certain):
-            # nothing on it can collide and nothing is left to learn, so it is taken.
-            moves = np.where(certain >= 0, certain, moves)
-        return moves
+            gain = view_gains(st.belief, st.world, st.pos, robots.pool.arrays.shape,
+                              plan.ray_range, run, np.zeros((len(st.pos), NUM_ACTIONS)))
+        free = (known_free_moves(robots.obs, st.pos, st.goal, rule.edge_inference)
+                if rule.free_moves else None)
+        return choose(self.q_values(robots.obs), robots.obs, robots.mask,
+                      float(self.setting("revisit_penalty")), known_free=free, view_gain=gain,
+                      gain_weight=rule.nu)
+
+    def _decide_planned(self, robots: _Robots, plan: BeliefPlan, active: np.ndarray | None,
+                        rule: _LoneRule, q: np.ndarray) -> np.ndarray:
+        # The rule with the plan, for every robot in one compiled pass (_decide_robot):
+        # the plan's search, the certified route, the gain and the masked argmax, with
+        # the network's values ``q`` computed before.
+        st = robots.state
+        shapes = np.ascontiguousarray(robots.pool.arrays.shape, dtype=np.int64)
+        plan.use_penalty(rule.rho, rule.radius)
+        run = np.ones(len(st.pos), dtype=bool) if active is None else np.asarray(active, bool)
+        out = np.zeros(len(st.pos), dtype=np.int64)
+        args = (st.belief, st.rays, st.world, st.pos, st.goal, shapes, plan.fresh, plan.slabs,
+                plan.expanded, plan.runs, run, plan.delta, plan.route, plan.cost, plan.certain,
+                robots.obs, robots.mask, q, rule.certify, rule.rho, rule.radius,
+                int(plan.ray_range), rule.onset, rule.visit_weight, rule.free_moves,
+                rule.edge_inference, rule.mu, rule.nu, out, np.zeros(len(st.pos), np.int8))
+        if _decide_batch(*args):
+            # Some robot's world outgrew its slabs: lay them all out again.
+            args = (*args[:7], plan.lay_out(shapes[st.world]), *args[8:])
+            _decide_batch(*args)
+        return out
 
     def _lone_rule(self) -> _LoneRule:
         # The settings as _decide_lone reads them, resolved again only when they change.
@@ -558,30 +751,21 @@ class GeneralistAgent:
         return rule
 
     def _decide_lone(self, robots: _Robots, plan: BeliefPlan) -> np.ndarray:
-        # decide() for a lone robot, the rule after the plan in one compiled call
-        # (_lone_choice): the same move, without the batch path's numpy steps between
-        # kernels (about 15 µs of a decision), and with the settings resolved once
-        # (_lone_rule) and the plan's arguments checked once (BeliefPlan.update_checked).
-        st = robots.state
-        shapes = np.ascontiguousarray(robots.pool.arrays.shape, dtype=np.int64)
-        rule = self._lone_rule()
-        delta = _NO_ROWS
-        weight = 1.0
-        if rule.mu:
-            delta = plan.update_checked(st, shapes, plan._all, rule.certify, rule.rho,
-                                        rule.radius)
-            if rule.certify and plan.certain[0] >= 0:
-                return plan.certain.copy()
-            if rule.onset:
-                weight = min(1.0, float(plan.route[0, 1] / max(plan.route[0, 0], 1.0))
-                             / rule.onset)  # BeliefPlan.surprise, for robot 0
-        out = np.empty(1, dtype=np.int64)
+        # decide() for a lone robot, with the settings resolved once (_lone_rule) and the
+        # network's compiled row (_q_row): with the plan, one compiled pass
+        # (_decide_planned); without, the rule in one call (_lone_choice).
         obs = robots.obs
-        _lone_choice(_q_row(obs, self._w_first, self._bias, self._w_hidden, self._b_hidden,
-                            self._w_out, self._b_out),
-                     obs, robots.mask, rule.visit_weight, delta, rule.mu, rule.free_moves,
-                     rule.edge_inference, st.belief, st.world, st.pos, st.goal, shapes,
-                     int(plan.ray_range), rule.nu, weight, np.empty((1, NUM_ACTIONS)),
+        q = _q_row(obs, self._w_first, self._bias, self._w_hidden, self._b_hidden,
+                   self._w_out, self._b_out)
+        rule = self._lone_rule()
+        if rule.mu:
+            return self._decide_planned(robots, plan, None, rule, q)
+        st = robots.state
+        out = np.empty(1, dtype=np.int64)
+        _lone_choice(q, obs, robots.mask, rule.visit_weight, _NO_ROWS, 0.0, rule.free_moves,
+                     rule.edge_inference, st.belief, st.world, st.pos, st.goal,
+                     np.ascontiguousarray(robots.pool.arrays.shape, dtype=np.int64),
+                     int(plan.ray_range), rule.nu, 1.0, np.empty((1, NUM_ACTIONS)),
                      np.empty((1, NUM_ACTIONS), dtype=bool), out)
         return out
 

@@ -12,7 +12,9 @@ each robot keeps a D* Lite search from its goal (the kernels of
 :mod:`quadnav.planners._dstar_core`, on the belief map): a voxel newly known
 occupied repairs ``g`` and ``rhs`` around it, and the search then runs until the
 stop test of ``ComputeShortestPath`` holds for all 27 voxels, where ``rhs`` is
-then exact. New occupied voxels can only appear at the ends of the current rays
+then exact (:meth:`BeliefPlan.update`; a decision settles only the neighbours whose
+moves could win, :meth:`~quadnav.agents.generalist.GeneralistAgent.decide`). New
+occupied voxels can only appear at the ends of the current rays
 or by a bump into a neighbour, so only those are read: the rays' readings kept in
 the state, and the neighbours in the belief row.
 
@@ -276,7 +278,7 @@ def _start_search(st: DStarState, row: np.ndarray, s: np.ndarray, goal: np.ndarr
 
 @numba.njit(cache=True)
 def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarray,
-                    goal: np.ndarray, base: float) -> int:
+                    goal: np.ndarray, base: float, first_ok: np.ndarray) -> int:
     """The first move of a route from ``p`` to ``goal`` over voxels the belief ``row``
     knows free whose cost is ``Cb(p) = base``, else −1 (:attr:`BeliefPlan.certain`).
 
@@ -285,7 +287,9 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
     then also an optimal one of the true map. The walk steps to the
     known-free neighbour with the least ``c + rhs`` and gives up as soon as the cost
     so far plus that ``rhs`` exceeds ``base``: ``rhs`` guides it, the cost it sums
-    decides (docs/design.md, the decision rule)."""
+    decides (docs/design.md, the decision rule). The first step takes only moves where
+    ``first_ok`` is True (a decision leaves out the neighbours whose ``rhs`` its search
+    has not settled: their true ``c + rhs`` exceeds ``base``)."""
     if not base < np.inf:
         return -1
     ny, nz = s[1], s[2]
@@ -308,6 +312,8 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
             if (row[(i * ny + j) * nz + k] & 3 != FREE
                     and not (i == goal[0] and j == goal[1] and k == goal[2])):
                 continue  # unknown: not certain
+            if first < 0 and not first_ok[a]:
+                continue
             value = _COSTS[a] + rhs[u]
             if value < best_value:
                 best, best_value = a, value
@@ -321,16 +327,16 @@ def _certified_move(st: DStarState, row: np.ndarray, s: np.ndarray, p: np.ndarra
 
 
 @numba.njit(cache=True)
-def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
-                goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
-                route: np.ndarray, certain: np.ndarray, certify: bool, rho: float,
-                radius: int, ray_range: int) -> tuple[int, bool]:
-    """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
-    reads it (``rays``: the readings its rays took at ``p``); write the 26 moves' ``c(a)
-    + Cb(s′) − Cb(s)`` into ``delta`` (``inf`` for a blocked or dead-end move) and keep
-    its ``route`` row (:attr:`BeliefPlan.route`) and, with ``certify``, ``certain[e]``
-    (:attr:`BeliefPlan.certain`; else −1); ``rho`` and ``radius``: the unknown penalty and
-    its reach. Returns the vertices expanded and whether the search started afresh."""
+def _prepare_search(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
+                    goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, rho: float,
+                    radius: int, ray_range: int) -> tuple[DStarState, float, bool]:
+    """Robot ``e``'s search with what its belief ``row`` learned at ``p`` (``rays``: the
+    readings its rays took there) given to it as map changes, or started afresh (a new
+    goal or world, or ``fresh`` False); ``rho`` and ``radius``: the unknown penalty and its
+    reach. Returns the search, ``Cb(p)`` as the search held it before (a target of the
+    last update, read before the changes) and whether the search went on (else it
+    started afresh). The search has not run: :func:`_search_targets` says what to
+    settle."""
     ny, nz = s[1], s[2]
     py, pz = ny + 2, nz + 2
     st = _search_of(sl, e, s, rho)
@@ -372,19 +378,51 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
             if n_cells:
                 _raise_penalties(st, row, s, goal, cells[:n_cells], radius)
             _clear_penalties(st, row, rays, s, p, ray_range)
-    targets = np.empty((NUM_ACTIONS + 1, 3), dtype=np.int64)  # offsets from s_start
-    targets[0] = 0
-    n_targets = 1
+    return st, before, fresh
+
+
+@numba.njit(cache=True)
+def _search_targets(st: DStarState, s: np.ndarray, p: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, int]:
+    """The voxels a decision at ``p`` reads: ``(offsets, moves, n)``, the first ``n`` rows
+    of ``offsets`` the targets' voxel offsets from ``s_start`` (``p`` first, then each
+    neighbour not known occupied) and ``moves`` their moves (−1 for ``p``)."""
+    py, pz = s[1] + 2, s[2] + 2
+    s_start = st.vertices[0]
+    targets = np.zeros((NUM_ACTIONS + 1, 3), dtype=np.int64)
+    moves = np.full(NUM_ACTIONS + 1, -1, dtype=np.int64)
+    n = 1
     for a in range(NUM_ACTIONS):
         if not st.known[s_start + (MOVES[a, 0] * py + MOVES[a, 1]) * pz + MOVES[a, 2]]:
-            targets[n_targets] = MOVES[a]
-            n_targets += 1
-    expanded = compute_shortest_path_to(st, targets[:n_targets], True)
-    base = st.rhs[s_start]
+            targets[n] = MOVES[a]
+            moves[n] = a
+            n += 1
+    return targets, moves, n
+
+
+@numba.njit(cache=True)
+def _record(st: DStarState, s: np.ndarray, p: np.ndarray, fresh: bool, before: float,
+            delta: np.ndarray, route: np.ndarray, cost: np.ndarray, e: int, rho: float
+            ) -> float:
+    """After the search: ``Cb(p)`` into ``cost[e]`` (returned), the robot's ``route`` row
+    (:attr:`BeliefPlan.route`) and the 26 moves' ``c(a) + Cb(s′) − Cb(s)`` into ``delta``
+    (``inf`` for a move off the grid; exact where the search settled the target)."""
+    base = st.rhs[st.vertices[0]]
+    cost[e] = base
     if not fresh:
         route[0], route[1] = base, 0.0
     elif base - before > 0.0 and base < np.inf:
         route[1] += base - before  # the route from here has proved longer
+    _write_delta(st, s, p, delta, rho, base)
+    return base
+
+
+@numba.njit(cache=True)
+def _write_delta(st: DStarState, s: np.ndarray, p: np.ndarray, delta: np.ndarray, rho: float,
+                 base: float) -> None:
+    """The 26 moves' ``c(a) + ρ·penalty + rhs(s′) − base`` into ``delta`` (``inf`` off the
+    grid)."""
+    py, pz = s[1] + 2, s[2] + 2
     for a in range(NUM_ACTIONS):
         i, j, k = p[0] + MOVES[a, 0], p[1] + MOVES[a, 1], p[2] + MOVES[a, 2]
         if _inside(s, i, j, k):
@@ -392,16 +430,38 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
             delta[a] = _COSTS[a] + rho * st.penalty[t] + st.rhs[t] - base
         else:
             delta[a] = np.inf
-    certain[e] = _certified_move(st, row, s, p, goal, base) if certify else -1
-    return expanded, not fresh
+
+
+_SETTLE_ALL = np.full(NUM_ACTIONS + 1, np.inf)
+"""``give_up`` for every target: settle them all (:func:`compute_shortest_path_to`)."""
+_ANY_FIRST_MOVE = np.ones(NUM_ACTIONS, dtype=np.bool_)
+
+
+@numba.njit(cache=True)
+def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
+                goal: np.ndarray, fresh: bool, sl: _Slabs, e: int, delta: np.ndarray,
+                route: np.ndarray, cost: np.ndarray, certain: np.ndarray, certify: bool,
+                rho: float, radius: int, ray_range: int) -> tuple[int, bool]:
+    """Bring robot ``e``'s search up to date with its belief ``row`` where its decision
+    reads it (:func:`_prepare_search`), settle all 27 targets and write its rows
+    (:func:`_record`) and, with ``certify``, ``certain[e]`` (:attr:`BeliefPlan.certain`;
+    else −1). Returns the vertices expanded and whether the search started afresh."""
+    st, before, went_on = _prepare_search(row, rays, s, p, goal, fresh, sl, e, rho, radius,
+                                          ray_range)
+    targets, _, n = _search_targets(st, s, p)
+    expanded = compute_shortest_path_to(st, targets[:n], True, _SETTLE_ALL[:n])
+    base = _record(st, s, p, went_on, before, delta, route, cost, e, rho)
+    certain[e] = _certified_move(st, row, s, p, goal, base, _ANY_FIRST_MOVE) if certify else -1
+    return expanded, not went_on
 
 
 @numba.njit(cache=True)
 def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  rho: float, radius: int, ray_range: int, e: int) -> int:
+                  delta: np.ndarray, route: np.ndarray, cost: np.ndarray,
+                  certain: np.ndarray, certify: bool, rho: float, radius: int,
+                  ray_range: int, e: int) -> int:
     """Robot ``e``'s update; returns 1 when its slabs are too short for its world (it is
     then left alone), else 0. Not inlined into the parallel loop: numba 0.68's parfors
     lose what a prange body writes into a named tuple's array field."""
@@ -415,7 +475,8 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         fresh[e] = False  # another world: the old search says nothing
         sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
-                            delta[e], route[e], certain, certify, rho, radius, ray_range)
+                            delta[e], route[e], cost, certain, certify, rho, radius,
+                            ray_range)
     fresh[e] = True
     expanded[e] += n
     runs[e] += afresh
@@ -426,8 +487,9 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
 def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
-                  delta: np.ndarray, route: np.ndarray, certain: np.ndarray, certify: bool,
-                  rho: float, radius: int, ray_range: int, short: np.ndarray) -> bool:
+                  delta: np.ndarray, route: np.ndarray, cost: np.ndarray,
+                  certain: np.ndarray, certify: bool, rho: float, radius: int,
+                  ray_range: int, short: np.ndarray) -> bool:
     # Returns whether some robot's slabs were too short (``short``). ``short`` is an
     # array, not a sum: with a reduction the loop ran 10-20x slower.
     # This parallel loop also serves a single robot: numba compiles its body (as a
@@ -435,8 +497,8 @@ def _update_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
     # large worlds took 0.20 ms a step that way, 0.17 ms this way).
     for e in numba.prange(belief.shape[0]):
         short[e] = _update_robot(belief, rays, world, pos, goal, shapes, fresh, sl,
-                                 expanded, runs, active, delta, route, certain, certify,
-                                 rho, radius, ray_range, e)
+                                 expanded, runs, active, delta, route, cost, certain,
+                                 certify, rho, radius, ray_range, e)
     return bool(short.any())
 
 
@@ -492,11 +554,17 @@ class BeliefPlan:
         """Vertices expanded per robot over all its updates."""
         self.delta = np.zeros((n, NUM_ACTIONS))
         """``(n, 26)`` ``c(a) + Cb(s′_a) − Cb(s)`` after the last :meth:`update` (≥ 0 up to
-        rounding; 0 on an optimistic-optimal move; ``inf`` blocked or cut off)."""
+        rounding; 0 on an optimistic-optimal move; ``inf`` blocked or cut off). After a
+        decision (:meth:`~quadnav.agents.generalist.GeneralistAgent.decide`, which
+        settles only the targets it needs) it is exact at the moves the rule weighed in
+        full, and elsewhere what the search had found."""
         self.route = np.zeros((n, 2))
         """``(n, 2)`` per robot: ``Cb`` at its voxel when its search started, and the sum
         since of the rises of ``Cb`` at its voxel from one update to the next (what it
         learned, not where it went: :meth:`surprise`)."""
+        self.cost = np.zeros(n)
+        """``(n,)`` ``Cb`` at each robot's voxel after the last :meth:`update` (0 for a new
+        plan)."""
         self.certain = np.full(n, -1, dtype=np.int64)
         """``(n,)`` after the last :meth:`update`: the first move of a route to the goal
         over known-free voxels as short as the plan's, ``Cb(s)`` (sure to collide
@@ -522,6 +590,7 @@ class BeliefPlan:
         rows = slice(None) if e is None else e
         self.fresh[rows] = False
         self.delta[rows] = 0.0
+        self.cost[rows] = 0.0
         self.route[rows] = 0.0
         self.certain[rows] = -1
 
@@ -551,26 +620,42 @@ class BeliefPlan:
         robot's decisions call it every step, and the checks and conversions were a
         tenth of a decision's time on small worlds)."""
         rho, radius = unknown_penalty, penalty_radius
-        if rho != self.unknown_penalty or radius != self.penalty_radius:
-            self.fresh[:] = False
-            self.unknown_penalty, self.penalty_radius = rho, radius
+        self.use_penalty(rho, radius)
         args = (state.belief, state.rays, state.world, state.pos, state.goal, shapes,
                 self.fresh, self._slabs, self.expanded, self.runs, active, self.delta,
-                self.route, self.certain, certify, rho, radius, self.ray_range, self._short)
+                self.route, self.cost, self.certain, certify, rho, radius, self.ray_range,
+                self._short)
         if _update_batch(*args):
-            # Some robot's world outgrew its slabs: lay them all out again for the
-            # worlds the robots are on now; every search starts afresh.
-            self._slabs = _slabs(shapes[state.world])
-            self.fresh[:] = False
-            args = (*args[:7], self._slabs, *args[8:])
+            args = (*args[:7], self.lay_out(shapes[state.world]), *args[8:])
             _update_batch(*args)
         return self.delta
+
+    def use_penalty(self, unknown_penalty: float, penalty_radius: int) -> None:
+        """Plan with this ``ρ`` and reach from now on (checked values); another than the
+        last update's starts every search afresh."""
+        if (unknown_penalty != self.unknown_penalty
+                or penalty_radius != self.penalty_radius):
+            self.fresh[:] = False
+            self.unknown_penalty, self.penalty_radius = unknown_penalty, penalty_radius
+
+    def lay_out(self, sizes: np.ndarray) -> _Slabs:
+        """New slabs for robots on worlds of voxel ``sizes`` (``(n, 3)``), for when some
+        robot's world outgrew its slabs; every search starts afresh. Returns them."""
+        self._slabs = _slabs(sizes)
+        self.fresh[:] = False
+        return self._slabs
+
+    @property
+    def slabs(self) -> _Slabs:
+        """All robots' search arrays (the compiled decision's argument)."""
+        return self._slabs
 
     def cut_off(self) -> np.ndarray:
         """``(n,)`` bool: robots whose last :meth:`update` found ``Cb(s) = ∞``, no finite
         route to the goal even with every unknown voxel free. Known-occupied voxels are
         truly occupied, so the goal is then unreachable from where the robot is."""
-        return _cut_rows(self.delta)
+        cut: np.ndarray = ~np.isfinite(self.cost)
+        return cut
 
     def surprise(self) -> np.ndarray:
         """``(n,)`` how much longer the optimistic route has proved than it first seemed:
@@ -589,19 +674,6 @@ class BeliefPlan:
         padded = tuple(int(c) + 2 for c in shape)
         rhs = self._slabs.rhs[v:v + int(np.prod(padded))].reshape(padded)
         return rhs[1:-1, 1:-1, 1:-1].copy()
-
-
-@numba.njit(cache=True)
-def _cut_rows(delta: np.ndarray) -> np.ndarray:
-    # BeliefPlan.cut_off: no finite Δ in the row (numpy's isfinite and any took 3-7 µs
-    # of a lone robot's step).
-    cut = np.ones(delta.shape[0], dtype=np.bool_)
-    for e in range(delta.shape[0]):
-        for a in range(delta.shape[1]):
-            if np.isfinite(delta[e, a]):
-                cut[e] = False
-                break
-    return cut
 
 
 def check_penalty(penalty: object) -> float:

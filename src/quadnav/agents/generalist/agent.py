@@ -26,10 +26,10 @@ from quadnav.agents.generalist.planning import (
     MAX_UNKNOWN_PENALTY,
     BeliefPlan,
     _certified_move,
+    _claim_slabs,
     _prepare_search,
     _record,
     _search_targets,
-    _slab_lengths,
     _write_delta,
     check_penalty,
     check_radius,
@@ -237,6 +237,20 @@ def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: fl
     return out
 
 
+@numba.njit(cache=True, inline="always")
+def _first_argmax(values: np.ndarray) -> int:
+    # np.argmax's choice: the first largest value, a NaN counting as the largest.
+    best, best_value = 0, values[0]
+    if not np.isnan(best_value):
+        for a in range(1, values.shape[0]):
+            v = values[a]
+            if np.isnan(v):
+                return a
+            if v > best_value:
+                best, best_value = a, v
+    return best
+
+
 @numba.njit(cache=True)
 def _choose_rows(q: np.ndarray, obs: np.ndarray, allowed: np.ndarray, visit_weight: np.float32,
                  delta: np.ndarray, mu: float, free: np.ndarray, gain: np.ndarray, nu: float,
@@ -263,16 +277,7 @@ def _choose_rows(q: np.ndarray, obs: np.ndarray, allowed: np.ndarray, visit_weig
                 v = np.float32(np.float64(v) + nu * gain[e, a])
             ok = allowed[e, a] and (not safe_exists or free[e, a])
             values[a] = v if ok else -np.inf
-        best, best_value = 0, values[0]
-        if not np.isnan(best_value):
-            for a in range(1, NUM_ACTIONS):
-                v = values[a]
-                if np.isnan(v):
-                    best = a
-                    break
-                if v > best_value:
-                    best, best_value = a, v
-        out[e] = best
+        out[e] = _first_argmax(values)
 
 
 @numba.njit(cache=True)
@@ -415,6 +420,23 @@ def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
     return out
 
 
+class _LoneRule(NamedTuple):
+    """The decision settings as a lone robot's decision reads them (:data:`DECISION_DEFAULTS`
+    names them): the plan's ``μ``, the certified route, the unknown penalty ``ρ`` and its
+    reach, the gain's onset, ``7λ`` (the visit term), known-free moves, edge inference and
+    the gain's ``ν``."""
+
+    mu: float
+    certify: bool
+    rho: float
+    radius: int
+    onset: float
+    visit_weight: np.float32
+    free_moves: bool
+    edge_inference: bool
+    nu: float
+
+
 @numba.njit(cache=True, inline="always")
 def _move_value(q: np.ndarray, obs: np.ndarray, a: int, visit_weight: np.float32, d: float,
                 mu: float, gain: float, use_gain: bool, nu: float) -> np.float32:
@@ -443,13 +465,11 @@ def _decide_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: Any,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, cost: np.ndarray, certain: np.ndarray,
-                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, certify: bool,
-                  rho: float, radius: int, ray_range: int, onset: float,
-                  visit_weight: np.float32, free_moves: bool, edge_inference: bool, mu: float,
-                  nu: float, out: np.ndarray, e: int) -> int:
-    """Robot ``e``'s move by the full rule of :meth:`GeneralistAgent.decide` (``mu > 0``),
-    into ``out[e]``; returns 1 when its slabs are too short for its world (it is then
-    left alone), else 0.
+                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, rule: _LoneRule,
+                  ray_range: int, out: np.ndarray, e: int) -> int:
+    """Robot ``e``'s move by the full rule of :meth:`GeneralistAgent.decide` with the
+    settings ``rule`` (its plan on, ``μ > 0``), into ``out[e]``; returns 1 when its slabs
+    are too short for its world (it is then left alone), else 0.
 
     The same move as the belief plan's update followed by :func:`choose`, with less
     search: the plan settles the robot's voxel, then its neighbours only as far as the
@@ -463,12 +483,10 @@ def _decide_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
     if not active[e]:
         return 0
     s = shapes[world[e]]
-    n_vertices, n_heap = _slab_lengths(s)
-    if n_vertices > sl.layout[e, 1] or n_heap > sl.layout[e, 3]:
+    if not _claim_slabs(sl, e, s, world[e], fresh):
         return 1
-    if sl.layout[e, 4] != world[e]:
-        fresh[e] = False  # another world: the old search says nothing
-        sl.layout[e, 4] = world[e]
+    certify, rho, radius, onset = rule.certify, rule.rho, rule.radius, rule.onset
+    visit_weight, mu, nu = rule.visit_weight, rule.mu, rule.nu
     row, p, g_e = belief[e], pos[e], goal[e]
     st, before, went_on = _prepare_search(row, rays[e], s, p, g_e, fresh[e], sl, e, rho,
                                           radius, ray_range)
@@ -513,8 +531,8 @@ def _decide_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         weight = min(1.0, route[e, 1] / max(route[e, 0], 1.0) / onset)
     use_gain = nu != 0.0
     free = np.zeros((1, NUM_ACTIONS), dtype=np.bool_)
-    if free_moves:
-        _known_free_rows(obs[e:e + 1], pos[e:e + 1], goal[e:e + 1], edge_inference, free)
+    if rule.free_moves:
+        _known_free_rows(obs[e:e + 1], pos[e:e + 1], goal[e:e + 1], rule.edge_inference, free)
     ok = np.empty(NUM_ACTIONS, dtype=np.bool_)
     safe_exists = False
     for a in range(NUM_ACTIONS):
@@ -569,16 +587,7 @@ def _decide_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
         top1 = settled_targets(st, targets, settled)
         _write_delta(st, s, p, delta[e], rho, base)
     expanded[e] += done
-    choice, choice_value = 0, values[0]
-    if not np.isnan(choice_value):
-        for a in range(1, NUM_ACTIONS):
-            v = values[a]
-            if np.isnan(v):
-                choice = a
-                break
-            if v > choice_value:
-                choice, choice_value = a, v
-    out[e] = choice
+    out[e] = _first_argmax(values)
     return 0
 
 
@@ -587,35 +596,15 @@ def _decide_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: Any,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, cost: np.ndarray, certain: np.ndarray,
-                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, certify: bool,
-                  rho: float, radius: int, ray_range: int, onset: float,
-                  visit_weight: np.float32, free_moves: bool, edge_inference: bool, mu: float,
-                  nu: float, out: np.ndarray, short: np.ndarray) -> bool:
+                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, rule: _LoneRule,
+                  ray_range: int, out: np.ndarray, short: np.ndarray) -> bool:
     # _decide_robot for every robot; whether some robot's slabs were too short. A
     # parallel loop serves a lone robot too (see planning._update_batch).
     for e in numba.prange(belief.shape[0]):
         short[e] = _decide_robot(belief, rays, world, pos, goal, shapes, fresh, sl, expanded,
                                  runs, active, delta, route, cost, certain, obs, mask, q_all,
-                                 certify, rho, radius, ray_range, onset, visit_weight,
-                                 free_moves, edge_inference, mu, nu, out, e)
+                                 rule, ray_range, out, e)
     return bool(short.any())
-
-
-class _LoneRule(NamedTuple):
-    """The decision settings as a lone robot's decision reads them (:data:`DECISION_DEFAULTS`
-    names them): the plan's ``μ``, the certified route, the unknown penalty ``ρ`` and its
-    reach, the gain's onset, ``7λ`` (the visit term), known-free moves, edge inference and
-    the gain's ``ν``."""
-
-    mu: float
-    certify: bool
-    rho: float
-    radius: int
-    onset: float
-    visit_weight: np.float32
-    free_moves: bool
-    edge_inference: bool
-    nu: float
 
 
 class GeneralistAgent:
@@ -722,9 +711,8 @@ class GeneralistAgent:
         out = np.zeros(len(st.pos), dtype=np.int64)
         args = (st.belief, st.rays, st.world, st.pos, st.goal, shapes, plan.fresh, plan.slabs,
                 plan.expanded, plan.runs, run, plan.delta, plan.route, plan.cost, plan.certain,
-                robots.obs, robots.mask, q, rule.certify, rule.rho, rule.radius,
-                int(plan.ray_range), rule.onset, rule.visit_weight, rule.free_moves,
-                rule.edge_inference, rule.mu, rule.nu, out, np.zeros(len(st.pos), np.int8))
+                robots.obs, robots.mask, q, rule, int(plan.ray_range), out,
+                np.zeros(len(st.pos), np.int8))
         if _decide_batch(*args):
             # Some robot's world outgrew its slabs: lay them all out again.
             args = (*args[:7], plan.lay_out(shapes[st.world]), *args[8:])

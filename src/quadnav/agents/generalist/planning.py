@@ -455,6 +455,20 @@ def _update_one(row: np.ndarray, rays: np.ndarray, s: np.ndarray, p: np.ndarray,
     return expanded, not went_on
 
 
+@numba.njit(cache=True, inline="always")
+def _claim_slabs(sl: _Slabs, e: int, s: np.ndarray, w: int, fresh: np.ndarray) -> bool:
+    """Whether robot ``e``'s slabs hold a search over world ``w`` of voxel shape ``s``
+    (else it must be left alone until they are laid out again); a robot on another
+    world than its search's loses the search (``fresh[e]`` False)."""
+    n_vertices, n_heap = _slab_lengths(s)
+    if n_vertices > sl.layout[e, 1] or n_heap > sl.layout[e, 3]:
+        return False
+    if sl.layout[e, 4] != w:
+        fresh[e] = False  # another world: the old search says nothing
+        sl.layout[e, 4] = w
+    return True
+
+
 @numba.njit(cache=True)
 def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: np.ndarray,
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: _Slabs,
@@ -468,12 +482,8 @@ def _update_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
     if not active[e]:
         return 0
     s = shapes[world[e]]
-    n_vertices, n_heap = _slab_lengths(s)
-    if n_vertices > sl.layout[e, 1] or n_heap > sl.layout[e, 3]:
+    if not _claim_slabs(sl, e, s, world[e], fresh):
         return 1
-    if sl.layout[e, 4] != world[e]:
-        fresh[e] = False  # another world: the old search says nothing
-        sl.layout[e, 4] = world[e]
     n, afresh = _update_one(belief[e], rays[e], s, pos[e], goal[e], fresh[e], sl, e,
                             delta[e], route[e], cost, certain, certify, rho, radius,
                             ray_range)

@@ -211,7 +211,7 @@ def _settling_all(agent: Any) -> Any:
     def decide_lone(robots: Any, plan: Any) -> np.ndarray:
         st = robots.state
         shapes = np.ascontiguousarray(robots.pool.arrays.shape, dtype=np.int64)
-        rule = peer._lone_rule()
+        rule = peer._rule_settings()
         delta = plan.update_checked(st, shapes, np.ones(1, dtype=bool), rule.certify,
                                     rule.rho, rule.radius)
         if rule.certify and plan.certain[0] >= 0:

@@ -420,8 +420,8 @@ def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
     return out
 
 
-class _LoneRule(NamedTuple):
-    """The decision settings as a lone robot's decision reads them (:data:`DECISION_DEFAULTS`
+class _RuleSettings(NamedTuple):
+    """The decision settings as the compiled rule reads them (:data:`DECISION_DEFAULTS`
     names them): the plan's ``μ``, the certified route, the unknown penalty ``ρ`` and its
     reach, the gain's onset, ``7λ`` (the visit term), known-free moves, edge inference and
     the gain's ``ν``."""
@@ -465,7 +465,7 @@ def _decide_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: Any,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, cost: np.ndarray, certain: np.ndarray,
-                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, rule: _LoneRule,
+                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, rule: _RuleSettings,
                   ray_range: int, out: np.ndarray, e: int) -> int:
     """Robot ``e``'s move by the full rule of :meth:`GeneralistAgent.decide` with the
     settings ``rule`` (its plan on, ``μ > 0``), into ``out[e]``; returns 1 when its slabs
@@ -596,7 +596,7 @@ def _decide_batch(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
                   goal: np.ndarray, shapes: np.ndarray, fresh: np.ndarray, sl: Any,
                   expanded: np.ndarray, runs: np.ndarray, active: np.ndarray,
                   delta: np.ndarray, route: np.ndarray, cost: np.ndarray, certain: np.ndarray,
-                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, rule: _LoneRule,
+                  obs: np.ndarray, mask: np.ndarray, q_all: np.ndarray, rule: _RuleSettings,
                   ray_range: int, out: np.ndarray, short: np.ndarray) -> bool:
     # _decide_robot for every robot; whether some robot's slabs were too short. A
     # parallel loop serves a lone robot too (see planning._update_batch).
@@ -614,7 +614,7 @@ class GeneralistAgent:
     def __init__(self, net: GeneralistNet, settings: dict[str, Any] | None = None) -> None:
         self.net = net.eval()
         self.settings = dict(settings or {})
-        self._cached_rule: tuple[tuple[Any, ...], _LoneRule] | None = None
+        self._cached_rule: tuple[tuple[Any, ...], _RuleSettings] | None = None
         self._spare_plans: list[BeliefPlan] = []
         """Single-robot plans of finished episodes, whose slabs the next ones reuse
         (:meth:`run_episode`)."""
@@ -683,7 +683,7 @@ class GeneralistAgent:
         proved ``κ`` longer than it first seemed (docs/design.md, the decision rule)."""
         if len(robots.state.pos) == 1 and active is None:
             return self._decide_lone(robots, plan)
-        rule = self._lone_rule()
+        rule = self._rule_settings()
         if rule.mu:
             return self._decide_planned(robots, plan, active, rule, self.q_values(robots.obs))
         # Without the plan: the network, the visit term, known-free moves and the gain.
@@ -700,7 +700,7 @@ class GeneralistAgent:
                       gain_weight=rule.nu)
 
     def _decide_planned(self, robots: _Robots, plan: BeliefPlan, active: np.ndarray | None,
-                        rule: _LoneRule, q: np.ndarray) -> np.ndarray:
+                        rule: _RuleSettings, q: np.ndarray) -> np.ndarray:
         # The rule with the plan, for every robot in one compiled pass (_decide_robot):
         # the plan's search, the certified route, the gain and the masked argmax, with
         # the network's values ``q`` computed before.
@@ -719,13 +719,13 @@ class GeneralistAgent:
             _decide_batch(*args)
         return out
 
-    def _lone_rule(self) -> _LoneRule:
-        # The settings as _decide_lone reads them, resolved again only when they change.
+    def _rule_settings(self) -> _RuleSettings:
+        # The settings as the compiled rule reads them, resolved again only when they change.
         key = tuple(self.settings.items())
         cached = self._cached_rule
         if cached is not None and cached[0] == key:
             return cached[1]
-        rule = _LoneRule(
+        rule = _RuleSettings(
             mu=float(self.setting("plan_weight")),
             certify=bool(self.setting("certified_route")),
             rho=check_penalty(self.setting("unknown_penalty")),
@@ -739,13 +739,13 @@ class GeneralistAgent:
         return rule
 
     def _decide_lone(self, robots: _Robots, plan: BeliefPlan) -> np.ndarray:
-        # decide() for a lone robot, with the settings resolved once (_lone_rule) and the
+        # decide() for a lone robot, with the settings resolved once (_rule_settings) and the
         # network's compiled row (_q_row): with the plan, one compiled pass
         # (_decide_planned); without, the rule in one call (_lone_choice).
         obs = robots.obs
         q = _q_row(obs, self._w_first, self._bias, self._w_hidden, self._b_hidden,
                    self._w_out, self._b_out)
-        rule = self._lone_rule()
+        rule = self._rule_settings()
         if rule.mu:
             return self._decide_planned(robots, plan, None, rule, q)
         st = robots.state

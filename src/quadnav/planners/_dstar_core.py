@@ -402,6 +402,16 @@ def initialize_open(st: DStarState, s_start: int, s_goal: int) -> None:
     st.vertices[START], st.vertices[GOAL], st.vertices[LAST] = s_start, s_goal, s_start
 
 
+@numba.njit(cache=True, inline="always")
+def _unsettled(top1: float, top2: float, g_t: float, rhs_t: float, h_t: float,
+               km: float) -> bool:
+    # The stop test's failure at a target t with h_t = h(s_start, t): U.TopKey() <
+    # CalculateKey(t) or rhs(t) > g(t). Scalars, not the state: a helper taking the
+    # whole state cost 0.15 µs a call (numba passes its arrays), 4 µs for 27 targets.
+    m_t = min(g_t, rhs_t)
+    return _key_less(top1, top2, m_t + h_t + km, m_t) or rhs_t > g_t
+
+
 _AT_START = np.zeros((1, 3), dtype=np.int64)
 NEVER = np.full(1, np.inf)
 """``give_up`` of :func:`compute_shortest_path_to` for one target that never gives up."""
@@ -465,17 +475,14 @@ def compute_shortest_path_to(st: DStarState, offsets: np.ndarray, rekey_in_place
             top1, top2 = st.heap_k1[0], st.heap_k2[0]
         else:
             top1, top2 = _INF, _INF
-        # The loop test for each target t: U.TopKey() < CalculateKey(t) or rhs(t) >
-        # g(t), written out here: a helper taking the whole state cost 0.15 µs a call
-        # (numba passes its 17 arrays), 4 µs for 27 targets.
+        # The loop test for each target t (_unsettled), the blocking one first.
         unsettled = False
         for c in range(n_targets):
             i = blocking + c
             if i >= n_targets:
                 i -= n_targets
             t = targets[i]
-            m_t = min(g[t], rhs[t])
-            if ((_key_less(top1, top2, m_t + h_targets[i] + km, m_t) or rhs[t] > g[t])
+            if (_unsettled(top1, top2, g[t], rhs[t], h_targets[i], km)
                     and not top1 > give_up[i]):
                 blocking, unsettled = i, True
                 break
@@ -532,9 +539,8 @@ def settled_targets(st: DStarState, offsets: np.ndarray, settled: np.ndarray) ->
     for i in range(offsets.shape[0]):
         dx, dy, dz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
         t = s_start + dx * row + dy * col + dz
-        m_t = min(g[t], rhs[t])
         h_t = _h(st, start[0] + dx, start[1] + dy, start[2] + dz, start)
-        settled[i] = not (_key_less(top1, top2, m_t + h_t + km, m_t) or rhs[t] > g[t])
+        settled[i] = not _unsettled(top1, top2, g[t], rhs[t], h_t, km)
     return top1
 
 

@@ -72,6 +72,29 @@ tuned on):
   whose three other sides reach the floor, open on one side drawn at random, and a
   few blocks about; the start high up on the far side (both in the file).
 
+Nine more, added after the shipped agent and every setting of its rule were last
+changed (a check, never tuned on):
+
+- ``office`` (12 × 10 × 3 m): a corridor along x between four rooms on each side,
+  each room with one 1 m door onto it; the start in a room on one side, the goal in
+  a room on the other (both in the file);
+- ``dense`` (8 × 6 × 3 m): 60–90 cubes 0.2–0.5 m on a side anywhere in the space;
+- ``lowceiling`` (12 × 10 × 1.2 m): thin full-height walls 1–5 m long under a ceiling
+  1.2 m high, a world five voxels high;
+- ``comb`` (12 × 10 × 4 m): a wall across x open only at its far end in y, and on the
+  start's side teeth 2 m deep every 1.2 m making dead-end bays; start and goal at the
+  closed end (in the file);
+- ``cup`` (12 × 10 × 6 m): the start at the bottom of a box 5–7 m wide, 3–5 m high and
+  3–4.5 m deep, open only on the side away from the goal (a bug trap four times the
+  size; in the file);
+- ``stalactites`` (10 × 8 × 4 m): 25–40 columns 0.3–0.7 m thick, half hanging from
+  the ceiling and half rising from the floor, leaving gaps at every height;
+- ``tunnel`` (12 × 10 × 4 m): one winding tunnel 1 m across in solid rock, straight
+  runs along x, y and z; the start at one end, the goal where it stops (in the file);
+- ``poles`` (10 × 8 × 3 m): 80–140 full-height poles 4 cm thick (thinner than a voxel);
+- ``slice`` (12 × 1.5 × 6 m): a world 1.5 m deep, 3–5 walls across it each open by a
+  1.2 m slot at a random height.
+
 Each family draws from its own seeded stream, so adding a family leaves the others'
 worlds as they are.
 """
@@ -445,12 +468,128 @@ def table(rng: np.random.Generator) -> Made:
     return [0.0, w, 0.0, d, 0.0, h], blocks, start, [(x0 + x1) / 2, (y0 + y1) / 2, 0.45]
 
 
+def office(rng: np.random.Generator) -> Made:
+    w, d, h, t, door = 12.0, 10.0, 3.0, 0.15, 1.0
+    south, north = 4.4, 5.6  # the corridor along x between them
+    ends = np.linspace(0.0, w, 5)  # four rooms each side, 3 m wide
+    blocks = []
+    for x in ends[1:-1]:  # the walls between rooms
+        blocks += [[x, x + t, 0.0, south - t, 0.0, h], [x, x + t, north + t, d, 0.0, h]]
+    for y0, y1 in ((south - t, south), (north, north + t)):  # the corridor's walls
+        xs = [0.0]
+        for a, b in itertools.pairwise(ends):  # one door into each room
+            x = rng.uniform(a + 0.6, b - door - 0.6)
+            xs += [x, x + door]
+        xs.append(w)
+        blocks += [[a, b, y0, y1, 0.0, h] for a, b in zip(xs[::2], xs[1::2], strict=True)]
+    i, j = rng.integers(0, 4, 2)  # the start in a south room, the goal in a north one
+    return ([0.0, w, 0.0, d, 0.0, h], blocks, [float(ends[i]) + 1.5, 1.5, 1.5],
+            [float(ends[j]) + 1.5, d - 1.5, 1.5])
+
+
+def dense(rng: np.random.Generator) -> Made:
+    w, d, h = 8.0, 6.0, 3.0
+    blocks = []
+    for _ in range(int(rng.integers(60, 91))):
+        side = rng.uniform(0.2, 0.5)
+        x, y, z = rng.uniform(0.0, [w - side, d - side, h - side])
+        blocks.append([x, x + side, y, y + side, z, z + side])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def lowceiling(rng: np.random.Generator) -> Made:
+    w, d, h, t = 12.0, 10.0, 1.2, 0.15
+    blocks = []
+    for _ in range(int(rng.integers(8, 15))):
+        length = rng.uniform(1.0, 5.0)
+        if rng.random() < 0.5:
+            x, y = rng.uniform(0.0, w - t), rng.uniform(0.0, d - length)
+            blocks.append([x, x + t, y, y + length, 0.0, h])
+        else:
+            x, y = rng.uniform(0.0, w - length), rng.uniform(0.0, d - t)
+            blocks.append([x, x + length, y, y + t, 0.0, h])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def comb(rng: np.random.Generator) -> Made:
+    w, d, h, t, depth = 12.0, 10.0, 4.0, 0.15, 2.0
+    x, gap = rng.uniform(6.0, 8.0), rng.uniform(1.2, 1.6)
+    blocks = [[x, x + t, 0.0, d - gap, 0.0, h]]  # open only at the far end in y
+    for y in np.arange(rng.uniform(0.6, 1.0), d - gap - 0.5, 1.2):  # dead-end bays
+        blocks.append([x - depth, x, y, y + t, 0.0, h])
+    return [0.0, w, 0.0, d, 0.0, h], blocks, [1.0, 1.5, h / 2], [w - 1.0, 1.5, h / 2]
+
+
+def cup(rng: np.random.Generator) -> Made:
+    w, d, h, t = 12.0, 10.0, 6.0, 0.2
+    x1, half, depth, up = (rng.uniform(5.5, 7.0), rng.uniform(2.5, 3.5), rng.uniform(3.0, 4.5),
+                           rng.uniform(1.5, 2.5))
+    y, z = d / 2, h / 2
+    x0, y0, y1, z0, z1 = x1 - depth, y - half, y + half, z - up, z + up
+    blocks = [[x1, x1 + t, y0, y1, z0, z1],  # the bottom, towards the goal
+              [x0, x1, y0, y0 + t, z0, z1], [x0, x1, y1 - t, y1, z0, z1],
+              [x0, x1, y0, y1, z0, z0 + t], [x0, x1, y0, y1, z1 - t, z1]]
+    return [0.0, w, 0.0, d, 0.0, h], blocks, [x1 - 0.6, y, z], [w - 0.8, y, z]
+
+
+def stalactites(rng: np.random.Generator) -> Made:
+    w, d, h = 10.0, 8.0, 4.0
+    blocks = []
+    for _ in range(int(rng.integers(25, 41))):
+        side = rng.uniform(0.3, 0.7)
+        x, y = rng.uniform(0.0, [w - side, d - side])
+        blocks.append([x, x + side, y, y + side, 0.0, rng.uniform(1.0, 3.2)] if rng.random() < 0.5
+                      else [x, x + side, y, y + side, rng.uniform(0.8, 3.0), h])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def tunnel(rng: np.random.Generator) -> Made:
+    w, d, h, bore = 12.0, 10.0, 4.0, 4  # the bore in cells of _CELL: 1 m
+    shape = np.array([int(w / _CELL), int(d / _CELL), int(h / _CELL)])
+    solid = np.ones(shape, dtype=bool)
+    p = np.array([2, 2, 2])
+    solid[2:2 + bore, 2:2 + bore, 2:2 + bore] = False
+    for _ in range(60):  # straight runs of 4-15 cells along a random axis
+        axis, sign = int(rng.integers(3)), int(rng.choice([-1, 1]))
+        for _ in range(int(rng.integers(4, 16))):
+            q = p.copy()
+            q[axis] += sign
+            if (q < 1).any() or (q > shape - bore - 1).any():
+                break
+            p = q
+            solid[p[0]:p[0] + bore, p[1]:p[1] + bore, p[2]:p[2] + bore] = False
+    start = [3.5 * _CELL] * 3
+    goal = [float((c + bore / 2) * _CELL) for c in p]
+    return [0.0, w, 0.0, d, 0.0, h], boxes_of_cells(solid), start, goal
+
+
+def poles(rng: np.random.Generator) -> Made:
+    w, d, h, t = 10.0, 8.0, 3.0, 0.04
+    blocks = []
+    for _ in range(int(rng.integers(80, 141))):
+        x, y = rng.uniform(0.0, [w - t, d - t])
+        blocks.append([x, x + t, y, y + t, 0.0, h])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def slice_(rng: np.random.Generator) -> Made:
+    w, d, h, t, gap = 12.0, 1.5, 6.0, 0.2, 1.2
+    blocks = []
+    for x in np.linspace(1.5, w - 1.5, int(rng.integers(3, 6))):
+        z = rng.uniform(0.5, h - gap - 0.5)
+        blocks += [[x, x + t, 0.0, d, 0.0, z], [x, x + t, 0.0, d, z + gap, h]]
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
 FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks, "caves": caves,
             "terrain": terrain, "pipes": pipes, "windows": windows, "bugtrap": bugtrap,
             "slalom": slalom, "spiral": spiral, "cage": cage, "jungle": jungle,
             "plates": plates, "chimney": chimney, "ribs": ribs, "empty": empty,
             "stairs": stairs, "lattice": lattice, "fence": fence, "vshaft": vshaft,
-            "offset": offset, "bigboxes": bigboxes, "table": table}
+            "offset": offset, "bigboxes": bigboxes, "table": table,
+            "office": office, "dense": dense, "lowceiling": lowceiling, "comb": comb,
+            "cup": cup, "stalactites": stalactites, "tunnel": tunnel, "poles": poles,
+            "slice": slice_}
 
 
 def write(folder: Path, count: int, seed: int) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import sys
 from pathlib import Path
 
@@ -119,6 +120,48 @@ def test_the_fence_passes_only_through_its_gates_and_the_table_only_from_its_ope
         with pytest.raises(NoPathError):
             astar(grid, grid.check_free_point(boxed.start, "start"),
                   grid.check_free_point(boxed.goal, "goal"))
+
+
+def test_the_cup_and_the_comb_are_left_the_long_way_and_the_office_only_by_its_doors(
+        tmp_path):
+    from quadnav.errors import NoPathError
+
+    families = _script("unseen_families")
+    families.write(tmp_path, 3, 4242)
+    for n in range(3):
+        cup = World.from_file(tmp_path / f"cup-{n}.json")
+        grid = VoxelGrid.from_world(cup)
+        start, goal = (grid.check_free_point(cup.start, "start"),
+                       grid.check_free_point(cup.goal, "goal"))
+        rim = min(b.extents[0] for b in cup.blocks)  # the cup's open side, away from the goal
+        path = astar(grid, start, goal).voxel_path
+        assert grid.index_to_point(path[path[:, 0].argmin()])[0] < rim < cup.start[0]
+        comb = World.from_file(tmp_path / f"comb-{n}.json")
+        grid = VoxelGrid.from_world(comb)
+        wall = max(comb.blocks, key=lambda b: b.extents[3] - b.extents[2])  # across x
+        path = astar(grid, grid.check_free_point(comb.start, "start"),
+                     grid.check_free_point(comb.goal, "goal")).voxel_path
+        # Round the far end of the wall in y: the start and the goal are at its closed end.
+        assert grid.index_to_point(path[path[:, 1].argmax()])[1] > wall.extents[3]
+        office = World.from_file(tmp_path / f"office-{n}.json")
+        doors = []
+        for y0 in (4.25, 5.6):  # the corridor's two walls: a 1 m gap in each per room
+            xs = sorted((b.extents[0], b.extents[1]) for b in office.blocks
+                        if b.extents[2] == y0)
+            doors += [[a[1], b[0], y0, y0 + 0.15, 0.0, 3.0] for a, b in itertools.pairwise(xs)]
+        assert len(doors) == 8 and all(abs(d[1] - d[0] - 1.0) < 1e-6 for d in doors)
+        for closed in ([], doors):
+            world = World.from_dict({**office.to_dict(), "blocks": [
+                {"extents": b.extents} for b in office.blocks] + [
+                {"extents": d} for d in closed]})
+            grid = VoxelGrid.from_world(world)
+            ends = (grid.check_free_point(world.start, "start"),
+                    grid.check_free_point(world.goal, "goal"))
+            if closed:
+                with pytest.raises(NoPathError):
+                    astar(grid, *ends)
+            else:
+                astar(grid, *ends)
 
 
 def test_boxes_of_cells_cover_exactly_the_solid_cells():

@@ -257,7 +257,7 @@ def write_animation(
                 top.draw_artist(top_trail)
                 top.draw_artist(top_body)
                 fig.draw_artist(title)
-                writer.append_data(  # type: ignore[attr-defined]
+                writer.append_data(  # type: ignore[attr-defined, unused-ignore]  # typed in newer imageio
                     np.asarray(fig.canvas.buffer_rgba())[..., :3])
     finally:
         _pyplot().close(fig)

@@ -26,6 +26,29 @@ def _script(name: str):
     return module
 
 
+def _joined(world: World, extra: list[list[float]] = ()) -> bool:
+    """Whether A* joins the world's start and goal once the blocks ``extra`` are added."""
+    from quadnav.errors import NoPathError
+
+    both = World.from_dict({**world.to_dict(), "blocks": [
+        {"extents": b.extents} for b in world.blocks] + [{"extents": e} for e in extra]})
+    grid = VoxelGrid.from_world(both)
+    try:
+        astar(grid, grid.check_free_point(both.start, "start"),
+              grid.check_free_point(both.goal, "goal"))
+    except NoPathError:
+        return False
+    return True
+
+
+def _optimal_points(world: World) -> np.ndarray:
+    """The voxel centres (m) of A*'s path from the world's start to its goal."""
+    grid = VoxelGrid.from_world(world)
+    path = astar(grid, grid.check_free_point(world.start, "start"),
+                 grid.check_free_point(world.goal, "goal")).voxel_path
+    return grid.index_to_point(path)
+
+
 def test_unseen_families_write_loadable_worlds_with_connected_endpoints(tmp_path):
     families = _script("unseen_families")
     assert families.write(tmp_path, 1, 4242) == len(families.FAMILIES)
@@ -81,8 +104,6 @@ def test_the_cage_and_the_chimney_have_their_one_way_out(tmp_path):
 
 def test_the_fence_passes_only_through_its_gates_and_the_table_only_from_its_open_side(
         tmp_path):
-    from quadnav.errors import NoPathError
-
     families = _script("unseen_families")
     families.write(tmp_path, 3, 4242)
     for n in range(3):
@@ -92,57 +113,28 @@ def test_the_fence_passes_only_through_its_gates_and_the_table_only_from_its_ope
             ys = sorted(b.extents[2] for b in fence.blocks if b.extents[0] == x)
             k = int(np.argmax(np.diff(ys)))  # the gate: the one wide gap between bars
             gates.append([x, x + 0.15, ys[k] + 0.15, ys[k + 1], 0.0, 4.0])
-        for closed in ([], gates):
-            world = World.from_dict({**fence.to_dict(), "blocks": [
-                {"extents": b.extents} for b in fence.blocks] + [{"extents": g} for g in closed]})
-            grid = VoxelGrid.from_world(world)
-            ends = (grid.check_free_point(world.start, "start"),
-                    grid.check_free_point(world.goal, "goal"))
-            if closed:  # the bars' gaps are too narrow for the robot
-                with pytest.raises(NoPathError):
-                    astar(grid, *ends)
-            else:
-                astar(grid, *ends)
+        assert _joined(fence) and not _joined(fence, gates)  # the bars' gaps are too narrow
         table = World.from_file(tmp_path / f"table-{n}.json")
         top = next(b for b in table.blocks if b.extents[4] == 0.9)  # the table's top
         x0, x1, y0, y1 = top.extents[:4]
-        grid = VoxelGrid.from_world(table)
-        goal = grid.check_free_point(table.goal, "goal")
-        assert astar(grid, grid.check_free_point(table.start, "start"), goal).cost > 0
         # Closing all four sides leaves the goal no way in: it is under the table.
-        boxed = World.from_dict({**table.to_dict(), "blocks": [
-            {"extents": b.extents} for b in table.blocks] + [
-            {"extents": [x0 - 0.3, x0, y0, y1, 0.0, 0.9]},
-            {"extents": [x1, x1 + 0.3, y0, y1, 0.0, 0.9]},
-            {"extents": [x0, x1, y0 - 0.3, y0, 0.0, 0.9]},
-            {"extents": [x0, x1, y1, y1 + 0.3, 0.0, 0.9]}]})
-        grid = VoxelGrid.from_world(boxed)
-        with pytest.raises(NoPathError):
-            astar(grid, grid.check_free_point(boxed.start, "start"),
-                  grid.check_free_point(boxed.goal, "goal"))
+        sides = [[x0 - 0.3, x0, y0, y1, 0.0, 0.9], [x1, x1 + 0.3, y0, y1, 0.0, 0.9],
+                 [x0, x1, y0 - 0.3, y0, 0.0, 0.9], [x0, x1, y1, y1 + 0.3, 0.0, 0.9]]
+        assert _joined(table) and not _joined(table, sides)
 
 
 def test_the_cup_and_the_comb_are_left_the_long_way_and_the_office_only_by_its_doors(
         tmp_path):
-    from quadnav.errors import NoPathError
-
     families = _script("unseen_families")
     families.write(tmp_path, 3, 4242)
     for n in range(3):
         cup = World.from_file(tmp_path / f"cup-{n}.json")
-        grid = VoxelGrid.from_world(cup)
-        start, goal = (grid.check_free_point(cup.start, "start"),
-                       grid.check_free_point(cup.goal, "goal"))
         rim = min(b.extents[0] for b in cup.blocks)  # the cup's open side, away from the goal
-        path = astar(grid, start, goal).voxel_path
-        assert grid.index_to_point(path[path[:, 0].argmin()])[0] < rim < cup.start[0]
+        assert _optimal_points(cup)[:, 0].min() < rim < cup.start[0]
         comb = World.from_file(tmp_path / f"comb-{n}.json")
-        grid = VoxelGrid.from_world(comb)
         wall = max(comb.blocks, key=lambda b: b.extents[3] - b.extents[2])  # across x
-        path = astar(grid, grid.check_free_point(comb.start, "start"),
-                     grid.check_free_point(comb.goal, "goal")).voxel_path
         # Round the far end of the wall in y: the start and the goal are at its closed end.
-        assert grid.index_to_point(path[path[:, 1].argmax()])[1] > wall.extents[3]
+        assert _optimal_points(comb)[:, 1].max() > wall.extents[3]
         office = World.from_file(tmp_path / f"office-{n}.json")
         doors = []
         for y0 in (4.25, 5.6):  # the corridor's two walls: a 1 m gap in each per room
@@ -150,18 +142,7 @@ def test_the_cup_and_the_comb_are_left_the_long_way_and_the_office_only_by_its_d
                         if b.extents[2] == y0)
             doors += [[a[1], b[0], y0, y0 + 0.15, 0.0, 3.0] for a, b in itertools.pairwise(xs)]
         assert len(doors) == 8 and all(abs(d[1] - d[0] - 1.0) < 1e-6 for d in doors)
-        for closed in ([], doors):
-            world = World.from_dict({**office.to_dict(), "blocks": [
-                {"extents": b.extents} for b in office.blocks] + [
-                {"extents": d} for d in closed]})
-            grid = VoxelGrid.from_world(world)
-            ends = (grid.check_free_point(world.start, "start"),
-                    grid.check_free_point(world.goal, "goal"))
-            if closed:
-                with pytest.raises(NoPathError):
-                    astar(grid, *ends)
-            else:
-                astar(grid, *ends)
+        assert _joined(office) and not _joined(office, doors)
 
 
 def test_boxes_of_cells_cover_exactly_the_solid_cells():

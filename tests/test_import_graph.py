@@ -24,9 +24,9 @@ ROOT = "quadnav"
 
 # The pipeline, bottom up: each stage may import only stages before it. A stage
 # not listed (a new package) is held to the no-cycle test alone.
-PIPELINE = ("errors", ROOT, "io", "limits", "processes", "worlds", "grid", "sensing",
-            "navigation", "planners", "worldgen", "plots", "flight", "envs", "agents",
-            "experiments", "bench", "cli")
+PIPELINE = ("errors", "kernel_cache", ROOT, "io", "limits", "processes", "worlds", "grid",
+            "sensing", "navigation", "planners", "worldgen", "plots", "flight", "envs",
+            "agents", "experiments", "bench", "cli")
 
 
 def _modules() -> dict[str, Path]:

@@ -31,6 +31,7 @@ The pipeline, one module per stage: :mod:`quadnav.worlds` → :mod:`quadnav.grid
 size limits live in :mod:`quadnav.limits`, atomic output in :mod:`quadnav.io`.
 """
 
+import os
 from importlib.metadata import PackageNotFoundError, version
 
 from quadnav.errors import (  # noqa: F401 (re-exported for ``from quadnav import ...``)
@@ -40,6 +41,10 @@ from quadnav.errors import (  # noqa: F401 (re-exported for ``from quadnav impor
     QuadnavError,
     WorldFormatError,
 )
+from quadnav.kernel_cache import forget_stale_kernels
+
+# Before any kernel module loads its numba caches (quadnav.kernel_cache).
+forget_stale_kernels(os.path.dirname(os.path.abspath(__file__)))
 
 try:
     __version__ = version("quadnav")

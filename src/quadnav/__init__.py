@@ -31,7 +31,6 @@ The pipeline, one module per stage: :mod:`quadnav.worlds` → :mod:`quadnav.grid
 size limits live in :mod:`quadnav.limits`, atomic output in :mod:`quadnav.io`.
 """
 
-import os
 from importlib.metadata import PackageNotFoundError, version
 
 from quadnav.errors import (  # noqa: F401 (re-exported for ``from quadnav import ...``)
@@ -44,7 +43,7 @@ from quadnav.errors import (  # noqa: F401 (re-exported for ``from quadnav impor
 from quadnav.kernel_cache import forget_stale_kernels
 
 # Before any kernel module loads its numba caches (quadnav.kernel_cache).
-forget_stale_kernels(os.path.dirname(os.path.abspath(__file__)))
+forget_stale_kernels(__path__[0])
 
 try:
     __version__ = version("quadnav")

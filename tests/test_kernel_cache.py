@@ -38,6 +38,15 @@ def test_caches_go_when_a_source_changes_and_stay_while_none_does(tmp_path):
     assert not list(tmp_path.rglob("*.tmp"))
 
 
+def test_a_damaged_record_counts_as_changed_sources(tmp_path):
+    files = _package(tmp_path)
+    forget_stale_kernels(tmp_path)
+    files["index"].write_text("compiled since")
+    (tmp_path / "__pycache__" / STAMP_NAME).write_bytes(bytes(range(128, 256)))
+    assert forget_stale_kernels(tmp_path) == 1 and not files["index"].exists()
+    assert (tmp_path / "__pycache__" / STAMP_NAME).read_text() == _listing(str(tmp_path))
+
+
 def test_a_package_it_cannot_write_is_left_alone(tmp_path, monkeypatch):
     assert forget_stale_kernels(tmp_path / "missing") == 0
     assert not (tmp_path / "missing").exists()

@@ -56,7 +56,8 @@ def forget_stale_kernels(root: str | os.PathLike[str]) -> int:
     try:
         listing = _listing(root)
         if os.path.isfile(stamp):
-            with open(stamp, encoding="utf-8") as recorded:
+            # A damaged record (not UTF-8) reads as different, and is written again.
+            with open(stamp, encoding="utf-8", errors="replace") as recorded:
                 if recorded.read() == listing:
                     return 0
         caches = [p for p in _walk(root, (".nbi", ".nbc"))

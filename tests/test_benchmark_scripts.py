@@ -26,27 +26,31 @@ def _script(name: str):
     return module
 
 
-def _joined(world: World, extra: list[list[float]] = ()) -> bool:
-    """Whether A* joins the world's start and goal once the blocks ``extra`` are added."""
-    from quadnav.errors import NoPathError
-
-    both = World.from_dict({**world.to_dict(), "blocks": [
-        {"extents": b.extents} for b in world.blocks] + [{"extents": e} for e in extra]})
-    grid = VoxelGrid.from_world(both)
-    try:
-        astar(grid, grid.check_free_point(both.start, "start"),
-              grid.check_free_point(both.goal, "goal"))
-    except NoPathError:
-        return False
-    return True
-
-
 def _optimal_points(world: World) -> np.ndarray:
     """The voxel centres (m) of A*'s path from the world's start to its goal."""
     grid = VoxelGrid.from_world(world)
     path = astar(grid, grid.check_free_point(world.start, "start"),
                  grid.check_free_point(world.goal, "goal")).voxel_path
     return grid.index_to_point(path)
+
+
+def _joined(world: World, extra: list[list[float]] = ()) -> bool:
+    """Whether A* joins the world's start and goal once the blocks ``extra`` are added."""
+    from quadnav.errors import NoPathError
+
+    try:
+        _optimal_points(World.from_dict({**world.to_dict(), "blocks": [
+            {"extents": b.extents} for b in world.blocks] + [{"extents": e} for e in extra]}))
+    except NoPathError:
+        return False
+    return True
+
+
+@pytest.fixture
+def three_draws(tmp_path: Path) -> Path:
+    """A folder with three worlds of every unseen family (seed 4242)."""
+    _script("unseen_families").write(tmp_path, 3, 4242)
+    return tmp_path
 
 
 def test_unseen_families_write_loadable_worlds_with_connected_endpoints(tmp_path):
@@ -81,18 +85,16 @@ def test_bugtrap_is_open_only_away_from_the_goal(tmp_path):
         assert path[:, 0].min() < start[0] < goal[0]
 
 
-def test_the_cage_and_the_chimney_have_their_one_way_out(tmp_path):
-    families = _script("unseen_families")
-    families.write(tmp_path, 3, 4242)
+def test_the_cage_and_the_chimney_have_their_one_way_out(three_draws):
     for n in range(3):
-        cage = World.from_file(tmp_path / f"cage-{n}.json")
+        cage = World.from_file(three_draws / f"cage-{n}.json")
         grid = VoxelGrid.from_world(cage)
         start, goal = (grid.check_free_point(cage.start, "start"),
                        grid.check_free_point(cage.goal, "goal"))
         path = astar(grid, start, goal).voxel_path
         # Into the box through its far face only: the path passes beyond the goal in x.
         assert path[:, 0].max() > goal[0] > start[0]
-        chimney = World.from_file(tmp_path / f"chimney-{n}.json")
+        chimney = World.from_file(three_draws / f"chimney-{n}.json")
         grid = VoxelGrid.from_world(chimney)
         start, goal = (grid.check_free_point(chimney.start, "start"),
                        grid.check_free_point(chimney.goal, "goal"))
@@ -103,18 +105,16 @@ def test_the_cage_and_the_chimney_have_their_one_way_out(tmp_path):
 
 
 def test_the_fence_passes_only_through_its_gates_and_the_table_only_from_its_open_side(
-        tmp_path):
-    families = _script("unseen_families")
-    families.write(tmp_path, 3, 4242)
+        three_draws):
     for n in range(3):
-        fence = World.from_file(tmp_path / f"fence-{n}.json")
+        fence = World.from_file(three_draws / f"fence-{n}.json")
         gates = []
         for x in sorted({b.extents[0] for b in fence.blocks}):  # one fence per bar x
             ys = sorted(b.extents[2] for b in fence.blocks if b.extents[0] == x)
             k = int(np.argmax(np.diff(ys)))  # the gate: the one wide gap between bars
             gates.append([x, x + 0.15, ys[k] + 0.15, ys[k + 1], 0.0, 4.0])
         assert _joined(fence) and not _joined(fence, gates)  # the bars' gaps are too narrow
-        table = World.from_file(tmp_path / f"table-{n}.json")
+        table = World.from_file(three_draws / f"table-{n}.json")
         top = next(b for b in table.blocks if b.extents[4] == 0.9)  # the table's top
         x0, x1, y0, y1 = top.extents[:4]
         # Closing all four sides leaves the goal no way in: it is under the table.
@@ -124,18 +124,16 @@ def test_the_fence_passes_only_through_its_gates_and_the_table_only_from_its_ope
 
 
 def test_the_cup_and_the_comb_are_left_the_long_way_and_the_office_only_by_its_doors(
-        tmp_path):
-    families = _script("unseen_families")
-    families.write(tmp_path, 3, 4242)
+        three_draws):
     for n in range(3):
-        cup = World.from_file(tmp_path / f"cup-{n}.json")
+        cup = World.from_file(three_draws / f"cup-{n}.json")
         rim = min(b.extents[0] for b in cup.blocks)  # the cup's open side, away from the goal
         assert _optimal_points(cup)[:, 0].min() < rim < cup.start[0]
-        comb = World.from_file(tmp_path / f"comb-{n}.json")
+        comb = World.from_file(three_draws / f"comb-{n}.json")
         wall = max(comb.blocks, key=lambda b: b.extents[3] - b.extents[2])  # across x
         # Round the far end of the wall in y: the start and the goal are at its closed end.
         assert _optimal_points(comb)[:, 1].max() > wall.extents[3]
-        office = World.from_file(tmp_path / f"office-{n}.json")
+        office = World.from_file(three_draws / f"office-{n}.json")
         doors = []
         for y0 in (4.25, 5.6):  # the corridor's two walls: a 1 m gap in each per room
             xs = sorted((b.extents[0], b.extents[1]) for b in office.blocks

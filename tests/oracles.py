@@ -65,9 +65,10 @@ def naive_rays(occupied: np.ndarray, index: tuple[int, int, int], directions: np
 def reference_choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float,
                      plan_delta: np.ndarray | None = None, plan_weight: float = 0.0,
                      known_free: np.ndarray | None = None, view_gain: np.ndarray | None = None,
-                     gain_weight: float = 0.0) -> np.ndarray:
-    """The generalist's decision rule in whole-array numpy (its first implementation)."""
-    from quadnav.envs.belief import VISIT_OF_MOVE
+                     gain_weight: float = 0.0, loop_visits: int = 0) -> np.ndarray:
+    """The generalist's decision rule in whole-array numpy (its first implementation),
+    with the loop guard written out move by move."""
+    from quadnav.envs.belief import MOVES, OWN_VISITS, VISIT_OF_MOVE
 
     q = np.array(q, dtype=np.float32)
     if revisit_penalty:
@@ -77,9 +78,27 @@ def reference_choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_p
     if gain_weight and view_gain is not None:
         q += gain_weight * view_gain
     allowed = np.asarray(mask) != 0
+    mask_allowed = allowed
     if known_free is not None:
         safe = allowed & known_free
         allowed = np.where(safe.any(axis=1, keepdims=True), safe, allowed)
+        if loop_visits and plan_weight and plan_delta is not None:
+            looping = safe.any(axis=1) & (np.asarray(obs)[:, OWN_VISITS] * 16 >= loop_visits)
+            for e in np.flatnonzero(looping):
+                d = np.asarray(plan_delta[e], dtype=float)
+                d = np.where(mask_allowed[e] & ~np.isnan(d), d, np.inf)
+                if not np.any(d < np.inf):
+                    continue
+                wish = int(np.argmin(d))  # the plan's wish; its target unknown below
+                if known_free[e, wish]:
+                    continue
+                offsets = MOVES[wish] - MOVES  # from each move's target to the wish's
+                on_ray = (np.abs(offsets).max(axis=1) <= 1) & np.isin(
+                    np.count_nonzero(offsets, axis=1), (1, 3))
+                if (allowed[e] & on_ray).any():
+                    allowed[e] &= on_ray  # look at it from a known-free voxel
+                else:
+                    allowed[e, wish] = True  # no such voxel: try it
     q[~allowed] = -np.inf
     return np.argmax(q, axis=1).astype(np.int64)
 
@@ -118,7 +137,8 @@ def reference_decide(agent, robots, plan, active=None) -> np.ndarray:  # type: i
             if agent.setting("known_free_moves") else None)
     moves = choose(agent.q_values(robots.obs), robots.obs, robots.mask,
                    float(agent.setting("revisit_penalty")), plan_delta=delta, plan_weight=mu,
-                   known_free=free, view_gain=gain, gain_weight=nu)
+                   known_free=free, view_gain=gain, gain_weight=nu,
+                   loop_visits=int(agent.setting("loop_visits")))
     if certain is not None:
         moves = np.where(certain >= 0, certain, moves)
     return moves

@@ -18,6 +18,7 @@ from quadnav.envs.belief import (
     NUM_ACTIONS,
     OBS_SIZE,
     OCCUPIED,
+    OWN_VISITS,
     UNKNOWN,
     VISIT_OF_MOVE,
     WINDOW,
@@ -202,11 +203,20 @@ def test_the_fused_rule_equals_the_whole_array_rule(revisit_penalty: float) -> N
     for kw in [{}, {"plan_delta": delta, "plan_weight": 2.0}, {"known_free": free},
                {"view_gain": gain, "gain_weight": 0.5},
                {"plan_delta": delta, "plan_weight": 2.0, "known_free": free,
-                "view_gain": gain, "gain_weight": 0.5}]:
+                "view_gain": gain, "gain_weight": 0.5},
+               {"plan_delta": delta, "plan_weight": 2.0, "known_free": free, "loop_visits": 8},
+               {"plan_delta": delta, "plan_weight": 2.0, "known_free": free,
+                "view_gain": gain, "gain_weight": 0.5, "loop_visits": 4}]:
         before = q.copy()
         np.testing.assert_array_equal(choose(q, obs, mask, revisit_penalty, **kw),
                                       reference_choose(q, obs, mask, revisit_penalty, **kw))
         np.testing.assert_array_equal(q, before)
+    # The loop guard acts on these rows (own visits 8 or 16 of 16 in a third of them).
+    guarded = choose(q, obs, mask, revisit_penalty, plan_delta=delta, plan_weight=2.0,
+                     known_free=free, loop_visits=8)
+    plain = choose(q, obs, mask, revisit_penalty, plan_delta=delta, plan_weight=2.0,
+                   known_free=free)
+    assert 10 < np.count_nonzero(guarded != plain) < n // 2
     pos = rng.integers(0, 5, (n, 3))
     goal = pos + MOVES[rng.integers(0, NUM_ACTIONS, n)]
     goal[::2] += 3
@@ -219,7 +229,7 @@ def test_the_fused_rule_equals_the_whole_array_rule(revisit_penalty: float) -> N
                                     {"known_free_moves": False, "edge_inference": False},
                                     {"certified_route": False, "gain_onset": 0.0},
                                     {"revisit_penalty": 0.5, "unknown_penalty": 0.0},
-                                    {"penalty_radius": 1}])
+                                    {"penalty_radius": 1}, {"loop_visits": 1}])
 def test_a_lone_robot_s_decision_is_the_batch_rule_s(change: dict[str, object]) -> None:
     # A lone robot's decide() runs the rule after the plan in one compiled call; a
     # batch of one (``active`` given) goes through the batch path's kernels.
@@ -246,7 +256,8 @@ def test_a_lone_robot_s_decision_is_the_batch_rule_s(change: dict[str, object]) 
 @pytest.mark.parametrize("change", [{}, {"certified_route": False},
                                     {"gain_onset": 0.0, "revisit_penalty": 0.5},
                                     {"known_free_moves": False, "edge_inference": False},
-                                    {"unknown_penalty": 0.0, "gain_weight": 0.0}])
+                                    {"unknown_penalty": 0.0, "gain_weight": 0.0},
+                                    {"loop_visits": 1}])
 def test_the_compiled_decision_is_the_rule_by_its_parts(change: dict[str, object]) -> None:
     # decide() settles only the neighbours its rule needs; the rule by its parts
     # (every target settled, then choose) must make the same move at every step of a
@@ -277,6 +288,28 @@ def test_the_compiled_decision_is_the_rule_by_its_parts(change: dict[str, object
         arrived |= robots.reached
     assert decided > 250 and arrived.sum() >= n - 1
     assert compiled.expanded.sum() < 0.8 * parts.expanded.sum()
+
+
+def test_the_compiled_loop_guard_is_the_rule_by_its_parts() -> None:
+    # The world where the guard frees the robot (the test below): the compiled pass,
+    # which takes the plan's wish among the targets it settled, and the rule by its
+    # parts, every target settled, make the same move at every step, out of the loop.
+    from oracles import reference_decide
+
+    world = world_suite(20, family="clutter", size="paper", seed=5000)[19]
+    agent = load_generalist("default")
+    pool = WorldPool.from_worlds([world])
+    robots = _Robots(pool, 1, "stay", 500, 20, 100.0)
+    robots.reset(0, np.random.default_rng(0), {"world": 0})
+    compiled, parts = BeliefPlan(1, 20), BeliefPlan(1, 20)
+    one = np.ones(1, dtype=bool)
+    for _ in range(400):
+        move = agent.decide(robots, compiled, one)
+        assert move.tolist() == reference_decide(agent, robots, parts, one).tolist()
+        robots.step(move)
+        if robots.reached[0]:
+            break
+    assert robots.reached[0]
 
 
 def test_a_lone_robot_s_decision_follows_settings_changed_between_decisions() -> None:
@@ -397,6 +430,59 @@ def test_known_free_moves_mask_unknown_targets_only_when_a_known_free_one_exists
     moves = choose(q.copy(), obs, mask, 0.0, known_free=known_free)
     assert moves.tolist() == [9, 5]
     assert choose(q.copy(), obs, mask, 0.0).tolist() == [5, 5]
+
+
+def _move(offset: tuple[int, int, int]) -> int:
+    return int(np.flatnonzero(np.all(MOVES == offset, axis=1))[0])
+
+
+def test_the_loop_guard_looks_at_the_plans_unknown_voxel_or_tries_it() -> None:
+    # The plan's wish (Δ = 0) is the unknown edge diagonal (−1, 0, −1); the known-free
+    # rule forbids it. Robot 0 can step to (0, 0, −1), whose face ray meets the wish's
+    # target; robot 1's only known-free move is (1, 0, 0), from which no ray meets it;
+    # robot 2 has stood on its voxel 7 times only.
+    wish, look, back = _move((-1, 0, -1)), _move((0, 0, -1)), _move((1, 0, 0))
+    q = np.zeros((3, NUM_ACTIONS), dtype=np.float32)
+    obs = np.zeros((3, OBS_SIZE), dtype=np.float32)
+    obs[:, OWN_VISITS] = [8 / 16, 9 / 16, 7 / 16]
+    mask = np.ones((3, NUM_ACTIONS), dtype=np.int8)
+    delta = np.full((3, NUM_ACTIONS), 2.0)
+    delta[:, wish] = 0.0
+    delta[:, look] = 3.0
+    free = np.zeros((3, NUM_ACTIONS), dtype=bool)
+    free[:, back] = True
+    free[0, look] = True
+    free[2, look] = True
+    kw = {"plan_delta": delta, "plan_weight": 3.0, "known_free": free}
+    assert choose(q, obs, mask, 0.0, **kw).tolist() == [back, back, back]
+    guarded = choose(q, obs, mask, 0.0, loop_visits=8, **kw)
+    assert guarded.tolist() == [look, wish, back]
+    np.testing.assert_array_equal(guarded, reference_choose(q, obs, mask, 0.0, loop_visits=8,
+                                                            **kw))
+    # Where the wish's target is known free, the guard has nothing to do.
+    free[:, wish] = True
+    assert choose(q, obs, mask, 0.0, loop_visits=8, **kw).tolist() == [wish, wish, wish]
+
+
+def test_the_loop_guard_frees_a_robot_the_known_free_rule_held_in_a_loop() -> None:
+    # A validation world (base seed 5000, never an evaluation world) where the plan's
+    # route runs through an edge diagonal no ray of the voxels nearby ever crosses:
+    # without the guard the robot steps back and forth until its budget runs out.
+    from quadnav.bench.problem import Problem, step_budget
+
+    world = world_suite(20, family="clutter", size="paper", seed=5000)[19]
+    problem = Problem.from_world(world, 0.25, 0.2)
+    assert problem.optimal is not None
+    budget = step_budget(problem.optimal.num_steps)
+    agent = load_generalist("default")
+    assert agent.setting("loop_visits") == 12
+    guarded = agent.run_episode(problem.task, budget)
+    agent.settings["loop_visits"] = 0
+    held = agent.run_episode(problem.task, budget)
+    assert not held.reached_goal and held.steps == budget
+    visits = np.unique(held.voxel_path, axis=0, return_counts=True)[1]
+    assert visits.max() > budget // 4  # a loop, not a search
+    assert guarded.reached_goal and guarded.steps < budget
 
 
 def test_the_plan_term_steers_towards_the_optimistic_route() -> None:

@@ -62,6 +62,7 @@ __all__ = [
     "NUM_ACTIONS",
     "OBS_SIZE",
     "OCCUPIED",
+    "OWN_VISITS",
     "UNKNOWN",
     "VISIT_OF_MOVE",
     "WINDOW",
@@ -82,6 +83,8 @@ BLOCK = 3
 _BLOCKS = COARSE[0] * COARSE[1] * COARSE[2]
 FINE_SIZE = 2 * _CELLS + 14 + 3 + 3 + 1 + 1
 """Length of the fine part (window, rays, goal) of the observation."""
+OWN_VISITS = FINE_SIZE - 1
+"""Index of the visits of the robot's own voxel in the observation, ``min(visits, 16) / 16``."""
 OBS_SIZE = FINE_SIZE + 3 * _BLOCKS
 MOVES: np.ndarray = np.ascontiguousarray(ACTIONS[action_set(include_null=False)])
 """The 26 moves of the generalist's env (the paper's actions without the null move)."""
@@ -311,7 +314,7 @@ def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_r
     obs[c + 4] = min(max(dy / 10.0, -1.0), 1.0)
     obs[c + 5] = min(max(dz / 10.0, -1.0), 1.0)
     obs[c + 6] = dist / (dist + 10.0)
-    obs[c + 7] = min(row[(p0 * s1 + p1) * s2 + p2] >> 2, 16) / 16.0
+    obs[c + 7] = min(row[(p0 * s1 + p1) * s2 + p2] >> 2, 16) / 16.0  # OWN_VISITS
     _observe_coarse(s0, s1, s2, state.blocks[e], p0, p1, p2, obs)
     # The window holds every move's target: −1 there is known occupied or outside.
     for a in range(NUM_ACTIONS):

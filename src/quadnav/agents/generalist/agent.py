@@ -35,7 +35,14 @@ from quadnav.agents.generalist.planning import (
     check_radius,
 )
 from quadnav.agents.generalist.settings import TrainingError
-from quadnav.envs.belief import BELIEF_OF_MOVE, MOVES, NUM_ACTIONS, OBS_SIZE, VISIT_OF_MOVE
+from quadnav.envs.belief import (
+    BELIEF_OF_MOVE,
+    MOVES,
+    NUM_ACTIONS,
+    OBS_SIZE,
+    OWN_VISITS,
+    VISIT_OF_MOVE,
+)
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
 from quadnav.envs.tables import EnvArgumentError
@@ -98,12 +105,15 @@ DECISION_DEFAULTS: dict[str, Any] = {"revisit_penalty": 0.0, "plan_weight": 3.0,
                                      "known_free_moves": True, "gain_weight": 1.0,
                                      "edge_inference": True, "gain_onset": 0.2,
                                      "certified_route": True, "unknown_penalty": 40.0,
-                                     "penalty_radius": 3}
+                                     "penalty_radius": 3, "loop_visits": 12}
 """The decision rule's settings where a weights file does not store them (the belief plan's
 ``μ = 3`` with the unknown penalty ``ρ = 40`` reaching 3 voxels, known-free moves with
 edge inference, the
 view gain's ``ν = 1`` and its onset ``0.2``: the best measured on the validation suites of
-``benchmarks/tune_generalist_decision.py``; the certified route: docs/design.md)."""
+``benchmarks/tune_generalist_decision.py``; the certified route and the loop guard from
+12 visits on: docs/design.md)."""
+MAX_LOOP_VISITS = 16
+"""The largest ``loop_visits``: the observation counts the robot's own visits up to 16."""
 
 
 _FLAG_SETTINGS = ("known_free_moves", "edge_inference", "certified_route")
@@ -114,18 +124,21 @@ def check_decision_settings(settings: dict[str, Any], source: str) -> None:
     use: the weights and the onset must be finite numbers ≥ 0 (the unknown penalty at
     most :data:`~quadnav.agents.generalist.planning.MAX_UNKNOWN_PENALTY`), the penalty's
     reach an integer from 1 to
-    :data:`~quadnav.agents.generalist.planning.MAX_PENALTY_RADIUS`, the switches true
+    :data:`~quadnav.agents.generalist.planning.MAX_PENALTY_RADIUS`, ``loop_visits`` one
+    from 0 to :data:`MAX_LOOP_VISITS`, the switches true
     or false. Settings it does not name are training settings and are not checked
     here."""
     for name in DECISION_DEFAULTS:
         if name not in settings:
             continue
         value = settings[name]
-        if name == "penalty_radius":
+        if name in ("penalty_radius", "loop_visits"):
+            low, high = (1, MAX_PENALTY_RADIUS) if name == "penalty_radius" else (
+                0, MAX_LOOP_VISITS)
             if (isinstance(value, bool) or not isinstance(value, int)
-                    or not 1 <= value <= MAX_PENALTY_RADIUS):
+                    or not low <= value <= high):
                 raise TrainingError(f"{source}: decision setting {name} = {value!r}; "
-                                    f"expected an integer from 1 to {MAX_PENALTY_RADIUS}")
+                                    f"expected an integer from {low} to {high}")
         elif name in _FLAG_SETTINGS:
             if not isinstance(value, bool):
                 raise TrainingError(f"{source}: decision setting {name} = {value!r}; "
@@ -203,7 +216,7 @@ _NO_FREE_ROWS = np.zeros((0, NUM_ACTIONS), dtype=bool)
 def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: float, *,
            plan_delta: np.ndarray | None = None, plan_weight: float = 0.0,
            known_free: np.ndarray | None = None, view_gain: np.ndarray | None = None,
-           gain_weight: float = 0.0) -> np.ndarray:
+           gain_weight: float = 0.0, loop_visits: int = 0) -> np.ndarray:
     """The decision rule: ``argmax_a q(a) − λ·visits(a) − μ·Δ(a) + ν·g(a)`` over the
     allowed moves.
 
@@ -218,7 +231,9 @@ def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: fl
     ``ν = gain_weight``. With ``known_free`` (``(n, 26)`` bool: the target is known
     free, or the goal; :func:`known_free_moves`) a robot with an allowed known-free move
     takes no move into an unknown voxel, so it cannot collide (with edge inference:
-    except at a block thinner than a voxel). Ties go to the first move (a NaN value, from
+    except at a block thinner than a voxel). With ``loop_visits`` ``K > 0``, the plan and
+    known-free moves, the **loop guard** (:func:`_loop_guard`) acts on a robot whose own
+    voxel it has visited ``K`` times or more. Ties go to the first move (a NaN value, from
     a robot the belief map cuts off from its goal, counts as the largest, as in
     ``np.argmax``). One numba pass over the rows; the arrays are not modified.
     """
@@ -233,7 +248,7 @@ def choose(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, revisit_penalty: fl
                  np.asarray(known_free, dtype=bool) if known_free is not None
                  else _NO_FREE_ROWS,
                  np.asarray(view_gain, dtype=np.float64) if use_gain else _NO_ROWS,
-                 float(gain_weight) if use_gain else 0.0, out)
+                 float(gain_weight) if use_gain else 0.0, int(loop_visits), out)
     return out
 
 
@@ -251,14 +266,55 @@ def _first_argmax(values: np.ndarray) -> int:
     return best
 
 
+@numba.njit(cache=True, inline="always")
+def _sees(a: int, b: int) -> bool:
+    # Whether a ray from move b's target meets move a's target at its first step: their
+    # offset is one of the 14 rays' directions (a face's or a corner's).
+    nonzero = 0
+    for c in range(3):
+        d = MOVES[a, c] - MOVES[b, c]
+        if d < -1 or d > 1:
+            return False
+        nonzero += d != 0
+    return nonzero == 1 or nonzero == 3
+
+
+@numba.njit(cache=True)
+def _loop_guard(delta: np.ndarray, candidate: np.ndarray, free: np.ndarray,
+                ok: np.ndarray) -> None:
+    """The loop guard for a robot that has stood on its voxel ``loop_visits`` times or more
+    and has a known-free move (docs/design.md, the decision rule).
+
+    ``ok`` holds the moves the known-free rule allows (the allowed known-free ones). The
+    plan's wish is the first move of least ``Δ`` (``delta``) among the ``candidate``
+    moves (allowed, and with an exact ``Δ``). When its target is unknown, which the
+    known-free rule forbids, ``ok`` is narrowed to the moves whose targets see the
+    wish's target on a ray; where no allowed move does, the wish itself is allowed."""
+    wish, least = -1, np.inf
+    for a in range(NUM_ACTIONS):
+        if candidate[a] and delta[a] < least:
+            wish, least = a, delta[a]
+    if wish < 0 or free[wish]:
+        return
+    looks = False
+    for b in range(NUM_ACTIONS):
+        looks |= ok[b] and _sees(wish, b)
+    if looks:
+        for b in range(NUM_ACTIONS):
+            ok[b] = ok[b] and _sees(wish, b)
+    else:
+        ok[wish] = True
+
+
 @numba.njit(cache=True)
 def _choose_rows(q: np.ndarray, obs: np.ndarray, allowed: np.ndarray, visit_weight: np.float32,
                  delta: np.ndarray, mu: float, free: np.ndarray, gain: np.ndarray, nu: float,
-                 out: np.ndarray) -> None:
+                 loop_visits: int, out: np.ndarray) -> None:
     # Per row, in the arithmetic of the numpy expressions this rule was first written
     # in: the visit term in float32, the plan and gain terms added in float64 and the
     # sum rounded to float32 after each.
     values = np.empty(NUM_ACTIONS, dtype=np.float32)
+    ok = np.empty(NUM_ACTIONS, dtype=np.bool_)
     for e in range(q.shape[0]):
         safe_exists = False
         if free.shape[0]:
@@ -266,6 +322,11 @@ def _choose_rows(q: np.ndarray, obs: np.ndarray, allowed: np.ndarray, visit_weig
                 if allowed[e, a] and free[e, a]:
                     safe_exists = True
                     break
+        for a in range(NUM_ACTIONS):
+            ok[a] = allowed[e, a] and (not safe_exists or free[e, a])
+        if (loop_visits and safe_exists and delta.shape[0]
+                and obs[e, OWN_VISITS] * 16 >= loop_visits):
+            _loop_guard(delta[e], allowed[e], free[e], ok)
         for a in range(NUM_ACTIONS):
             v = q[e, a]
             if visit_weight != 0:
@@ -275,8 +336,7 @@ def _choose_rows(q: np.ndarray, obs: np.ndarray, allowed: np.ndarray, visit_weig
                 v = np.float32(np.float64(v) - mu * (d if not d > _DEAD_END else _DEAD_END))
             if gain.shape[0]:
                 v = np.float32(np.float64(v) + nu * gain[e, a])
-            ok = allowed[e, a] and (not safe_exists or free[e, a])
-            values[a] = v if ok else -np.inf
+            values[a] = v if ok[a] else -np.inf
         out[e] = _first_argmax(values)
 
 
@@ -302,7 +362,7 @@ def _lone_choice(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, visit_weight:
             if weight != 1.0:
                 gain *= weight
     _choose_rows(q, obs, mask != 0, visit_weight, delta, mu,
-                 free if free_moves else free[:0], gains, nu, out)
+                 free if free_moves else free[:0], gains, nu, 0, out)
 
 
 def _q_rows(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
@@ -423,8 +483,8 @@ def _q_runs(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: n
 class _RuleSettings(NamedTuple):
     """The decision settings as the compiled rule reads them (:data:`DECISION_DEFAULTS`
     names them): the plan's ``μ``, the certified route, the unknown penalty ``ρ`` and its
-    reach, the gain's onset, ``7λ`` (the visit term), known-free moves, edge inference and
-    the gain's ``ν``."""
+    reach, the gain's onset, ``7λ`` (the visit term), known-free moves, edge inference,
+    the gain's ``ν`` and the loop guard's ``loop_visits``."""
 
     mu: float
     certify: bool
@@ -435,6 +495,7 @@ class _RuleSettings(NamedTuple):
     free_moves: bool
     edge_inference: bool
     nu: float
+    loop_visits: int
 
 
 @numba.njit(cache=True, inline="always")
@@ -538,10 +599,17 @@ def _decide_robot(belief: np.ndarray, rays: np.ndarray, world: np.ndarray, pos: 
     for a in range(NUM_ACTIONS):
         ok[a] = mask[e, a] != 0
         safe_exists |= ok[a] and free[0, a]
+    if safe_exists:
+        for a in range(NUM_ACTIONS):
+            ok[a] = ok[a] and free[0, a]
+        if rule.loop_visits and o[OWN_VISITS] * 16 >= rule.loop_visits:
+            # The wish among the settled moves: every move of Δ within the ties is one.
+            candidate = np.zeros(NUM_ACTIONS, dtype=np.bool_)
+            for a in range(NUM_ACTIONS):
+                candidate[a] = mask[e, a] != 0 and target_of[a] >= 0 and settled[target_of[a]]
+            _loop_guard(delta[e], candidate, free[0], ok)
     gain = np.zeros(NUM_ACTIONS)
     for a in range(NUM_ACTIONS):
-        if safe_exists and not free[0, a]:
-            ok[a] = False
         if ok[a] and use_gain and weight > 0.0:
             gain[a] = _gain_of_move(row, s[0], s[1], s[2], p[0] + MOVES[a, 0],
                                     p[1] + MOVES[a, 1], p[2] + MOVES[a, 2], ray_range)
@@ -734,7 +802,8 @@ class GeneralistAgent:
             visit_weight=np.float32(7.0 * float(self.setting("revisit_penalty"))),
             free_moves=bool(self.setting("known_free_moves")),
             edge_inference=bool(self.setting("edge_inference")),
-            nu=float(self.setting("gain_weight")))
+            nu=float(self.setting("gain_weight")),
+            loop_visits=int(self.setting("loop_visits")))
         self._cached_rule = (key, rule)
         return rule
 

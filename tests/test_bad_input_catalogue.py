@@ -187,6 +187,8 @@ CASES: list[Case] = [
     C("navigate", "fixed", "--agent", "{d}/radius.pt",
       message=r"radius.pt: decision setting penalty_radius = 2.5; expected an integer from 1 "
               r"to 8"),
+    C("navigate", "fixed", "--agent", "{d}/loop.pt",
+      message=r"loop.pt: decision setting loop_visits = 17; expected an integer from 0 to 16"),
     C("generalist", "train", "--output-dir", "", message=r"--output-dir '': expected a folder"),
     C("generalist", "train", "--output-dir", "afile", message=r"'afile' is not a folder"),
     C("generalist", "train", "--output-dir", "g", "--hidden", "1000000",
@@ -231,7 +233,8 @@ def inputs(tmp_path_factory) -> Path:
                              ("flag.pt", "edge_inference", "yes"),
                              ("penalty.pt", "unknown_penalty", float("inf")),
                              ("huge_penalty.pt", "unknown_penalty", 1e300),
-                             ("radius.pt", "penalty_radius", 2.5)):
+                             ("radius.pt", "penalty_radius", 2.5),
+                             ("loop.pt", "loop_visits", 17)):
         settings = {**json.loads(shipped["settings_json"]), key: value}
         torch.save({**shipped, "settings_json": json.dumps(settings)}, d / name)
     return d

@@ -73,7 +73,7 @@ tuned on):
   few blocks about; the start high up on the far side (both in the file).
 
 Nine more, added after the shipped agent and every setting of its rule were last
-changed (a check, never tuned on):
+changed before the loop guard (a check, never tuned on):
 
 - ``office`` (12 × 10 × 3 m): a corridor along x between four rooms on each side,
   each room with one 1 m door onto it; the start in a room on one side, the goal in
@@ -94,6 +94,16 @@ changed (a check, never tuned on):
 - ``poles`` (10 × 8 × 3 m): 80–140 full-height poles 4 cm thick (thinner than a voxel);
 - ``slice`` (12 × 1.5 × 6 m): a world 1.5 m deep, 3–5 walls across it each open by a
   1.2 m slot at a random height.
+
+Three more, added after the loop guard (2026-12-25; a check, never tuned on):
+
+- ``diagonal`` (10 × 10 × 2–4 m): one corridor 0.9–1.4 m wide at 45° across the
+  world, its walls stepped at 0.25 m, along either diagonal; start and goal at its
+  ends (in the file): the way runs along edge diagonals, which no ray of the
+  voxel before looks along;
+- ``curtains`` (12 × 8 × 3 m): 4–6 sheets 2 cm thick across x, each with one
+  1.1 m square hole at a random place; start and goal at either end (in the file);
+- ``gravel`` (8 × 6 × 3 m): 300–500 cubes 5–10 cm on a side anywhere in the space.
 
 Each family draws from its own seeded stream, so adding a family leaves the others'
 worlds as they are.
@@ -581,6 +591,44 @@ def slice_(rng: np.random.Generator) -> Made:
     return [0.0, w, 0.0, d, 0.0, h], blocks
 
 
+def diagonal(rng: np.random.Generator) -> Made:
+    w = d = 10.0
+    h, width = round(float(rng.uniform(2.0, 4.0)), 2), rng.uniform(0.9, 1.4)
+    reach = width / np.sqrt(2.0)  # half the corridor's width, along y
+    blocks = []
+    for x in np.arange(0.0, w, _CELL):  # walls stepped at the lattice: a 45° corridor
+        low, high = x - reach, x + _CELL + reach
+        if low > 0.0:
+            blocks.append([x, x + _CELL, 0.0, low, 0.0, h])
+        if high < d:
+            blocks.append([x, x + _CELL, high, d, 0.0, h])
+    start, goal = [0.4, 0.4, h / 2], [w - 0.4, d - 0.4, h / 2]
+    if rng.random() < 0.5:  # the other diagonal
+        blocks = [[b[0], b[1], d - b[3], d - b[2], b[4], b[5]] for b in blocks]
+        start, goal = [0.4, d - 0.4, h / 2], [w - 0.4, 0.4, h / 2]
+    return [0.0, w, 0.0, d, 0.0, h], blocks, start, goal
+
+
+def curtains(rng: np.random.Generator) -> Made:
+    w, d, h, t, hole = 12.0, 8.0, 3.0, 0.02, 1.1
+    blocks = []
+    for x in np.linspace(1.5, w - 1.5, int(rng.integers(4, 7))):
+        y, z = rng.uniform(0.0, d - hole), rng.uniform(0.0, h - hole)
+        blocks += [[x, x + t, 0.0, y, 0.0, h], [x, x + t, y + hole, d, 0.0, h],
+                   [x, x + t, y, y + hole, 0.0, z], [x, x + t, y, y + hole, z + hole, h]]
+    return [0.0, w, 0.0, d, 0.0, h], blocks, [0.5, d / 2, h / 2], [w - 0.5, d / 2, h / 2]
+
+
+def gravel(rng: np.random.Generator) -> Made:
+    w, d, h = 8.0, 6.0, 3.0
+    blocks = []
+    for _ in range(int(rng.integers(300, 501))):
+        side = rng.uniform(0.05, 0.1)
+        x, y, z = rng.uniform(0.0, [w - side, d - side, h - side])
+        blocks.append([x, x + side, y, y + side, z, z + side])
+    return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
 FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks, "caves": caves,
             "terrain": terrain, "pipes": pipes, "windows": windows, "bugtrap": bugtrap,
             "slalom": slalom, "spiral": spiral, "cage": cage, "jungle": jungle,
@@ -589,7 +637,7 @@ FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks, "caves
             "offset": offset, "bigboxes": bigboxes, "table": table,
             "office": office, "dense": dense, "lowceiling": lowceiling, "comb": comb,
             "cup": cup, "stalactites": stalactites, "tunnel": tunnel, "poles": poles,
-            "slice": slice_}
+            "slice": slice_, "diagonal": diagonal, "curtains": curtains, "gravel": gravel}
 
 
 def write(folder: Path, count: int, seed: int) -> int:

@@ -143,6 +143,22 @@ def test_the_cup_and_the_comb_are_left_the_long_way_and_the_office_only_by_its_d
         assert _joined(office) and not _joined(office, doors)
 
 
+def test_the_diagonal_corridor_runs_at_45_degrees_and_curtains_pass_only_their_holes(
+        three_draws):
+    for n in range(3):
+        corridor = World.from_file(three_draws / f"diagonal-{n}.json")
+        steps = np.diff(_optimal_points(corridor), axis=0)
+        # Along edge diagonals of the xy plane, the one kind of move no ray looks along.
+        assert np.mean((np.abs(steps[:, 0]) > 0) & (np.abs(steps[:, 1]) > 0)) > 0.9
+        assert np.abs(np.diff(np.sign(steps[:, :2]), axis=0)).max() == 0  # one diagonal
+        curtains = World.from_file(three_draws / f"curtains-{n}.json")
+        holes = [[b.extents[0], b.extents[1], b.extents[3], next(
+            c.extents[2] for c in curtains.blocks
+            if c.extents[0] == b.extents[0] and c.extents[2] > b.extents[3]), 0.0, 3.0]
+            for b in curtains.blocks if b.extents[2] == 0.0]  # y from each sheet's first part
+        assert len(holes) >= 4 and _joined(curtains) and not _joined(curtains, holes)
+
+
 def test_boxes_of_cells_cover_exactly_the_solid_cells():
     families = _script("unseen_families")
     rng = np.random.default_rng(0)

@@ -497,14 +497,20 @@ def office(rng: np.random.Generator) -> Made:
             [float(ends[j]) + 1.5, d - 1.5, 1.5])
 
 
-def dense(rng: np.random.Generator) -> Made:
+def _cubes(rng: np.random.Generator, counts: tuple[int, int],
+           sides: tuple[float, float]) -> Made:
+    # counts[0]..counts[1] - 1 cubes, their sides in ``sides``, anywhere in 8 x 6 x 3 m.
     w, d, h = 8.0, 6.0, 3.0
     blocks = []
-    for _ in range(int(rng.integers(60, 91))):
-        side = rng.uniform(0.2, 0.5)
+    for _ in range(int(rng.integers(*counts))):
+        side = rng.uniform(*sides)
         x, y, z = rng.uniform(0.0, [w - side, d - side, h - side])
         blocks.append([x, x + side, y, y + side, z, z + side])
     return [0.0, w, 0.0, d, 0.0, h], blocks
+
+
+def dense(rng: np.random.Generator) -> Made:
+    return _cubes(rng, (60, 91), (0.2, 0.5))
 
 
 def lowceiling(rng: np.random.Generator) -> Made:
@@ -620,13 +626,7 @@ def curtains(rng: np.random.Generator) -> Made:
 
 
 def gravel(rng: np.random.Generator) -> Made:
-    w, d, h = 8.0, 6.0, 3.0
-    blocks = []
-    for _ in range(int(rng.integers(300, 501))):
-        side = rng.uniform(0.05, 0.1)
-        x, y, z = rng.uniform(0.0, [w - side, d - side, h - side])
-        blocks.append([x, x + side, y, y + side, z, z + side])
-    return [0.0, w, 0.0, d, 0.0, h], blocks
+    return _cubes(rng, (300, 501), (0.05, 0.1))
 
 
 FAMILIES = {"city": city, "beams": beams, "rooms": rooms, "racks": racks, "caves": caves,

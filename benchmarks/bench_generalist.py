@@ -223,7 +223,7 @@ def _settling_all(agent: Any) -> Any:
         module._lone_choice(peer.q_values(robots.obs), robots.obs, robots.mask,
                             rule.visit_weight, delta, rule.mu, rule.free_moves,
                             rule.edge_inference, st.belief, st.world, st.pos, st.goal, shapes,
-                            int(plan.ray_range), rule.nu, weight,
+                            int(plan.ray_range), rule.nu, weight, rule.loop_visits,
                             np.empty((1, NUM_ACTIONS)), np.empty((1, NUM_ACTIONS), dtype=bool),
                             out)
         return out

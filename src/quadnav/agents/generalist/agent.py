@@ -345,11 +345,13 @@ def _lone_choice(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, visit_weight:
                  delta: np.ndarray, mu: float, free_moves: bool, edge_inference: bool,
                  belief: np.ndarray, world: np.ndarray, pos: np.ndarray, goal: np.ndarray,
                  shapes: np.ndarray, ray_range: int, nu: float, weight: float,
-                 gain: np.ndarray, free: np.ndarray, out: np.ndarray) -> None:
+                 loop_visits: int, gain: np.ndarray, free: np.ndarray,
+                 out: np.ndarray) -> None:
     # GeneralistAgent.decide's rule for one robot in one call: the known-free moves,
     # the view gain weighted by ``weight`` (cast only where it is not 0) and
     # _choose_rows, with the arithmetic of the batch path's kernels and numpy steps.
-    # ``gain`` and ``free`` are scratch rows; empty ``delta`` or ``nu = 0``: term off.
+    # ``gain`` and ``free`` are scratch rows; empty ``delta`` or ``nu = 0``: term off;
+    # ``loop_visits`` the loop guard's (0: off; it needs ``delta`` and known-free moves).
     if free_moves:
         _known_free_rows(obs, pos, goal, edge_inference, free)
     gains = gain[:0]
@@ -362,7 +364,7 @@ def _lone_choice(q: np.ndarray, obs: np.ndarray, mask: np.ndarray, visit_weight:
             if weight != 1.0:
                 gain *= weight
     _choose_rows(q, obs, mask != 0, visit_weight, delta, mu,
-                 free if free_moves else free[:0], gains, nu, 0, out)
+                 free if free_moves else free[:0], gains, nu, loop_visits, out)
 
 
 def _q_rows(x: np.ndarray, w_window: np.ndarray, w_goal: np.ndarray, w_coarse: np.ndarray,
@@ -822,7 +824,7 @@ class GeneralistAgent:
         _lone_choice(q, obs, robots.mask, rule.visit_weight, _NO_ROWS, 0.0, rule.free_moves,
                      rule.edge_inference, st.belief, st.world, st.pos, st.goal,
                      np.ascontiguousarray(robots.pool.arrays.shape, dtype=np.int64),
-                     int(plan.ray_range), rule.nu, 1.0, np.empty((1, NUM_ACTIONS)),
+                     int(plan.ray_range), rule.nu, 1.0, 0, np.empty((1, NUM_ACTIONS)),
                      np.empty((1, NUM_ACTIONS), dtype=bool), out)
         return out
 

@@ -24,7 +24,7 @@ ROOT = "quadnav"
 
 # The pipeline, bottom up: each stage may import only stages before it. A stage
 # not listed (a new package) is held to the no-cycle test alone.
-PIPELINE = ("errors", "kernel_cache", ROOT, "io", "limits", "processes", "worlds", "grid",
+PIPELINE = ("errors", "io", "kernel_cache", ROOT, "limits", "processes", "worlds", "grid",
             "sensing", "navigation", "planners", "worldgen", "plots", "flight", "envs",
             "agents", "experiments", "bench", "cli")
 

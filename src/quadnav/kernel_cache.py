@@ -15,13 +15,15 @@ module: it lists the package's ``.py`` files with their size and modification ti
 recorded beside the caches, deletes the package's numba cache files
 (``__pycache__/*.nbi`` and ``*.nbc``) so that every kernel compiles afresh once.
 Caches that ``NUMBA_CACHE_DIR`` sends elsewhere, or that numba keeps outside a
-read-only install, are not touched. Only :mod:`os` is used: this runs at every
-``import quadnav`` (about 1 ms).
+read-only install, are not touched. This runs at every ``import quadnav`` (about 1 ms,
+with :mod:`quadnav.io`'s atomic write, which every command imports anyway).
 """
 
 from __future__ import annotations
 
 import os
+
+from quadnav.io import atomic_write_text
 
 __all__ = ["STAMP_NAME", "forget_stale_kernels"]
 
@@ -67,11 +69,7 @@ def forget_stale_kernels(root: str | os.PathLike[str]) -> int:
                 os.remove(cache)
             except FileNotFoundError:
                 pass  # another process starting at the same time took it
-        os.makedirs(os.path.dirname(stamp), exist_ok=True)
-        partial = f"{stamp}.{os.getpid()}.tmp"
-        with open(partial, "w", encoding="utf-8") as out:
-            out.write(listing)
-        os.replace(partial, stamp)  # whole or not at all, for processes starting together
+        atomic_write_text(stamp, listing)  # whole or not at all, for processes starting together
         return len(caches)
     except OSError:
         return 0

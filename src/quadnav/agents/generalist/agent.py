@@ -117,6 +117,8 @@ MAX_LOOP_VISITS = 16
 
 
 _FLAG_SETTINGS = ("known_free_moves", "edge_inference", "certified_route")
+_INTEGER_SETTINGS = {"penalty_radius": (1, MAX_PENALTY_RADIUS), "loop_visits": (0, MAX_LOOP_VISITS)}
+"""The integer settings and their ranges."""
 
 
 def check_decision_settings(settings: dict[str, Any], source: str) -> None:
@@ -132,9 +134,8 @@ def check_decision_settings(settings: dict[str, Any], source: str) -> None:
         if name not in settings:
             continue
         value = settings[name]
-        if name in ("penalty_radius", "loop_visits"):
-            low, high = (1, MAX_PENALTY_RADIUS) if name == "penalty_radius" else (
-                0, MAX_LOOP_VISITS)
+        if name in _INTEGER_SETTINGS:
+            low, high = _INTEGER_SETTINGS[name]
             if (isinstance(value, bool) or not isinstance(value, int)
                     or not low <= value <= high):
                 raise TrainingError(f"{source}: decision setting {name} = {value!r}; "

@@ -33,6 +33,18 @@ from quadnav.worldgen.families import world_suite
 from quadnav.worlds import World
 
 
+def _move(offset: tuple[int, int, int]) -> int:
+    """The index of the move ``offset``."""
+    return int(np.flatnonzero(np.all(MOVES == offset, axis=1))[0])
+
+
+def _looping_world() -> World:
+    """The validation world (base seed 5000, never an evaluation world) whose robot the
+    known-free rule held in a loop until the loop guard: its plan's route runs through
+    an edge diagonal no ray of the voxels nearby ever crosses."""
+    return world_suite(20, family="clutter", size="paper", seed=5000)[19]
+
+
 def _random_map(rng: np.random.Generator, shape: tuple[int, int, int], density: float
                 ) -> tuple[np.ndarray, tuple[int, int, int]]:
     occ = rng.random(shape) < density
@@ -165,8 +177,7 @@ def test_no_true_map_leaks_into_the_plan() -> None:
     occ = np.zeros((24, 20, 8), dtype=bool)
     occ[8:10, 4:16, 0:6] = True
     start, goal = (2, 10, 2), (21, 10, 2)
-    actions = np.array([int(np.flatnonzero((MOVES == m).all(axis=1))[0])
-                        for m in [(1, 0, 0)] * 4 + [(0, 1, 0)] * 3 + [(0, 0, 1)] * 2])
+    actions = np.array([_move(m) for m in [(1, 0, 0)] * 4 + [(0, 1, 0)] * 3 + [(0, 0, 1)] * 2])
     pool = WorldPool.from_grids([occ], [start], [goal])
     robots = _Robots(pool, 1, "stay", 50, 20, 100.0)
     robots.reset(0, np.random.default_rng(0), {"world": 0})
@@ -296,9 +307,8 @@ def test_the_compiled_loop_guard_is_the_rule_by_its_parts() -> None:
     # parts, every target settled, make the same move at every step, out of the loop.
     from oracles import reference_decide
 
-    world = world_suite(20, family="clutter", size="paper", seed=5000)[19]
     agent = load_generalist("default")
-    pool = WorldPool.from_worlds([world])
+    pool = WorldPool.from_worlds([_looping_world()])
     robots = _Robots(pool, 1, "stay", 500, 20, 100.0)
     robots.reset(0, np.random.default_rng(0), {"world": 0})
     compiled, parts = BeliefPlan(1, 20), BeliefPlan(1, 20)
@@ -432,10 +442,6 @@ def test_known_free_moves_mask_unknown_targets_only_when_a_known_free_one_exists
     assert choose(q.copy(), obs, mask, 0.0).tolist() == [5, 5]
 
 
-def _move(offset: tuple[int, int, int]) -> int:
-    return int(np.flatnonzero(np.all(MOVES == offset, axis=1))[0])
-
-
 def test_the_loop_guard_looks_at_the_plans_unknown_voxel_or_tries_it() -> None:
     # The plan's wish (Δ = 0) is the unknown edge diagonal (−1, 0, −1); the known-free
     # rule forbids it. Robot 0 can step to (0, 0, −1), whose face ray meets the wish's
@@ -465,13 +471,10 @@ def test_the_loop_guard_looks_at_the_plans_unknown_voxel_or_tries_it() -> None:
 
 
 def test_the_loop_guard_frees_a_robot_the_known_free_rule_held_in_a_loop() -> None:
-    # A validation world (base seed 5000, never an evaluation world) where the plan's
-    # route runs through an edge diagonal no ray of the voxels nearby ever crosses:
-    # without the guard the robot steps back and forth until its budget runs out.
+    # Without the guard the robot steps back and forth until its budget runs out.
     from quadnav.bench.problem import Problem, step_budget
 
-    world = world_suite(20, family="clutter", size="paper", seed=5000)[19]
-    problem = Problem.from_world(world, 0.25, 0.2)
+    problem = Problem.from_world(_looping_world(), 0.25, 0.2)
     assert problem.optimal is not None
     budget = step_budget(problem.optimal.num_steps)
     agent = load_generalist("default")

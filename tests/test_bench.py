@@ -625,7 +625,8 @@ def test_a_long_list_of_suites_is_not_taken_for_a_file_name() -> None:
 def test_gallery_of_a_rock_world_draws_the_surface_near_the_path_not_the_blocks():
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from quadnav.bench.figures import _surface_near, gallery_figure
+    from quadnav.bench.figures import gallery_figure
+    from quadnav.plots import surface_near
 
     # Solid rock 3 x 2 x 2 m with a straight 1 m tunnel along x through its middle (two
     # free voxels across: the voxels touching a block count as occupied).
@@ -635,7 +636,7 @@ def test_gallery_of_a_rock_world_draws_the_surface_near_the_path_not_the_blocks(
                          Block((0.0, 3.0, 0.5, 1.5, 0.0, 0.5)),
                          Block((0.0, 3.0, 0.5, 1.5, 1.5, 2.0))), name="rock")
     path = np.array([[0.625, 0.875, 0.875], [1.125, 1.125, 1.125]])
-    surface = _surface_near(rock, [path], 0.5)
+    surface = surface_near(rock, [path], 0.5)
     assert len(surface)
     assert surface[:, 0].max() == 1.125 + 0.5  # two voxels past the last path point
     assert surface[:, 0].min() == 0.125  # the world's edge, two voxels before the first
@@ -650,6 +651,16 @@ def test_gallery_of_a_rock_world_draws_the_surface_near_the_path_not_the_blocks(
     assert "rock surface" in rock_ax.get_title()
     assert any(isinstance(c, Poly3DCollection) for c in open_ax.collections)
     assert open_ax.get_title() == "open"
+    # plan's and navigate's figure (plot_world) of the same rock shows its path the same
+    # way; without a path to show it draws the blocks.
+    from quadnav.plots import ROCK_NOTE, plot_world
+
+    (ax,) = plot_world(rock, paths={"astar": path}, title="astar").axes
+    assert not any(isinstance(c, Poly3DCollection) for c in ax.collections)
+    assert ax.get_title() == f"astar\n({ROCK_NOTE})"
+    (ax,) = plot_world(rock).axes
+    assert any(isinstance(c, Poly3DCollection) for c in ax.collections)
+    assert ax.get_title() == "world 'rock'"
 
 
 def test_gallery_shows_the_first_world_of_every_family_beyond_eight():

@@ -6,6 +6,7 @@ quadnav never opens a window and works on machines without a display.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import threading
@@ -23,8 +24,9 @@ if TYPE_CHECKING:
 
     from quadnav.grid import VoxelGrid
 
-__all__ = ["draw_world", "new_figure", "plain_log_labels", "plot_world", "preload_in_background",
-           "save_figure"]
+__all__ = ["DENSE_SHARE", "NEAR_PATH_M", "ROCK_NOTE", "draw_world", "new_figure",
+           "plain_log_labels", "plot_world", "preload_in_background", "save_figure",
+           "show_paths_through_rock", "solid_share", "surface_near"]
 
 
 def _pyplot() -> Any:
@@ -199,6 +201,54 @@ def _space_ticks(ax: Axes3D, lo: np.ndarray, hi: np.ndarray) -> None:
         axis.set_label_text(label)
 
 
+DENSE_SHARE = 0.5
+"""Share of the bounds' volume in blocks above which a figure with paths draws, instead
+of the blocks, the obstacle surface near the paths (a world of solid rock hides them)."""
+NEAR_PATH_M = 1.0
+"""How near a path the obstacle surface of a dense world is drawn (m)."""
+ROCK_NOTE = f"rock surface within {NEAR_PATH_M:g} m of a path, as points"
+"""What a figure of a dense world says it shows (:func:`show_paths_through_rock`)."""
+
+
+def solid_share(world: World) -> float:
+    """The blocks' summed volume over the bounds' (overlaps counted twice)."""
+    volume = sum(float(np.prod(b.upper - b.lower)) for b in world.blocks)
+    return volume / float(np.prod(world.upper - world.lower))
+
+
+def surface_near(world: World, paths: Sequence[np.ndarray], distance: float) -> np.ndarray:
+    """``(n, 3)`` centres (m) of the obstacles' surface voxels (occupied, with a free face
+    neighbour) within ``distance`` m (Chebyshev) of a point of ``paths``; voxels of
+    0.25 m, coarser for a world longer than 50 m (200 voxels a side at most)."""
+    from scipy.ndimage import binary_dilation
+
+    from quadnav.grid import VoxelGrid
+
+    resolution = max(0.25, float(np.max(world.upper - world.lower)) / 200)
+    grid = VoxelGrid.from_world(world, resolution, 0.0)
+    on_path = np.zeros(grid.shape, dtype=bool)
+    for path in paths:
+        index = np.clip(grid.point_to_index(path), 0, np.asarray(grid.shape) - 1)
+        on_path[tuple(index.T)] = True
+    near = binary_dilation(on_path, np.ones((3, 3, 3), dtype=bool),
+                           iterations=max(1, round(distance / resolution)))
+    surface = grid.occupied & near & binary_dilation(~grid.occupied)
+    return grid.index_to_point(np.argwhere(surface)).reshape(-1, 3)
+
+
+def show_paths_through_rock(ax: Axes3D, world: World, paths: Sequence[np.ndarray]) -> World:
+    """For a world more than :data:`DENSE_SHARE` solid, with a path to show: draw on
+    ``ax`` the obstacle surface within :data:`NEAR_PATH_M` of ``paths`` as points, and
+    return the world without its blocks, to draw in their place (its bounds, start and
+    goal); else return ``world`` itself."""
+    if not (world.blocks and any(len(p) for p in paths) and solid_share(world) > DENSE_SHARE):
+        return world
+    surface = surface_near(world, paths, NEAR_PATH_M)  # points: the paths show through
+    ax.scatter(*surface.T, s=3, color=world.blocks[0].color, alpha=0.2, depthshade=False,
+               linewidths=0)
+    return dataclasses.replace(world, blocks=())
+
+
 def plot_world(
     world: World,
     *,
@@ -213,14 +263,17 @@ def plot_world(
     """
     fig = _pyplot().figure(figsize=(8, 6))
     ax = fig.add_subplot(projection="3d")
-    draw_world(ax, world, grid=grid, show_inflated=show_inflated)
+    drawn = [np.asarray(p, dtype=float).reshape(-1, 3) for p in (paths or {}).values()]
+    shown = show_paths_through_rock(ax, world, drawn)
+    draw_world(ax, shown, grid=grid, show_inflated=show_inflated)
     colors = ["tab:blue", "tab:orange", "tab:purple", "tab:cyan", "tab:brown"]
     for i, (label, path) in enumerate((paths or {}).items()):
         p = np.asarray(path, dtype=float)
         ax.plot(*p.T, "-o", color=colors[i % len(colors)], lw=2, ms=3, label=label)
     if ax.get_legend_handles_labels()[0]:  # a world without start, goal or paths has none
         ax.legend(loc="upper left", fontsize=8)
-    ax.set_title(title if title is not None else f"world {world.name!r}")
+    title = title if title is not None else f"world {world.name!r}"
+    ax.set_title(title if shown is world else f"{title}\n({ROCK_NOTE})")
     ax.view_init(elev=35, azim=-60)
     fig.tight_layout()
     return fig

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
@@ -10,8 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from quadnav.bench.runner import BenchRow
-from quadnav.grid import VoxelGrid
-from quadnav.plots import draw_world, new_figure
+from quadnav.plots import ROCK_NOTE, draw_world, new_figure, show_paths_through_rock
 from quadnav.worlds import World
 
 if TYPE_CHECKING:
@@ -126,37 +124,6 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
     return fig
 
 
-DENSE_SHARE = 0.5
-"""Share of the bounds' volume in blocks above which a gallery panel draws, instead of the
-blocks, the obstacle surface near the paths (a world of solid rock hides them)."""
-NEAR_PATH_M = 1.0
-"""How near a path the obstacle surface of a dense world is drawn (m)."""
-
-
-def _solid_share(world: World) -> float:
-    """The blocks' summed volume over the bounds' (overlaps counted twice)."""
-    volume = sum(float(np.prod(b.upper - b.lower)) for b in world.blocks)
-    return volume / float(np.prod(world.upper - world.lower))
-
-
-def _surface_near(world: World, paths: Sequence[np.ndarray], distance: float) -> np.ndarray:
-    """``(n, 3)`` centres (m) of the obstacles' surface voxels (occupied, with a free face
-    neighbour) within ``distance`` m (Chebyshev) of a point of ``paths``; voxels of
-    0.25 m, coarser for a world longer than 50 m (200 voxels a side at most)."""
-    from scipy.ndimage import binary_dilation
-
-    resolution = max(0.25, float(np.max(world.upper - world.lower)) / 200)
-    grid = VoxelGrid.from_world(world, resolution, 0.0)
-    on_path = np.zeros(grid.shape, dtype=bool)
-    for path in paths:
-        index = np.clip(grid.point_to_index(path), 0, np.asarray(grid.shape) - 1)
-        on_path[tuple(index.T)] = True
-    near = binary_dilation(on_path, np.ones((3, 3, 3), dtype=bool),
-                           iterations=max(1, round(distance / resolution)))
-    surface = grid.occupied & near & binary_dilation(~grid.occupied)
-    return grid.index_to_point(np.argwhere(surface)).reshape(-1, 3)
-
-
 def gallery_figure(worlds: Sequence[tuple[str, World]],
                    paths: Mapping[str, Mapping[str, np.ndarray]],
                    methods: Sequence[str], columns: int = 3) -> Figure:
@@ -183,14 +150,9 @@ def gallery_figure(worlds: Sequence[tuple[str, World]],
     for index, (label, world) in enumerate(worlds):
         ax = fig.add_subplot(nrows, cols, index + 1, projection="3d")
         drawn = [np.asarray(p, dtype=float).reshape(-1, 3) for p in paths.get(label, {}).values()]
-        title = label
-        if world.blocks and _solid_share(world) > DENSE_SHARE and any(len(p) for p in drawn):
-            surface = _surface_near(world, drawn, NEAR_PATH_M)  # points: the paths show through
-            ax.scatter(*surface.T, s=3, color=world.blocks[0].color, alpha=0.2,
-                       depthshade=False, linewidths=0)
-            world = dataclasses.replace(world, blocks=())
-            title = f"{label} (rock surface within {NEAR_PATH_M:g} m of a path, as points)"
-        draw_world(ax, world, block_alpha=0.15)
+        shown = show_paths_through_rock(ax, world, drawn)
+        title = label if shown is world else f"{label} ({ROCK_NOTE})"
+        draw_world(ax, shown, block_alpha=0.15)
         for method in methods:
             path = paths.get(label, {}).get(method)
             if path is not None and len(path):

@@ -12,6 +12,7 @@ from oracles import reference_choose
 from quadnav.agents.generalist import GeneralistAgent, GeneralistNet, load_generalist
 from quadnav.agents.generalist.agent import choose, known_free_moves
 from quadnav.agents.generalist.planning import BeliefPlan, belief_cost_to_go
+from quadnav.agents.generalist.settings import TrainingError
 from quadnav.envs.belief import (
     FREE,
     MOVES,
@@ -341,6 +342,9 @@ def test_a_lone_robot_s_decision_follows_settings_changed_between_decisions() ->
         robots.step(move)
     agent.settings["unknown_penalty"] = -1.0
     with pytest.raises(ValueError, match="unknown_penalty must be a number in"):
+        agent.decide(robots, lone)
+    agent.settings.update({"unknown_penalty": 40.0, "loop_visits": -1})
+    with pytest.raises(TrainingError, match="loop_visits = -1; expected an integer from 0"):
         agent.decide(robots, lone)
 
 

@@ -806,9 +806,15 @@ class GeneralistAgent:
             free_moves=bool(self.setting("known_free_moves")),
             edge_inference=bool(self.setting("edge_inference")),
             nu=float(self.setting("gain_weight")),
-            loop_visits=int(self.setting("loop_visits")))
+            loop_visits=self._loop_visits())
         self._cached_rule = (key, rule)
         return rule
+
+    def _loop_visits(self) -> int:
+        # Checked as a weights file's is: a negative value would turn the guard on everywhere.
+        value = self.setting("loop_visits")
+        check_decision_settings({"loop_visits": value}, "decision settings")
+        return int(value)
 
     def _decide_lone(self, robots: _Robots, plan: BeliefPlan) -> np.ndarray:
         # decide() for a lone robot, with the settings resolved once (_rule_settings) and the

@@ -314,7 +314,7 @@ def observe(pool: PoolArrays, state: BatchState, e: int, rays: np.ndarray, ray_r
     obs[c + 4] = min(max(dy / 10.0, -1.0), 1.0)
     obs[c + 5] = min(max(dz / 10.0, -1.0), 1.0)
     obs[c + 6] = dist / (dist + 10.0)
-    obs[c + 7] = min(row[(p0 * s1 + p1) * s2 + p2] >> 2, 16) / 16.0  # OWN_VISITS
+    obs[OWN_VISITS] = min(row[(p0 * s1 + p1) * s2 + p2] >> 2, 16) / 16.0  # = c + 7
     _observe_coarse(s0, s1, s2, state.blocks[e], p0, p1, p2, obs)
     # The window holds every move's target: −1 there is known occupied or outside.
     for a in range(NUM_ACTIONS):

@@ -24,6 +24,7 @@ from quadnav.bench.agents import AgentMethod
 from quadnav.bench.methods import PaperLearnerMethod, greedy_rollout
 from quadnav.bench.runner import TIMING_COLUMNS
 from quadnav.cli import main
+from quadnav.errors import QuadnavWarning
 from quadnav.grid import VoxelGrid
 from quadnav.worlds import Block, World
 
@@ -562,6 +563,28 @@ def test_endpoint_in_an_obstacle_is_refused_before_any_row(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "world 'bad'" in err and "start" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_an_endpoint_within_the_margin_is_moved_with_one_warning_and_benchmarked(tmp_path,
+                                                                                 capsys):
+    # A goal 0.1 m from a pillar's face: free space, in a voxel the margin inflates.
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    world = pillars("near").with_endpoints((0.375, 0.375, 0.625), (1.35, 1.1, 0.625))
+    assert world.distance_to_blocks(world.goal) == pytest.approx(0.1)
+    world.to_file(folder / "near.json")
+    out = tmp_path / "out"
+    assert main(["bench", "--worlds", str(folder), "--methods", "astar,dstar-lite",
+                 "--output-dir", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("world 'near': goal [1.35, 1.1, 0.625] m lies within the 0.2 m margin") == 1
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert [(r["method"], r["success"]) for r in rows] == [("astar", "1"), ("dstar-lite", "1")]
+    with pytest.warns(QuadnavWarning, match="world 'near': goal"):
+        moved = parse_worlds(str(folder))[0].world
+    grid = VoxelGrid.from_world(moved)
+    assert moved.goal != world.goal and not grid.occupied[tuple(grid.point_to_index(moved.goal))]
+    assert np.linalg.norm(np.subtract(moved.goal, world.goal)) <= 0.2 + 2 * 0.25
 
 
 def test_a_registered_full_map_planner_is_a_method(tmp_path):

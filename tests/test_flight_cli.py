@@ -185,3 +185,22 @@ def test_a_benchmark_path_file_names_its_world(planned: Path, tmp_path, capsys) 
                  str(tmp_path / "o2")]) == 2
     assert "planned for the world 'paper-1', not for the one given ('paper-0')" in (
         _error_line(capsys))
+
+
+def test_a_start_within_the_margin_is_moved_planned_and_flown(tmp_path, capsys) -> None:
+    # The paper map with its start 0.1 m from a pillar's face: free, but its voxel inflated.
+    world = paper_world().with_endpoints((-1.25, -1.1, 1.0), None)
+    assert world.distance_to_blocks(world.start) == pytest.approx(0.1)
+    world_file = tmp_path / "near.json"
+    world.to_file(world_file)
+    path_file = tmp_path / "near_astar.json"
+    assert main(["plan", str(world_file), "-o", str(path_file), "--no-png"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "start [-1.25, -1.1, 1.0] m lies within the 0.2 m margin" in err[0]
+    document = json.loads(path_file.read_text())
+    moved = document["world"]["start"]
+    assert document["path"][0] == moved != [-1.25, -1.1, 1.0]
+    out = tmp_path / "flight"
+    assert main(["fly", str(world_file), "--path", str(path_file), "--output-dir", str(out),
+                 "--no-progress"]) == 0
+    assert "clean flight" in capsys.readouterr().out

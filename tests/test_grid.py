@@ -8,8 +8,15 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from oracles import naive_occupancy
-from quadnav.errors import InvalidPointError
-from quadnav.grid import ACTION_COSTS, ACTIONS, NULL_ACTION, VoxelGrid, action_set
+from quadnav.errors import InvalidPointError, QuadnavWarning
+from quadnav.grid import (
+    ACTION_COSTS,
+    ACTIONS,
+    NULL_ACTION,
+    VoxelGrid,
+    action_set,
+    with_free_endpoints,
+)
 from quadnav.worldgen import random_block
 from quadnav.worlds import Block, World
 
@@ -92,6 +99,62 @@ def test_check_free_errors(paper):
     with pytest.raises(InvalidPointError, match="inside an obstacle"):
         grid.check_free_point((-1.25, -0.75, 1.0), "start")
     assert grid.check_free_point(paper.start, "start") == (2, 2, 2)
+
+
+def _wall_world(*blocks: tuple[float, ...]) -> World:
+    return World((0, 4, 0, 2, 0, 1), tuple(Block(b) for b in blocks),
+                 start=(1.05, 1.1, 0.6), goal=(3.5, 1.0, 0.5))
+
+
+def test_an_endpoint_within_the_margin_moves_to_the_nearest_free_voxel_in_sight():
+    # A wall at x 1.1-1.3: the start 0.05 m before it lies in inflated voxels x = 3 and 4.
+    world = _wall_world((1.1, 1.3, 0, 2, 0, 1))
+    grid = VoxelGrid.from_world(world)
+    assert grid.occupied[tuple(grid.point_to_index(world.start))]
+    point, distance = grid.free_endpoint(world, world.start, "start")
+    # The free voxels nearest to it: x = 2 (box 0.5-0.75 m, 0.35 m from the wall).
+    assert point == (0.625, 1.125, 0.625)
+    assert distance == pytest.approx(np.linalg.norm(np.subtract(point, world.start)))
+    index = grid.point_to_index(point)
+    assert not grid.occupied[tuple(index)]
+    free = np.argwhere(~grid.occupied)
+    nearest = np.linalg.norm(grid.index_to_point(free) - world.start, axis=1).min()
+    assert distance == pytest.approx(nearest)
+    # A free voxel's point stays where it is.
+    assert grid.free_endpoint(world, world.goal, "goal") == (world.goal, 0.0)
+    with pytest.warns(QuadnavWarning, match=r"start \[1.05, 1.1, 0.6\] m lies within the 0.2 m "
+                                              r"margin of an obstacle; moved 0.4\d+ m to "
+                                              r"\[0.625, 1.125, 0.625\] m"):
+        moved = with_free_endpoints(world, grid)
+    assert (moved.start, moved.goal) == (point, world.goal)
+    assert with_free_endpoints(moved, grid) is moved  # nothing left to move
+    # Every command's task and the env's pool take the same voxel.
+    from quadnav.envs.pool import WorldPool
+    from quadnav.navigation import NavigationTask
+
+    with pytest.warns(QuadnavWarning, match="world 'world': start"):
+        assert NavigationTask.from_world(world).start == tuple(index)
+    with pytest.warns(QuadnavWarning, match="world 'world': start"):
+        assert WorldPool.from_worlds([world]).arrays.start[0].tolist() == index.tolist()
+
+
+def test_an_endpoint_is_never_moved_through_a_block_nor_out_of_one():
+    # A 3 cm plate at x 1.0-1.03 and a wall 0.27 m beyond it: every voxel between is
+    # inflated, and the free voxels nearest to the start lie behind the plate.
+    world = _wall_world((1.0, 1.03, 0, 2, 0, 1), (1.3, 2.0, 0, 2, 0, 1))
+    grid = VoxelGrid.from_world(world)
+    free = np.argwhere(~grid.occupied)
+    assert np.linalg.norm(grid.index_to_point(free) - world.start, axis=1).min() < 0.7
+    with pytest.raises(InvalidPointError, match=r"start \[1.05, 1.1, 0.6\] m lies within the "
+                                                r"0.2 m margin of an obstacle, and no free "
+                                                r"voxel's centre within 0.7 m of it is in plain "
+                                                r"sight; move it or lower --margin"):
+        grid.free_endpoint(world, world.start, "start")
+    with pytest.raises(InvalidPointError, match=r"goal \[1.5, 1.0, 0.5\] m lies inside an "
+                                                "obstacle$"):
+        grid.free_endpoint(world, (1.5, 1.0, 0.5), "goal")
+    with pytest.raises(InvalidPointError, match="outside the grid"):
+        grid.free_endpoint(world, (5.0, 1.0, 0.5), "goal")
 
 
 def test_bad_resolution(paper):

@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from quadnav.errors import InvalidPointError, MissingEndpointError
+from quadnav.errors import InvalidPointError, MissingEndpointError, QuadnavWarning
 from quadnav.worlds import World
+from quadnav.worlds.world import Point
 
 __all__ = [
     "ACTIONS",
@@ -27,9 +29,11 @@ __all__ = [
     "NULL_ACTION",
     "PAPER_MARGIN_M",
     "PAPER_RESOLUTION_M",
+    "SNAP_REACH_VOXELS",
     "IndexLike",
     "VoxelGrid",
     "action_set",
+    "with_free_endpoints",
 ]
 
 PAPER_RESOLUTION_M = 0.25
@@ -198,3 +202,86 @@ class VoxelGrid:
                 f"{what} {shown} m lies inside an obstacle inflated by {self.margin} m"
             )
         return (int(idx[0]), int(idx[1]), int(idx[2]))
+
+    def free_endpoint(self, world: World, point: Sequence[float] | None,
+                      what: str) -> tuple[Point, float]:
+        """``(point, 0.0)`` when its voxel is free; when the point lies in free space but
+        its voxel within the margin of a block (a start 0.1 m from a wall), the centre of
+        the nearest free voxel that a straight segment from the point reaches without
+        entering a block, at most :data:`SNAP_REACH_VOXELS` voxels beyond the margin
+        away, and its distance (m; docs/design.md, "Endpoints near obstacles").
+
+        Raises :class:`InvalidPointError` as :meth:`check_free_point` for a point
+        outside the grid, inside a block, or with no such voxel within reach."""
+        idx = None if point is None else self.point_to_index(point)
+        if idx is None or not self.in_bounds(idx) or not self.occupied[tuple(idx)]:
+            self.check_free_point(point, what)  # a missing point, or one off the grid
+            assert point is not None
+            return _point(point), 0.0
+        p = np.asarray(point, dtype=float)
+        shown = np.round(p, 3).tolist()
+        if _inside_blocks(world, p[None, :]).any():
+            raise InvalidPointError(f"{what} {shown} m lies inside an obstacle")
+        reach = self.margin + SNAP_REACH_VOXELS * self.resolution
+        idx = self.point_to_index(p)
+        r = math.ceil(reach / self.resolution) + 1
+        lo = np.maximum(idx - r, 0)
+        hi = np.minimum(idx + r + 1, np.array(self.shape))
+        window = self.occupied[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+        candidates = np.argwhere(~window) + lo
+        centres = self.index_to_point(candidates)
+        distances = np.linalg.norm(centres - p, axis=1)
+        # Nearest first; equal distances in index order (argwhere's), so the choice is fixed.
+        for c in np.argsort(distances, kind="stable"):
+            if distances[c] > reach:
+                break
+            steps = max(2, math.ceil(distances[c] / (self.resolution / 16)) + 1)
+            segment = p + np.linspace(0.0, 1.0, steps)[:, None] * (centres[c] - p)
+            if not _inside_blocks(world, segment).any():
+                return _point(centres[c]), float(distances[c])
+        raise InvalidPointError(
+            f"{what} {shown} m lies within the {self.margin} m margin of an obstacle, and no "
+            f"free voxel's centre within {reach:g} m of it is in plain sight; move it or "
+            "lower --margin")
+
+
+SNAP_REACH_VOXELS = 2.0
+"""How far beyond the margin :meth:`VoxelGrid.free_endpoint` looks for a free voxel, in
+voxels: a point on a block's face has one within ``margin + √3/2`` voxels."""
+
+
+def with_free_endpoints(world: World, grid: VoxelGrid, *, warn: bool = True) -> World:
+    """``world`` with each endpoint whose voxel is occupied though the point is free (within
+    the margin of an obstacle) moved to the nearest free voxel's centre
+    (:meth:`VoxelGrid.free_endpoint`); the world itself when none moved. With ``warn``
+    each move is a :class:`~quadnav.errors.QuadnavWarning` naming the world, the point
+    and where it went (the commands print it as one line)."""
+    moved: dict[str, Point] = {}
+    for what in ("start", "goal"):
+        point = getattr(world, what)
+        new, distance = grid.free_endpoint(world, point, what)
+        if distance > 0.0:
+            moved[what] = new
+            if warn:
+                warnings.warn(f"world {world.name!r}: {what} "
+                              f"{np.round(np.asarray(point), 3).tolist()} m lies within the "
+                              f"{grid.margin} m margin of an obstacle; moved {distance:.3f} m "
+                              f"to {np.round(np.asarray(new), 3).tolist()} m, the centre of "
+                              "the nearest free voxel", QuadnavWarning, stacklevel=2)
+    if not moved:
+        return world
+    return world.with_endpoints(moved.get("start"), moved.get("goal"))
+
+
+def _point(values: Sequence[float] | np.ndarray) -> Point:
+    return (float(values[0]), float(values[1]), float(values[2]))
+
+
+def _inside_blocks(world: World, points: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: which of ``points`` (``(n, 3)``, m) lie in a block (faces included)."""
+    if not world.blocks:
+        return np.zeros(len(points), dtype=bool)
+    lower = np.array([b.lower for b in world.blocks])
+    upper = np.array([b.upper for b in world.blocks])
+    inside = np.all((points[:, None, :] >= lower) & (points[:, None, :] <= upper), axis=2)
+    return np.asarray(np.any(inside, axis=1), dtype=bool)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from quadnav.errors import InvalidPointError, NoPathError
-from quadnav.grid import VoxelGrid
+from quadnav.grid import VoxelGrid, with_free_endpoints
 from quadnav.planners import PlanResult, astar
 from quadnav.worlds import World
 
@@ -78,6 +78,7 @@ class Problem:
             raise InvalidPointError(f"world {world.name!r} has no start or goal; "
                                     "give them with --start/--goal")
         grid = VoxelGrid.from_world(world, resolution, margin)
+        world = with_free_endpoints(world, grid, warn=False)  # as parse_worlds moved them
         start = grid.check_free_point(world.start, "start")
         goal = grid.check_free_point(world.goal, "goal")
         try:

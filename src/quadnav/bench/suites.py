@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from quadnav.errors import QuadnavError, QuadnavWarning, SizeLimitError
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid, with_free_endpoints
 from quadnav.io import read_json
 from quadnav.limits import DSTAR_BYTES_PER_VOXEL, GENERALIST_BYTES_PER_VOXEL, Limits, check_grid
 from quadnav.worldgen.endpoints import ENDPOINT_TRIES, draw_endpoints, name_seed
@@ -240,13 +240,15 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise BenchError(f"--worlds {text!r} names these worlds more than once: {repeated}")
+    checked = []
     for w in worlds:  # a start or goal in an obstacle fails here, not rows later in a worker
         _check_size(w.world, w.name, resolution, limits or Limits())
         grid = VoxelGrid.from_world(w.world, resolution, margin)
-        for what, point in (("start", w.world.start), ("goal", w.world.goal)):
-            try:
-                grid.check_free_point(point, what)
-            except QuadnavError as exc:
-                raise BenchError(f"world {w.name!r} ({w.source}): {exc}") from None
-    return worlds
+        try:
+            # One within the margin of an obstacle moves to the nearest free voxel.
+            world = with_free_endpoints(w.world, grid)
+        except QuadnavError as exc:
+            raise BenchError(f"world {w.name!r} ({w.source}): {exc}") from None
+        checked.append(w if world is w.world else BenchWorld(w.name, w.family, world, w.source))
+    return checked
 

@@ -26,7 +26,7 @@ from quadnav.cli.options import (
 from quadnav.cli.world import load_world
 from quadnav.errors import QuadnavError, QuadnavWarning
 from quadnav.flight import FlightSettings, fly_path, validate_path
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid, with_free_endpoints
 from quadnav.io import check_output_dir, read_json, staged_directory, write_json
 from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_flight, check_grid
 from quadnav.planners.documents import check_path_document, read_path_document
@@ -163,6 +163,7 @@ def _fly(args: argparse.Namespace) -> int:
     check_grid(world.lower, world.upper, resolution, limits,
                bytes_per_voxel=ASTAR_BYTES_PER_VOXEL)
     grid = VoxelGrid.from_world(world, resolution, margin)
+    world = with_free_endpoints(world, grid)  # one within the margin moves to a free voxel
     if document is not None:
         path, search_s = document["path"], float(document.get("time_s", 0.0) or 0.0)
     else:

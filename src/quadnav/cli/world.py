@@ -16,7 +16,7 @@ from quadnav.cli.options import (
     positive_int,
 )
 from quadnav.errors import QuadnavError
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid, with_free_endpoints
 from quadnav.io import OutputError, check_output_file
 from quadnav.limits import ASTAR_BYTES_PER_VOXEL, check_blocks, check_grid
 from quadnav.worlds import World, paper_world
@@ -63,6 +63,7 @@ def path_problem(args: argparse.Namespace, default_output: str, *, bytes_per_vox
     check_grid(world.lower, world.upper, args.resolution, limits_from_args(args),
                bytes_per_voxel=bytes_per_voxel, what=what)
     grid = VoxelGrid.from_world(world, args.resolution, args.margin)
+    world = with_free_endpoints(world, grid)  # one within the margin moves to a free voxel
     return PathProblem(output, world, grid, grid.check_free_point(world.start, "start"),
                        grid.check_free_point(world.goal, "goal"))
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from quadnav.envs.belief import PoolArrays
 from quadnav.envs.tables import EnvArgumentError
-from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid
+from quadnav.grid import PAPER_MARGIN_M, PAPER_RESOLUTION_M, VoxelGrid, with_free_endpoints
 from quadnav.io import atomic_path
 from quadnav.worlds import World
 
@@ -126,6 +126,7 @@ class WorldPool:
                 start, goal = draw_endpoints(world, name_seed(world.name), resolution, margin)
                 world = world.with_endpoints(world.start or start, world.goal or goal)
             grid = VoxelGrid.from_world(world, resolution, margin)
+            world = with_free_endpoints(world, grid)
             grids.append(grid.occupied)
             starts.append(grid.check_free_point(world.start, "start"))
             goals.append(grid.check_free_point(world.goal, "goal"))

@@ -32,7 +32,7 @@ from functools import cached_property
 import numpy as np
 
 from quadnav.errors import QuadnavError
-from quadnav.grid import ACTIONS, IndexLike, VoxelGrid, action_set
+from quadnav.grid import ACTIONS, IndexLike, VoxelGrid, action_set, with_free_endpoints
 from quadnav.navigation.rules import RAY_OF_ACTION, fill_rows
 from quadnav.navigation.settings import NavigationSettings
 from quadnav.sensing import RaySensor
@@ -147,6 +147,8 @@ class NavigationTask:
             world = world.with_endpoints(start, goal)
         start_point, goal_point = world.endpoints()  # one-line error if either is missing
         grid = VoxelGrid.from_world(world, settings.resolution, settings.margin)
+        world = with_free_endpoints(world, grid)  # one within the margin moves to a free voxel
+        start_point, goal_point = world.endpoints()
         start_voxel = grid.check_free_point(start_point, "start")
         goal_voxel = grid.check_free_point(goal_point, "goal")
         return cls(grid, RaySensor(grid, settings.ray_range), start_voxel, goal_voxel,

@@ -712,6 +712,16 @@ def test_success_figure_gives_up_to_sixteen_methods_distinct_colours():
     assert len(colours) == 16
 
 
+def test_success_figure_marks_a_method_that_reached_nothing():
+    from quadnav.bench.figures import success_figure
+
+    rows = [type("Row", (), {"method": m, "family": "f", "success": s, "success_strict": s})()
+            for m, s in (("a", 1), ("b", 0))]
+    fig = success_figure(rows)  # type: ignore[arg-type]
+    texts = [(t.get_text(), t.get_position()[0]) for t in fig.axes[0].texts]
+    assert texts == [("0 %", 1)]
+
+
 def test_figures_name_a_method_with_a_path_option_by_its_file():
     from quadnav.bench.figures import _label
 

@@ -109,9 +109,12 @@ def success_figure(rows: Sequence[BenchRow]) -> Figure:
             if not group:
                 continue
             color = _color(methods, method)
-            ax.bar(x, 100 * np.mean([r.success for r in group]), 0.8, color=color, alpha=0.4)
+            success = 100 * np.mean([r.success for r in group])
+            ax.bar(x, success, 0.8, color=color, alpha=0.4)
             ax.bar(x, 100 * np.mean([r.success_strict for r in group]), 0.8, color=color,
                    label=labels[x])
+            if success == 0:  # no bar to see: say that the method ran and reached nothing
+                ax.text(x, 1.0, "0 %", ha="center", va="bottom", fontsize=7, color="0.4")
         ax.set_xticks(range(len(methods)), labels, rotation=35, ha="right", fontsize=8)
         ax.set_ylim(0, 105)
         ax.set_title(family)

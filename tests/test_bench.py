@@ -295,6 +295,37 @@ def test_directory_worlds_family_and_drawn_endpoints(tmp_path):
     assert given[0].world.goal == (1.875, 0.875, 0.875)
 
 
+def test_worlds_in_subfolders_are_named_by_their_path_and_of_their_folder_s_family(tmp_path):
+    import json
+
+    folder = tmp_path / "hidden"
+    for family in ("city", "forest"):
+        (folder / family).mkdir(parents=True)
+        for i in range(2):
+            corridor().to_file(folder / family / f"{i:02d}.json")
+    document = pillars().to_dict()
+    del document["start"], document["goal"]
+    document["family"] = "columns"
+    (folder / "forest" / "tagged.json").write_text(json.dumps(document))
+    corridor().to_file(folder / "maze-3.json")
+    (folder / ".cache").mkdir()
+    corridor().to_file(folder / ".cache" / "old.json")
+    # A bench's output folder inside: its path documents are not worlds to run.
+    out = tmp_path / "hidden" / "runs" / "b"
+    assert main(["bench", "--worlds", str(folder / "city"), "--output-dir", str(out)]) == 0
+    assert list(out.glob("paths/*/*.json"))
+    worlds = parse_worlds(str(folder))
+    assert [(w.name, w.family) for w in worlds] == [
+        ("city/00", "city"), ("city/01", "city"), ("forest/00", "forest"),
+        ("forest/01", "forest"), ("forest/tagged", "columns"), ("maze-3", "maze")]
+    # The drawn endpoints are seeded by the name, the same on every run.
+    assert parse_worlds(str(folder))[4].world == worlds[4].world
+    assert main(["bench", "--worlds", str(folder), "--methods", "astar",
+                 "--output-dir", str(tmp_path / "all")]) == 0
+    rows = list(csv.DictReader((tmp_path / "all" / "results.csv").open()))
+    assert sorted({r["family"] for r in rows}) == ["city", "columns", "forest", "maze"]
+
+
 def test_quadnav_s_own_outputs_beside_the_worlds_are_skipped_with_a_warning(tmp_path):
     # quadnav plan and navigate write their path documents beside the world file.
     from quadnav.errors import QuadnavWarning

@@ -118,10 +118,11 @@ def _int(text: str, minimum: int, what: str) -> int:
 
 
 # ------------------------------------------------------------------ directories
-def _world_from_document(path: Path, data: Any, resolution: float, margin: float,
+def _world_from_document(path: Path, name: str, data: Any, resolution: float, margin: float,
                          start: Sequence[float] | None,
                          goal: Sequence[float] | None, limits: Limits) -> BenchWorld:
-    # ``data``: the file's JSON, read once by load_world_dir.
+    # ``data``: the file's JSON, read once by load_world_dir; ``name``: the world's name
+    # there (its path under the directory, without ``.json``).
     if not isinstance(data, dict):
         raise BenchError(f"{str(path)!r}: a world must be a JSON object")
     missing = [k for k in ("start", "goal") if data.get(k) is None]
@@ -132,11 +133,11 @@ def _world_from_document(path: Path, data: Any, resolution: float, margin: float
         # A placeholder inside the bounds so that the world loads; replaced below.
         corner = [extents[0], extents[2], extents[4]]
         document.update({k: corner for k in missing})
-    world = _from_dict(document, path)
-    _check_size(world, path.stem, resolution, limits)
+    world = _from_dict(document, path, name)
+    _check_size(world, name, resolution, limits)
     if missing and (start is None or goal is None):
         drawn = dict(zip(("start", "goal"),
-                         draw_endpoints(world, name_seed(path.stem), resolution, margin),
+                         draw_endpoints(world, name_seed(name), resolution, margin),
                          strict=True))
         # Only the missing endpoints are drawn; one the file gives is kept.
         start = start if start is not None else (drawn["start"] if "start" in missing
@@ -148,15 +149,17 @@ def _world_from_document(path: Path, data: Any, resolution: float, margin: float
                                      world.goal if goal is None else goal)
     family = data.get("family")
     if not isinstance(family, str) or not family:
-        family = _TRAILING_NUMBER.sub("", path.stem)
-    return BenchWorld(path.stem, family, world, str(path))
+        # A subfolder names its worlds' family; at the top, the name does.
+        folder, _, stem = name.rpartition("/")
+        family = folder.rpartition("/")[2] if folder else _TRAILING_NUMBER.sub("", stem)
+    return BenchWorld(name, family, world, str(path))
 
 
-def _from_dict(document: dict[str, Any], path: Path) -> World:
+def _from_dict(document: dict[str, Any], path: Path, name: str) -> World:
     from quadnav.errors import WorldFormatError
 
     try:
-        return World.from_dict(document, name=path.stem)
+        return World.from_dict(document, name=name)
     except WorldFormatError as exc:
         raise WorldFormatError(f"{str(path)!r}: {exc}") from None
 
@@ -165,30 +168,51 @@ def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTIO
                    margin: float = PAPER_MARGIN_M, start: Sequence[float] | None = None,
                    goal: Sequence[float] | None = None,
                    limits: Limits | None = None) -> list[BenchWorld]:
-    """Every ``*.json`` world of ``directory`` (sorted by name), with endpoints drawn
-    for those that have none and ``start`` / ``goal`` overriding the files'."""
+    """Every ``*.json`` world of ``directory`` and of its subfolders (sorted by path),
+    with endpoints drawn for those that have none and ``start`` / ``goal`` overriding
+    the files'. A world in a subfolder is named by its path under ``directory``
+    (``city/03``) and, without a ``family`` key, is of its folder's family (``city``).
+    Hidden folders and a bench's own output folders (holding ``results.csv``) are left
+    out; the path and flight documents quadnav writes are skipped with one warning."""
     folder = Path(directory)
-    files = sorted(folder.glob("*.json"))
+    files = _world_files(folder)
     documents = [(f, read_json(f)) for f in files]
-    worlds = [(f, data) for f, data in documents if not _is_quadnav_output(f, data)]
+    worlds = [(f, data) for f, data in documents if not _is_quadnav_output(data)]
+    if len(worlds) < len(files):
+        skipped = [str(f) for f, data in documents if _is_quadnav_output(data)]
+        more = f" and {len(skipped) - 3} more" if len(skipped) > 3 else ""
+        warnings.warn(f"skipped {', '.join(repr(s) for s in skipped[:3])}{more}: each a "
+                      "document quadnav wrote (a path or flight), not a world",
+                      QuadnavWarning, stacklevel=3)
     if not worlds:
-        skipped = f" (only quadnav's own outputs: {len(files)})" if files else ""
+        skipped_text = f" (only quadnav's own outputs: {len(files)})" if files else ""
         raise BenchError(f"--worlds directory {str(folder)!r} holds no *.json world "
-                         f"files{skipped}")
-    return [_world_from_document(f, data, resolution, margin, start, goal,
-                                 limits or Limits())
+                         f"files{skipped_text}")
+    return [_world_from_document(f, f.relative_to(folder).with_suffix("").as_posix(), data,
+                                 resolution, margin, start, goal, limits or Limits())
             for f, data in worlds]
 
 
-def _is_quadnav_output(path: Path, data: Any) -> bool:
-    """Whether ``data``, read from ``path``, is a document quadnav wrote (a path or
-    flight document: its ``quadnav_version``, no ``bounds``), which ``quadnav plan`` and
-    ``navigate`` put beside their world; skipped with a warning."""
-    if isinstance(data, dict) and "quadnav_version" in data and "bounds" not in data:
-        warnings.warn(f"skipped {str(path)!r}: a document quadnav wrote (a path or "
-                      "flight), not a world", QuadnavWarning, stacklevel=3)
-        return True
-    return False
+def _world_files(folder: Path) -> list[Path]:
+    """The ``*.json`` files under ``folder``, sorted by path, but for those in hidden
+    folders and in the output folders of a bench (which hold ``results.csv``)."""
+    found = []
+    for path in sorted(folder.rglob("*.json")):
+        parts = path.relative_to(folder).parts
+        if any(part.startswith(".") for part in parts[:-1]):
+            continue
+        if any((folder.joinpath(*parts[:i]) / "results.csv").is_file()
+               for i in range(1, len(parts))):
+            continue
+        found.append(path)
+    return found
+
+
+def _is_quadnav_output(data: Any) -> bool:
+    """Whether ``data`` is a document quadnav wrote (a path or flight document: its
+    ``quadnav_version``, no ``bounds``), which ``quadnav plan`` and ``navigate`` put
+    beside their world."""
+    return isinstance(data, dict) and "quadnav_version" in data and "bounds" not in data
 
 
 def _check_size(world: World, name: str, resolution: float, limits: Limits) -> None:

@@ -31,7 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the same OUT keeps the rows it holds and computes only the others.",
     )
     parser.add_argument("--worlds", required=True, metavar="DIR|SUITE",
-                        help="a directory of world JSON files, or suites FAMILY:SIZE:N[:SEED] "
+                        help="a directory of world JSON files (its subfolders too: "
+                             "city/03.json is a city), or suites FAMILY:SIZE:N[:SEED] "
                              "joined by commas (e.g. random:paper:200); worlds without a "
                              "start and goal get seeded, connected, far-apart ones")
     parser.add_argument("--methods", default=DEFAULT_METHODS, metavar="M1,M2,...",

@@ -326,6 +326,20 @@ def test_worlds_in_subfolders_are_named_by_their_path_and_of_their_folder_s_fami
     assert sorted({r["family"] for r in rows}) == ["city", "columns", "forest", "maze"]
 
 
+def test_world_files_directories_and_suites_mix_in_one_list(tmp_path):
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    corridor().to_file(folder / "corridor_01.json")
+    pillars().to_file(tmp_path / "one.json")
+    worlds = parse_worlds(f"{tmp_path / 'one.json'},random:paper:1,{folder}")
+    assert [(w.name, w.family) for w in worlds] == [
+        ("one", "one"), ("random-paper-0-0", "random"), ("corridor_01", "corridor")]
+    assert worlds[0].world == pillars("one")
+    assert [w.name for w in parse_worlds(str(tmp_path / "one.json"))] == ["one"]
+    with pytest.raises(BenchError, match="more than once"):
+        parse_worlds(f"{folder},{folder / 'corridor_01.json'}")
+
+
 def test_quadnav_s_own_outputs_beside_the_worlds_are_skipped_with_a_warning(tmp_path):
     # quadnav plan and navigate write their path documents beside the world file.
     from quadnav.errors import QuadnavWarning
@@ -363,7 +377,8 @@ def test_suites_are_deterministic_and_named():
     ("random:paper:two", "N must be an integer >= 1, got 'two'"),
     ("random:paper", "expected FAMILY:SIZE:N"),
     ("random:paper:2:-3", "SEED must be an integer >= 0"),
-    ("no/such/dir", "neither a directory nor a suite"),
+    ("no/such/dir", "neither a directory, a world file nor a suite"),
+    ("no/such/world.json", "'no/such/world.json': no such world file"),
     ("random:paper:1,random:paper:1", "more than once"),
 ])
 def test_bad_suites_are_one_line_exit_2(tmp_path, capsys, spec, message):

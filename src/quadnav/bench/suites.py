@@ -193,6 +193,20 @@ def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTIO
             for f, data in worlds]
 
 
+def _load_world_file(path: Path, resolution: float, margin: float,
+                     start: Sequence[float] | None, goal: Sequence[float] | None,
+                     limits: Limits) -> BenchWorld:
+    """One world file named in ``--worlds``, read as a directory's are."""
+    if not _is_file(str(path)):
+        raise BenchError(f"--worlds {str(path)!r}: no such world file")
+    data = read_json(path)
+    if _is_quadnav_output(data):
+        raise BenchError(f"--worlds {str(path)!r} is a document quadnav wrote (a path or "
+                         "flight), not a world")
+    return _world_from_document(path, path.stem, data, resolution, margin, start, goal,
+                                limits)
+
+
 def _world_files(folder: Path) -> list[Path]:
     """The ``*.json`` files under ``folder``, sorted by path, but for those in hidden
     folders and in the output folders of a bench (which hold ``results.csv``)."""
@@ -232,34 +246,52 @@ def _is_dir(text: str) -> bool:
         return False
 
 
+def _is_file(text: str) -> bool:
+    try:
+        return Path(text).is_file()
+    except OSError:  # as in _is_dir
+        return False
+
+
 def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
                  margin: float = PAPER_MARGIN_M, start: Sequence[float] | None = None,
                  goal: Sequence[float] | None = None,
                  limits: Limits | None = None) -> list[BenchWorld]:
-    """The worlds ``--worlds`` names: a directory, or suites joined by commas.
+    """The worlds ``--worlds`` names: directories (:func:`load_world_dir`), world files
+    and suites ``FAMILY:SIZE:N[:SEED]``, joined by commas.
 
     Each world's grid is checked against ``limits`` (:mod:`quadnav.limits`) before
     it is built.
 
     Raises :class:`BenchError` (one line) on an unknown family or size, a bad
-    count or seed, a missing or empty directory, or two worlds of one name.
+    count or seed, a missing or empty directory, a missing world file, or two worlds
+    of one name.
     """
     text = spec.strip()
     if not text:
-        raise BenchError("--worlds is empty; expected a directory or FAMILY:SIZE:N")
-    if _is_dir(text):
-        worlds = load_world_dir(text, resolution=resolution, margin=margin,
-                                start=start, goal=goal, limits=limits)
-    elif ":" not in text:
-        raise BenchError(f"--worlds {text!r} is neither a directory nor a suite "
-                         "FAMILY:SIZE:N (e.g. random:paper:200)")
-    else:
-        parts = [part.strip() for part in text.split(",") if part.strip()]
-        worlds = [w for part in parts for w in _parse_suite(part)]
-        if start is not None or goal is not None:
-            worlds = [BenchWorld(w.name, w.family, w.world.with_endpoints(
-                w.world.start if start is None else start,
-                w.world.goal if goal is None else goal), w.source) for w in worlds]
+        raise BenchError("--worlds is empty; expected a directory, a world file or "
+                         "FAMILY:SIZE:N")
+    # A directory or file whose name holds a comma is one part.
+    parts = ([text] if _is_dir(text) or _is_file(text)
+             else [part.strip() for part in text.split(",") if part.strip()])
+    worlds: list[BenchWorld] = []
+    for part in parts:
+        if _is_dir(part):
+            worlds += load_world_dir(part, resolution=resolution, margin=margin,
+                                     start=start, goal=goal, limits=limits)
+        elif part.lower().endswith(".json"):
+            worlds.append(_load_world_file(Path(part), resolution, margin, start, goal,
+                                           limits or Limits()))
+        elif ":" in part:
+            suite = _parse_suite(part)
+            if start is not None or goal is not None:
+                suite = [BenchWorld(w.name, w.family, w.world.with_endpoints(
+                    w.world.start if start is None else start,
+                    w.world.goal if goal is None else goal), w.source) for w in suite]
+            worlds += suite
+        else:
+            raise BenchError(f"--worlds {part!r} is neither a directory, a world file nor a "
+                             "suite FAMILY:SIZE:N (e.g. random:paper:200)")
     names = [w.name for w in worlds]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:

@@ -30,11 +30,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the figures cost_ratio.png, success.png and gallery.png. A rerun into "
                     "the same OUT keeps the rows it holds and computes only the others.",
     )
-    parser.add_argument("--worlds", required=True, metavar="DIR|SUITE",
-                        help="a directory of world JSON files (its subfolders too: "
-                             "city/03.json is a city), or suites FAMILY:SIZE:N[:SEED] "
-                             "joined by commas (e.g. random:paper:200); worlds without a "
-                             "start and goal get seeded, connected, far-apart ones")
+    parser.add_argument("--worlds", required=True, metavar="DIR|FILE|SUITE",
+                        help="directories of world JSON files (their subfolders too: "
+                             "city/03.json is a city), world files and suites "
+                             "FAMILY:SIZE:N[:SEED], joined by commas (e.g. random:paper:200 "
+                             "or worlds/,extra.json); worlds without a start and goal get "
+                             "seeded, connected, far-apart ones")
     parser.add_argument("--methods", default=DEFAULT_METHODS, metavar="M1,M2,...",
                         help=f"methods, NAME or NAME:OPTION, from {', '.join(METHODS)} "
                              f"(default: {DEFAULT_METHODS})")

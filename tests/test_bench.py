@@ -609,6 +609,13 @@ def test_endpoint_in_an_obstacle_is_refused_before_any_row(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "world 'bad'" in err and "start" in err
     assert not (tmp_path / "out").exists()
+    # Every such world is named in the one line, so that one run tells them all.
+    pillars().with_endpoints((0.125, 0.125, 0.375), (1.0, 1.0, 0.5)).to_file(folder / "bad2.json")
+    corridor().to_file(folder / "good.json")
+    assert main(["bench", "--worlds", str(folder), "--output-dir", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "world 'bad'" in err
+    assert err.rstrip().endswith("(and 1 more: worlds 'bad2')")
 
 
 def test_an_endpoint_within_the_margin_is_moved_with_one_warning_and_benchmarked(tmp_path,

@@ -296,7 +296,7 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise BenchError(f"--worlds {text!r} names these worlds more than once: {repeated}")
-    checked = []
+    checked, refused = [], []
     for w in worlds:  # a start or goal in an obstacle fails here, not rows later in a worker
         _check_size(w.world, w.name, resolution, limits or Limits())
         grid = VoxelGrid.from_world(w.world, resolution, margin)
@@ -304,7 +304,12 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
             # One within the margin of an obstacle moves to the nearest free voxel.
             world = with_free_endpoints(w.world, grid)
         except QuadnavError as exc:
-            raise BenchError(f"world {w.name!r} ({w.source}): {exc}") from None
+            refused.append(f"world {w.name!r} ({w.source}): {exc}")
+            continue
         checked.append(w if world is w.world else BenchWorld(w.name, w.family, world, w.source))
+    if refused:  # every such world at once, so that one run tells them all
+        others = [text.partition(" (")[0].removeprefix("world ") for text in refused[1:]]
+        more = (f" (and {len(others)} more: worlds {', '.join(others)})" if others else "")
+        raise BenchError(refused[0] + more)
     return checked
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from quadnav.agents.generalist import GeneralistAgent, load_generalist
 from quadnav.agents.generalist.planning import BeliefPlan
+from quadnav.bench.runner import world_file
 from quadnav.envs.belief import UNKNOWN
 from quadnav.envs.multiworld import _Robots
 from quadnav.envs.pool import WorldPool
@@ -69,7 +70,7 @@ def explain(run: Path, agent: GeneralistAgent) -> None:
             print(f"{row['world']:26s} {int(row['steps']):5d} steps, goal proved unreachable",
                   flush=True)
             continue
-        world = World.from_file(run / "worlds" / f"{row['world']}.json")
+        world = World.from_file(world_file(run, row["world"]))
         pool = WorldPool.from_worlds([world])
         occupied = pool.occupancy(0)
         budget = int(row["max_steps"])

@@ -26,14 +26,15 @@ import numpy as np
 
 def _fly(job: tuple[str, str, str, float, float, dict[str, Any]]) -> tuple[str, str, int]:
     from quadnav.bench.problem import Problem
+    from quadnav.bench.runner import path_file, world_file
     from quadnav.flight import FlightSettings, TrajectoryError, fly_path
     from quadnav.worlds import World
 
     folder, world_name, method, resolution, margin, settings = job
     out = Path(folder)
-    world = World.from_file(out / "worlds" / f"{world_name}.json")
-    path_file = next((out / "paths" / world_name).glob(f"*{method}*"))
-    path = np.array(json.loads(path_file.read_text())["path"])
+    world = World.from_file(world_file(out, world_name))
+    source = next(path_file(out, (world_name, method, 0)).parent.glob(f"*{method}*"))
+    path = np.array(json.loads(source.read_text())["path"])
     problem = Problem.from_world(world, resolution, margin, None)
     try:
         flight = fly_path(problem.world, problem.grid, path, FlightSettings(**settings))

@@ -308,6 +308,7 @@ def test_worlds_in_subfolders_are_named_by_their_path_and_of_their_folder_s_fami
     document["family"] = "columns"
     (folder / "forest" / "tagged.json").write_text(json.dumps(document))
     corridor().to_file(folder / "maze-3.json")
+    pillars().to_file(folder / "city-00.json")  # beside city/00: its own files in a run
     (folder / ".cache").mkdir()
     corridor().to_file(folder / ".cache" / "old.json")
     # A bench's output folder inside: its path documents are not worlds to run.
@@ -316,14 +317,21 @@ def test_worlds_in_subfolders_are_named_by_their_path_and_of_their_folder_s_fami
     assert list(out.glob("paths/*/*.json"))
     worlds = parse_worlds(str(folder))
     assert [(w.name, w.family) for w in worlds] == [
-        ("city/00", "city"), ("city/01", "city"), ("forest/00", "forest"),
-        ("forest/01", "forest"), ("forest/tagged", "columns"), ("maze-3", "maze")]
+        ("city/00", "city"), ("city/01", "city"), ("city-00", "city"),
+        ("forest/00", "forest"), ("forest/01", "forest"), ("forest/tagged", "columns"),
+        ("maze-3", "maze")]
     # The drawn endpoints are seeded by the name, the same on every run.
-    assert parse_worlds(str(folder))[4].world == worlds[4].world
+    assert parse_worlds(str(folder))[5].world == worlds[5].world
+    all_out = tmp_path / "all"
     assert main(["bench", "--worlds", str(folder), "--methods", "astar",
-                 "--output-dir", str(tmp_path / "all")]) == 0
-    rows = list(csv.DictReader((tmp_path / "all" / "results.csv").open()))
+                 "--output-dir", str(all_out)]) == 0
+    rows = list(csv.DictReader((all_out / "results.csv").open()))
     assert sorted({r["family"] for r in rows}) == ["city", "columns", "forest", "maze"]
+    assert World.from_file(all_out / "worlds" / "city" / "00.json").blocks == corridor().blocks
+    assert World.from_file(all_out / "worlds" / "city-00.json").blocks == pillars().blocks
+    first = json.loads((all_out / "paths" / "city" / "00" / "astar_s0.json").read_text())
+    other = json.loads((all_out / "paths" / "city-00" / "astar_s0.json").read_text())
+    assert first["path"] != other["path"]
 
 
 def test_world_files_directories_and_suites_mix_in_one_list(tmp_path):

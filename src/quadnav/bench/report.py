@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from quadnav.bench.figures import cost_ratio_figure, gallery_figure, success_figure
-from quadnav.bench.runner import BenchRow, _safe, path_file
+from quadnav.bench.runner import BenchRow, path_file, world_file
 from quadnav.bench.summary import (
     matrix_markdown,
     summarize,
@@ -62,10 +62,10 @@ def write_report(output_dir: str | Path, rows: Sequence[BenchRow],
     panels: list[tuple[str, World]] = []
     paths: dict[str, dict[str, np.ndarray]] = {}
     for name in _gallery_worlds(rows):
-        world_file = out / "worlds" / f"{_safe(name)}.json"
-        if not world_file.is_file():
+        kept = world_file(out, name)
+        if not kept.is_file():
             continue
-        panels.append((name, World.from_file(world_file)))
+        panels.append((name, World.from_file(kept)))
         paths[name] = {}
         for method in methods:
             source = path_file(out, (name, method, 0))

@@ -232,10 +232,22 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]", "-", name)
 
 
+def _world_folder(world: str) -> Path:
+    # A world's name as a relative folder: one level per part of a subfolder world's
+    # name (city/03), so that it never shares a folder with a world named city-03.
+    return Path(*(_safe(part) for part in world.split("/")))
+
+
 def path_file(out: Path, key: tuple[str, str, int]) -> Path:
     """Where a row's travelled path is kept."""
     world, method, seed = key
-    return out / "paths" / _safe(world) / f"{_safe(method)}_s{seed}.json"
+    return out / "paths" / _world_folder(world) / f"{_safe(method)}_s{seed}.json"
+
+
+def world_file(out: Path, world: str) -> Path:
+    """Where a run keeps the world it ran (with the endpoints every method was given)."""
+    folder = _world_folder(world)
+    return out / "worlds" / folder.parent / f"{folder.name}.json"
 
 
 # ---------------------------------------------------------------------- engines
@@ -357,9 +369,9 @@ def run_bench(
     options = {"resolution": resolution, "margin": margin, "max_steps": max_steps, "fly": fly}
     todo = [(w, m, s, options) for w, m, s in plan if (w.name, m.name, s) not in done]
     for w in worlds:
-        world_file = out / "worlds" / f"{_safe(w.name)}.json"
-        if not world_file.is_file():
-            w.world.to_file(world_file)
+        kept = world_file(out, w.name)
+        if not kept.is_file():
+            w.world.to_file(kept)
     fly_columns = fly or any(r.flight_success is not None for r in earlier)
 
     def ordered() -> list[BenchRow]:

@@ -6,9 +6,11 @@ import json
 from pathlib import Path
 
 import imageio.v3 as iio
+import numpy as np
 import pytest
 
 from quadnav.cli import main
+from quadnav.errors import QuadnavWarning
 from quadnav.io import write_json
 from quadnav.worldgen import random_block
 from quadnav.worlds import paper_world
@@ -203,4 +205,17 @@ def test_a_start_within_the_margin_is_moved_planned_and_flown(tmp_path, capsys) 
     out = tmp_path / "flight"
     assert main(["fly", str(world_file), "--path", str(path_file), "--output-dir", str(out),
                  "--no-progress"]) == 0
-    assert "clean flight" in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert "clean flight" in printed.out
+    # The world file's start moves as it did for the planner: no other endpoints to tell of.
+    assert printed.err.count("\n") == 1 and "moved" in printed.err
+    # A learner's run keeps the moved start too, so that fly --run takes its best path.
+    from quadnav.agents import LearnerSettings
+    from quadnav.experiments.runs import best_path_document, prepare_run
+
+    with pytest.warns(QuadnavWarning, match="start"):
+        run = prepare_run(world, LearnerSettings.paper(episodes=1), 0, tmp_path / "runs")
+    assert list(run.world.start) == moved
+    document = best_path_document(run.world, run.task.grid,
+                                  np.array([run.task.start, run.task.goal]), planner="test")
+    assert document["path"][0] == moved

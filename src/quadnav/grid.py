@@ -259,6 +259,8 @@ def with_free_endpoints(world: World, grid: VoxelGrid, *, warn: bool = True) -> 
     moved: dict[str, Point] = {}
     for what in ("start", "goal"):
         point = getattr(world, what)
+        if point is None:
+            continue  # a RotorPy world's: its users ask for it (World.endpoints)
         new, distance = grid.free_endpoint(world, point, what)
         if distance > 0.0:
             moved[what] = new

@@ -148,22 +148,26 @@ def _fly(args: argparse.Namespace) -> int:
         raise QuadnavError(f"--fps must be in (0, 240] frames per simulated second, "
                            f"got {args.fps}")
     document: dict[str, Any] | None = None
-    if args.path is not None or args.run is not None:
+    raw: Any = None
+    given = args.path is not None or args.run is not None
+    if given:
         source = Path(args.path) if args.path is not None else Path(args.run) / "best_path.json"
         if args.run is not None and not source.is_file():
             raise QuadnavError(f"no best_path.json in run folder {args.run!r} "
                                f"(did any episode reach the goal?)")
         raw = read_json(source)
-        if args.path is not None and args.start is None and args.goal is None:
-            world = _endpoints_of_path(world, raw, source)
-        world.endpoints()  # a start and a goal, or the one-line error naming --start / --goal
-        document = check_path_document(raw, source, world)
-        label = str(source)
-    resolution, margin = _grid_settings(args, document)
+    resolution, margin = _grid_settings(args, raw if isinstance(raw, dict) else None)
     check_grid(world.lower, world.upper, resolution, limits,
                bytes_per_voxel=ASTAR_BYTES_PER_VOXEL)
     grid = VoxelGrid.from_world(world, resolution, margin)
-    world = with_free_endpoints(world, grid)  # one within the margin moves to a free voxel
+    # An endpoint within the margin moves to a free voxel, as it did for the path's planner.
+    world = with_free_endpoints(world, grid)
+    if given:
+        if args.path is not None and args.start is None and args.goal is None:
+            world = with_free_endpoints(_endpoints_of_path(world, raw, source), grid)
+        world.endpoints()  # a start and a goal, or the one-line error naming --start / --goal
+        document = check_path_document(raw, source, world)
+        label = str(source)
     if document is not None:
         path, search_s = document["path"], float(document.get("time_s", 0.0) or 0.0)
     else:

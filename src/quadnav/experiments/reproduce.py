@@ -225,13 +225,14 @@ def reproduce(
     per_approach = {a: (settings[a] if isinstance(settings, Mapping) else settings).replace(
         approach=a) for a in APPROACHES}
     presets = {a: preset if isinstance(preset, str) else preset[a] for a in APPROACHES}
-    for a in APPROACHES:  # fail on bad input before any run
-        prepare_run(world, per_approach[a], 0, out, preset=presets[a])
     grids = {(s.navigation.resolution, s.navigation.margin) for s in per_approach.values()}
     if len(grids) > 1:
         raise QuadnavError(f"both approaches must use one grid, got (resolution, margin) "
                            f"{sorted(grids)}")
     task = make_task(world, per_approach["standard"])
+    world = task.world or world  # with an endpoint near an obstacle moved to a free voxel
+    for a in APPROACHES:  # fail on bad input before any run
+        prepare_run(world, per_approach[a], 0, out, preset=presets[a])
     optimal = astar(task.grid, task.start, task.goal, start_point=world.start,
                     goal_point=world.goal)
     plan = [(a, seed) for seed in range(seeds) for a in APPROACHES]

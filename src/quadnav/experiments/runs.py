@@ -213,6 +213,7 @@ def prepare_run(world: World, settings: LearnerSettings, seed: int,
     if seed < 0:
         raise QuadnavError(f"seed must be an integer >= 0, got {seed}")
     task = make_task(world, settings)
+    world = task.world or world  # with an endpoint near an obstacle moved to a free voxel
     optimal = astar(task.grid, task.start, task.goal).cost
     folder = Path(output_dir) / run_name(settings.approach, world.name, seed, preset)
     if folder.exists() and not (folder / "settings.json").is_file():

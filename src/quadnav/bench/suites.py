@@ -27,6 +27,7 @@ quadnav.bench.suites.BenchError: --worlds suite 'random:paper:x': N must be an i
 
 from __future__ import annotations
 
+import os
 import re
 import warnings
 from collections.abc import Sequence
@@ -176,10 +177,15 @@ def load_world_dir(directory: str | Path, *, resolution: float = PAPER_RESOLUTIO
     out; the path and flight documents quadnav writes are skipped with one warning."""
     folder = Path(directory)
     files = _world_files(folder)
-    documents = [(f, read_json(f)) for f in files]
-    worlds = [(f, data) for f, data in documents if not _is_quadnav_output(data)]
-    if len(worlds) < len(files):
-        skipped = [str(f) for f, data in documents if _is_quadnav_output(data)]
+    worlds: list[tuple[Path, Any]] = []
+    skipped: list[str] = []
+    for f in files:
+        data = read_json(f)
+        if _is_quadnav_output(data):
+            skipped.append(str(f))
+        else:
+            worlds.append((f, data))
+    if skipped:
         more = f" and {len(skipped) - 3} more" if len(skipped) > 3 else ""
         warnings.warn(f"skipped {', '.join(repr(s) for s in skipped[:3])}{more}: each a "
                       "document quadnav wrote (a path or flight), not a world",
@@ -209,17 +215,14 @@ def _load_world_file(path: Path, resolution: float, margin: float,
 
 def _world_files(folder: Path) -> list[Path]:
     """The ``*.json`` files under ``folder``, sorted by path, but for those in hidden
-    folders and in the output folders of a bench (which hold ``results.csv``)."""
+    folders and in the output folders of a bench (which hold ``results.csv``): the walk
+    does not go into those."""
     found = []
-    for path in sorted(folder.rglob("*.json")):
-        parts = path.relative_to(folder).parts
-        if any(part.startswith(".") for part in parts[:-1]):
-            continue
-        if any((folder.joinpath(*parts[:i]) / "results.csv").is_file()
-               for i in range(1, len(parts))):
-            continue
-        found.append(path)
-    return found
+    for root, dirs, names in os.walk(folder):
+        dirs[:] = [d for d in dirs
+                   if not d.startswith(".") and not (Path(root, d) / "results.csv").is_file()]
+        found += [Path(root, name) for name in names if name.endswith(".json")]
+    return sorted(found)
 
 
 def _is_quadnav_output(data: Any) -> bool:
@@ -296,7 +299,8 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise BenchError(f"--worlds {text!r} names these worlds more than once: {repeated}")
-    checked, refused = [], []
+    checked: list[BenchWorld] = []
+    refused: list[tuple[str, str]] = []
     for w in worlds:  # a start or goal in an obstacle fails here, not rows later in a worker
         _check_size(w.world, w.name, resolution, limits or Limits())
         grid = VoxelGrid.from_world(w.world, resolution, margin)
@@ -304,12 +308,12 @@ def parse_worlds(spec: str, *, resolution: float = PAPER_RESOLUTION_M,
             # One within the margin of an obstacle moves to the nearest free voxel.
             world = with_free_endpoints(w.world, grid)
         except QuadnavError as exc:
-            refused.append(f"world {w.name!r} ({w.source}): {exc}")
+            refused.append((w.name, f"world {w.name!r} ({w.source}): {exc}"))
             continue
         checked.append(w if world is w.world else BenchWorld(w.name, w.family, world, w.source))
     if refused:  # every such world at once, so that one run tells them all
-        others = [text.partition(" (")[0].removeprefix("world ") for text in refused[1:]]
+        others = [repr(name) for name, _ in refused[1:]]
         more = (f" (and {len(others)} more: worlds {', '.join(others)})" if others else "")
-        raise BenchError(refused[0] + more)
+        raise BenchError(refused[0][1] + more)
     return checked
 
